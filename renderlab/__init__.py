@@ -1,0 +1,1 @@
+"""renderlab: the classic visible-surface, illumination and shading algorithms, measured."""

@@ -1,0 +1,398 @@
+"""The scene file's schema: pydantic v2 models, one per YAML mapping.
+
+Field names are the contract of ``shared/design/scene-format.md``. Every model forbids
+unknown keys (a typo must not pass silently), rejects NaN and Inf, and is frozen: a
+validated :class:`Scene` is never mutated by later stages.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Optional, Union
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
+
+__all__ = [
+    "Scene", "Image", "PerspectiveCamera", "OrthographicCamera", "Material", "Transform",
+    "Rotation", "SceneObject", "AmbientLight", "PointLight", "DirectionalLight", "AreaLight",
+    "RenderSettings", "DepthCue", "Output", "Reference", "Expect", "SHAPE_TYPES",
+    "MAX_IMAGE_SIDE",
+]
+
+#: Largest image side accepted unless ``image.max_side`` raises it: a typo such as
+#: ``width: 10240000`` would otherwise try to allocate tens of GiB.
+MAX_IMAGE_SIDE = 8192
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True,
+                              validate_default=True)
+
+
+def _grey_to_rgb(value):
+    """A scalar colour means grey: ``0.6`` is ``[0.6, 0.6, 0.6]``."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (value, value, value)
+    return value
+
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+Color = Annotated[tuple[NonNegFloat, NonNegFloat, NonNegFloat], BeforeValidator(_grey_to_rgb)]
+UnitColor = Annotated[
+    tuple[Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)],
+          Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)],
+          Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]],
+    BeforeValidator(_grey_to_rgb),
+]
+
+
+def _nonzero(v: tuple[float, float, float], what: str) -> tuple[float, float, float]:
+    if math.sqrt(sum(c * c for c in v)) < 1e-12:
+        raise ValueError(f"{what} must be a non-zero vector")
+    return v
+
+
+# --------------------------------------------------------------------------- image
+class Image(_Model):
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    background: Color = (0.0, 0.0, 0.0)
+    max_side: int = Field(MAX_IMAGE_SIDE, gt=0,
+                          description="safety cap on width and height; raise it on purpose")
+
+    @model_validator(mode="after")
+    def _cap(self):
+        for side in ("width", "height"):
+            if getattr(self, side) > self.max_side:
+                raise ValueError(
+                    f"{side} {getattr(self, side)} exceeds the cap of {self.max_side} pixels; "
+                    f"set image.max_side to allow it")
+        return self
+
+
+# --------------------------------------------------------------------------- camera
+class _CameraBase(_Model):
+    origin: Vec3
+    target: Vec3
+    up: Vec3 = (0.0, 1.0, 0.0)
+    near: float = Field(0.1, gt=0, allow_inf_nan=False)
+    far: float = Field(100.0, gt=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _check(self):
+        d = [t - o for t, o in zip(self.target, self.origin)]
+        if math.sqrt(sum(c * c for c in d)) < 1e-12:
+            raise ValueError("camera target equals its origin: there is no view direction")
+        _nonzero(self.up, "camera up")
+        u = self.up
+        cross = (d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0])
+        norm = math.sqrt(sum(c * c for c in d)) * math.sqrt(sum(c * c for c in u))
+        if math.sqrt(sum(c * c for c in cross)) <= 1e-9 * norm:
+            raise ValueError("camera up is parallel to the view direction (target - origin); "
+                             "choose an up vector that is not")
+        if self.far <= self.near:
+            raise ValueError(f"camera far ({self.far}) must be greater than near ({self.near})")
+        return self
+
+
+class PerspectiveCamera(_CameraBase):
+    type: Literal["perspective"] = "perspective"
+    fov: float = Field(40.0, gt=0, lt=180, allow_inf_nan=False, description="degrees")
+    fov_axis: Literal["x", "y"] = "y"
+
+
+class OrthographicCamera(_CameraBase):
+    type: Literal["orthographic"]
+    height: float = Field(gt=0, allow_inf_nan=False,
+                          description="world-space height of the view")
+
+
+Camera = Annotated[Union[PerspectiveCamera, OrthographicCamera], Field(discriminator="type")]
+
+
+# --------------------------------------------------------------------------- materials
+class Material(_Model):
+    ka: Optional[Color] = Field(None, description="ambient coefficient; defaults to kd")
+    kd: Color = (0.5, 0.5, 0.5)
+    ks: Color = (0.0, 0.0, 0.0)
+    shininess: float = Field(32.0, ge=0, allow_inf_nan=False)
+    opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
+
+    @property
+    def ambient(self) -> tuple[float, float, float]:
+        return self.kd if self.ka is None else self.ka
+
+
+# --------------------------------------------------------------------------- shapes
+class Sphere(_Model):
+    type: Literal["sphere"]
+    subdivisions: int = Field(3, ge=0, le=9, description="icosphere subdivision level")
+
+
+class UVSphere(_Model):
+    type: Literal["uv_sphere"]
+    stacks: int = Field(16, ge=2, le=4096)
+    slices: int = Field(32, ge=3, le=4096)
+
+
+class Cube(_Model):
+    type: Literal["cube"]
+
+
+class Plane(_Model):
+    type: Literal["plane"]
+    size: tuple[Annotated[float, Field(gt=0, allow_inf_nan=False)],
+                Annotated[float, Field(gt=0, allow_inf_nan=False)]] = (2.0, 2.0)
+
+
+class Cylinder(_Model):
+    type: Literal["cylinder"]
+    segments: int = Field(32, ge=3, le=65536)
+    caps: bool = True
+
+
+class Cone(_Model):
+    type: Literal["cone"]
+    segments: int = Field(32, ge=3, le=65536)
+    cap: bool = True
+
+
+class Torus(_Model):
+    type: Literal["torus"]
+    major: float = Field(1.0, gt=0, allow_inf_nan=False)
+    minor: float = Field(0.25, gt=0, allow_inf_nan=False)
+    segments: int = Field(32, ge=3, le=4096, description="around the major circle")
+    rings: int = Field(16, ge=3, le=4096, description="around the tube")
+
+
+class Polygons(_Model):
+    type: Literal["polygons"]
+    vertices: list[Vec3] = Field(min_length=3)
+    faces: list[list[Annotated[int, Field(ge=0)]]] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _indices(self):
+        n = len(self.vertices)
+        for i, face in enumerate(self.faces):
+            if len(face) < 3:
+                raise ValueError(f"faces[{i}] has {len(face)} vertices; a polygon needs at least 3")
+            bad = [k for k in face if k >= n]
+            if bad:
+                raise ValueError(f"faces[{i}] refers to vertex {bad[0]}, but there are only "
+                                 f"{n} vertices (indices 0..{n - 1})")
+        return self
+
+
+class MeshFile(_Model):
+    type: Literal["mesh"]
+    path: str = Field(min_length=1, description="OBJ / PLY / STL / glTF, relative to the scene file")
+
+
+Shape = Annotated[Union[Sphere, UVSphere, Cube, Plane, Cylinder, Cone, Torus, Polygons, MeshFile],
+                  Field(discriminator="type")]
+SHAPE_TYPES = ("sphere", "uv_sphere", "cube", "plane", "cylinder", "cone", "torus", "polygons",
+               "mesh")
+
+
+class Rotation(_Model):
+    axis: Vec3
+    angle: FiniteFloat = Field(description="degrees, counter-clockwise about axis")
+
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, v):
+        return _nonzero(v, "rotation axis")
+
+
+def _scale_to_vec(value):
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (value, value, value)
+    return value
+
+
+NonZeroFloat = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class Transform(_Model):
+    """Applied scale, then rotate (in list order), then translate."""
+
+    scale: Annotated[Vec3, BeforeValidator(_scale_to_vec)] = (1.0, 1.0, 1.0)
+    rotate: Union[Rotation, list[Rotation]] = Field(default_factory=list)
+    translate: Vec3 = (0.0, 0.0, 0.0)
+
+    @field_validator("scale")
+    @classmethod
+    def _scale(cls, v):
+        if any(abs(c) < 1e-12 for c in v):
+            raise ValueError("scale components must be non-zero (a zero scale flattens the object)")
+        return v
+
+    @property
+    def rotations(self) -> list[Rotation]:
+        return [self.rotate] if isinstance(self.rotate, Rotation) else list(self.rotate)
+
+
+class SceneObject(_Model):
+    name: Optional[str] = None
+    shape: Shape
+    material: str = Field(min_length=1)
+    smooth: bool = Field(False, description="vertex normals (Gouraud / Phong) instead of face normals")
+    normal_weighting: Literal["angle", "area"] = "angle"
+    transform: Transform = Field(default_factory=Transform)
+
+
+# --------------------------------------------------------------------------- lights
+class AmbientLight(_Model):
+    type: Literal["ambient"]
+    intensity: Color
+
+
+class PointLight(_Model):
+    type: Literal["point"]
+    position: Vec3
+    intensity: Color
+    attenuation: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = (0.0, 0.0, 1.0)
+
+    @field_validator("attenuation")
+    @classmethod
+    def _att(cls, v):
+        if sum(v) <= 0:
+            raise ValueError("attenuation [a0, a1, a2] must not be all zero "
+                             "(fatt = 1 / (a0 + a1 d + a2 d^2) would divide by zero)")
+        return v
+
+
+class DirectionalLight(_Model):
+    type: Literal["directional"]
+    direction: Vec3 = Field(description="the direction the light travels")
+    intensity: Color
+
+    @field_validator("direction")
+    @classmethod
+    def _dir(cls, v):
+        return _nonzero(v, "light direction")
+
+
+class AreaLight(_Model):
+    type: Literal["area"]
+    center: Vec3
+    u: Vec3
+    v: Vec3
+    radiance: Color
+    samples: int = Field(16, ge=1, le=65536)
+
+    @model_validator(mode="after")
+    def _area(self):
+        u, v = self.u, self.v
+        n = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+        _nonzero(n, "u x v (the area light's edges are parallel or zero)")
+        return self
+
+
+Light = Annotated[Union[AmbientLight, PointLight, DirectionalLight, AreaLight],
+                  Field(discriminator="type")]
+
+
+# --------------------------------------------------------------------------- render / output
+class DepthCue(_Model):
+    near: float = Field(allow_inf_nan=False)
+    far: float = Field(allow_inf_nan=False)
+    min: float = Field(0.25, ge=0, allow_inf_nan=False)
+    max: float = Field(1.0, ge=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _range(self):
+        if self.far <= self.near:
+            raise ValueError(f"depth_cue far ({self.far}) must be greater than near ({self.near})")
+        return self
+
+
+class DepthSortOptions(_Model):
+    split: bool = True
+
+
+Visibility = Literal["backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
+                     "abuffer"]
+Shading = Literal["flat", "gouraud", "phong", "fast_phong"]
+
+
+class RenderSettings(_Model):
+    visibility: Visibility = "zbuffer"
+    backface_culling: Literal["auto", "on", "off"] = "auto"
+    shading: Shading = "phong"
+    specular: Literal["phong", "blinn"] = "phong"
+    samples: int = Field(1, ge=1, le=64)
+    depth_cue: Optional[DepthCue] = None
+    depth_sort: DepthSortOptions = Field(default_factory=DepthSortOptions)
+    shadows: bool = False
+
+    @field_validator("samples")
+    @classmethod
+    def _samples(cls, v):
+        from renderlab.raster.samples import SUPPORTED_SAMPLES
+        if v not in SUPPORTED_SAMPLES:
+            raise ValueError(f"samples must be one of {list(SUPPORTED_SAMPLES)}")
+        return v
+
+    @field_validator("shadows")
+    @classmethod
+    def _shadows(cls, v):
+        if v:
+            raise ValueError("the course's local illumination model has no shadows; "
+                             "use reference.kind: physical to see them")
+        return v
+
+
+class Output(_Model):
+    formats: list[Literal["png", "exr", "tiff_cmyk"]] = Field(default_factory=lambda: ["png", "exr"],
+                                                            min_length=1)
+    color_model: Literal["rgb", "cmyk"] = "rgb"
+
+
+class Reference(_Model):
+    kind: Literal["textbook", "analytic", "physical"] = "textbook"
+    spp: int = Field(256, ge=1, le=1 << 16)
+    variant: Literal["auto", "llvm_ad_rgb", "scalar_rgb"] = "auto"
+    max_depth: int = Field(8, ge=1, le=64, description="path depth for kind: physical")
+
+
+class Expect(_Model):
+    max_rmse: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    max_visibility_mismatch: Optional[float] = Field(None, ge=0, le=1, allow_inf_nan=False)
+
+
+# --------------------------------------------------------------------------- scene
+class Scene(_Model):
+    name: Optional[str] = None
+    image: Image
+    camera: Camera
+    materials: dict[str, Material] = Field(min_length=1)
+    objects: list[SceneObject] = Field(min_length=1)
+    lights: list[Light] = Field(default_factory=list)
+    render: RenderSettings = Field(default_factory=RenderSettings)
+    output: Output = Field(default_factory=Output)
+    reference: Reference = Field(default_factory=Reference)
+    expect: Optional[Expect] = None
+    sweep: Optional[dict[str, list]] = None
+
+    @model_validator(mode="after")
+    def _references(self):
+        for i, obj in enumerate(self.objects):
+            if obj.material not in self.materials:
+                known = ", ".join(sorted(self.materials))
+                raise ValueError(f"objects[{i}].material: unknown material {obj.material!r}; "
+                                 f"defined materials are: {known}")
+        names = [o.name for o in self.objects if o.name]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ValueError(f"object names must be unique; repeated: {', '.join(sorted(dup))}")
+        return self
