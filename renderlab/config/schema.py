@@ -61,6 +61,11 @@ def _nonzero(v: tuple[float, float, float], what: str) -> tuple[float, float, fl
     return v
 
 
+Visibility = Literal["backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
+                     "abuffer"]
+Shading = Literal["flat", "gouraud", "phong", "fast_phong"]
+
+
 # --------------------------------------------------------------------------- image
 class Image(_Model):
     width: int = Field(gt=0)
@@ -246,6 +251,7 @@ class SceneObject(_Model):
     shape: Shape
     material: str = Field(min_length=1)
     smooth: bool = Field(False, description="vertex normals (Gouraud / Phong) instead of face normals")
+    shading: Optional[Shading] = Field(None, description="overrides render.shading for this object")
     normal_weighting: Literal["angle", "area"] = "angle"
     transform: Transform = Field(default_factory=Transform)
 
@@ -318,11 +324,6 @@ class DepthCue(_Model):
 
 class DepthSortOptions(_Model):
     split: bool = True
-
-
-Visibility = Literal["backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
-                     "abuffer"]
-Shading = Literal["flat", "gouraud", "phong", "fast_phong"]
 
 
 class RenderSettings(_Model):

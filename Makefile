@@ -1,0 +1,43 @@
+# renderlab: `make help` lists the targets.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+CONFIGS := $(wildcard configs/*.yaml)
+
+.DEFAULT_GOAL := help
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | \
+	  awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml requirements.lock
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.lock
+	$(PY) -m pip install -q --no-deps -e .
+	@# First start in the venv makes karellen-llvm-core's libLLVM.so symlinks (Mitsuba's fast variant).
+	$(PY) -c "import renderlab"
+	touch $(STAMP)
+
+venv: $(STAMP) ## create .venv with pinned dependencies and renderlab installed editable
+
+render: $(STAMP) ## render every scene in configs/ into out/<name>/
+	$(VENV)/bin/renderlab render $(CONFIGS)
+
+validate: $(STAMP) ## validate every scene in configs/
+	$(VENV)/bin/renderlab validate $(CONFIGS)
+
+test: $(STAMP) ## run the test suite
+	$(PY) -m pytest -q
+
+bench: $(STAMP) ## print frame times (1024x1024, Phong, 20k and 1M triangle spheres)
+	$(PY) -m benchmarks.frame_time
+
+references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
+	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
+
+clean: ## remove out/ (keeps .venv and references/)
+	rm -rf out
+
+.PHONY: help venv render validate test bench references clean

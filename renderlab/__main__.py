@@ -1,0 +1,3 @@
+from renderlab.cli import main
+
+raise SystemExit(main())
