@@ -103,7 +103,7 @@ def render(scene) -> Result:
     """
     from renderlab.config.loader import scene_dir
     from renderlab.culling import cull_objects
-    from renderlab.scene.build import build_geometry
+    from renderlab.scene.build import build_geometry_report
     from renderlab.scene.camera import camera_from_config
     from renderlab.scene.lights import light_table, material_table
     from renderlab.visibility import METHODS as VISIBILITY
@@ -114,7 +114,8 @@ def render(scene) -> Result:
     with timer("plan"):
         plan = make_plan(scene)
     with timer("geometry"):
-        geometry = build_geometry(scene, scene_dir(scene))
+        geometry, warnings = build_geometry_report(scene, scene_dir(scene))
+    stats["warnings"] = list(warnings)
     stats["faces"] = int(geometry.n_faces)
     stats["degenerate_faces_dropped"] = int(geometry.degenerate_faces)
     w, h = scene.image.width, scene.image.height

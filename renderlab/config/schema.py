@@ -3,18 +3,27 @@
 Field names are the contract of ``shared/design/scene-format.md``. Every model forbids
 unknown keys (a typo must not pass silently), rejects NaN and Inf, and is frozen: a
 validated :class:`Scene` is never mutated by later stages.
+
+A model validator's ``ValueError`` may hold several lines, one problem each, each led by
+the field path it concerns relative to the model (``"width: ..."``,
+``"objects[1].material: ..."``); the loader reports each at that field's file position.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
+from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
 from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
+    PrivateAttr,
+    Tag,
     field_validator,
     model_validator,
 )
@@ -76,11 +85,11 @@ class Image(_Model):
 
     @model_validator(mode="after")
     def _cap(self):
-        for side in ("width", "height"):
-            if getattr(self, side) > self.max_side:
-                raise ValueError(
-                    f"{side} {getattr(self, side)} exceeds the cap of {self.max_side} pixels; "
-                    f"set image.max_side to allow it")
+        bad = [f"{side}: expected at most {self.max_side} pixels (the image.max_side cap), "
+               f"found {getattr(self, side)}; set image.max_side to allow it"
+               for side in ("width", "height") if getattr(self, side) > self.max_side]
+        if bad:
+            raise ValueError("\n".join(bad))
         return self
 
 
@@ -94,18 +103,24 @@ class _CameraBase(_Model):
 
     @model_validator(mode="after")
     def _check(self):
+        bad = []
         d = [t - o for t, o in zip(self.target, self.origin)]
-        if math.sqrt(sum(c * c for c in d)) < 1e-12:
-            raise ValueError("camera target equals its origin: there is no view direction")
-        _nonzero(self.up, "camera up")
         u = self.up
-        cross = (d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0])
-        norm = math.sqrt(sum(c * c for c in d)) * math.sqrt(sum(c * c for c in u))
-        if math.sqrt(sum(c * c for c in cross)) <= 1e-9 * norm:
-            raise ValueError("camera up is parallel to the view direction (target - origin); "
-                             "choose an up vector that is not")
+        dn, un = math.sqrt(sum(c * c for c in d)), math.sqrt(sum(c * c for c in u))
+        if dn < 1e-12:
+            bad.append("target: camera target equals its origin: there is no view direction")
+        if un < 1e-12:
+            bad.append("up: camera up must be a non-zero vector")
+        if dn >= 1e-12 and un >= 1e-12:
+            cross = (d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2],
+                     d[0] * u[1] - d[1] * u[0])
+            if math.sqrt(sum(c * c for c in cross)) <= 1e-9 * dn * un:
+                bad.append(f"up: camera up {list(u)} is parallel to the view direction "
+                           f"(target - origin = {d}); choose an up vector that is not")
         if self.far <= self.near:
-            raise ValueError(f"camera far ({self.far}) must be greater than near ({self.near})")
+            bad.append(f"far: camera far ({self.far}) must be greater than near ({self.near})")
+        if bad:
+            raise ValueError("\n".join(bad))
         return self
 
 
@@ -121,7 +136,18 @@ class OrthographicCamera(_CameraBase):
                           description="world-space height of the view")
 
 
-Camera = Annotated[Union[PerspectiveCamera, OrthographicCamera], Field(discriminator="type")]
+def _camera_kind(value):
+    """``camera.type`` selects the model and defaults to perspective (its model's default)."""
+    if isinstance(value, dict):
+        kind = value.get("type", "perspective")
+    else:
+        kind = getattr(value, "type", None)
+    return kind if isinstance(kind, str) else repr(kind)
+
+
+Camera = Annotated[Union[Annotated[PerspectiveCamera, Tag("perspective")],
+                         Annotated[OrthographicCamera, Tag("orthographic")]],
+                   Discriminator(_camera_kind)]
 
 
 # --------------------------------------------------------------------------- materials
@@ -186,14 +212,18 @@ class Polygons(_Model):
 
     @model_validator(mode="after")
     def _indices(self):
-        n = len(self.vertices)
+        n, bad = len(self.vertices), []
         for i, face in enumerate(self.faces):
             if len(face) < 3:
-                raise ValueError(f"faces[{i}] has {len(face)} vertices; a polygon needs at least 3")
-            bad = [k for k in face if k >= n]
-            if bad:
-                raise ValueError(f"faces[{i}] refers to vertex {bad[0]}, but there are only "
-                                 f"{n} vertices (indices 0..{n - 1})")
+                bad.append(f"faces[{i}]: has {len(face)} vertices; a polygon needs at least 3")
+            out = [k for k in face if k >= n]
+            if out:
+                bad.append(f"faces[{i}]: refers to vertex {out[0]}, but there are only "
+                           f"{n} vertices (indices 0..{n - 1})")
+        if len(bad) > 5:
+            bad = bad[:5] + [f"faces: {len(bad) - 5} more faces with bad indices"]
+        if bad:
+            raise ValueError("\n".join(bad))
         return self
 
 
@@ -227,11 +257,19 @@ def _scale_to_vec(value):
 NonZeroFloat = Annotated[float, Field(allow_inf_nan=False)]
 
 
+def _rotate_kind(value) -> str:
+    """``rotate`` is one rotation (a mapping) or a list: validate as whichever it is, so
+    that an error reports that form's problems only."""
+    return "list" if isinstance(value, (list, tuple)) else "mapping"
+
+
 class Transform(_Model):
     """Applied scale, then rotate (in list order), then translate."""
 
     scale: Annotated[Vec3, BeforeValidator(_scale_to_vec)] = (1.0, 1.0, 1.0)
-    rotate: Union[Rotation, list[Rotation]] = Field(default_factory=list)
+    rotate: Annotated[Union[Annotated[Rotation, Tag("mapping")],
+                            Annotated[list[Rotation], Tag("list")]],
+                      Discriminator(_rotate_kind)] = Field(default_factory=list)
     translate: Vec3 = (0.0, 0.0, 0.0)
 
     @field_validator("scale")
@@ -318,7 +356,8 @@ class DepthCue(_Model):
     @model_validator(mode="after")
     def _range(self):
         if self.far <= self.near:
-            raise ValueError(f"depth_cue far ({self.far}) must be greater than near ({self.near})")
+            raise ValueError(f"far: depth_cue far ({self.far}) must be greater than near "
+                             f"({self.near})")
         return self
 
 
@@ -385,15 +424,39 @@ class Scene(_Model):
     expect: Optional[Expect] = None
     sweep: Optional[dict[str, list]] = None
 
+    #: The file this was loaded from (``config.loader.scene_source``); None if built in Python.
+    _source: Optional[Path] = PrivateAttr(default=None)
+
     @model_validator(mode="after")
     def _references(self):
-        for i, obj in enumerate(self.objects):
-            if obj.material not in self.materials:
-                known = ", ".join(sorted(self.materials))
-                raise ValueError(f"objects[{i}].material: unknown material {obj.material!r}; "
-                                 f"defined materials are: {known}")
-        names = [o.name for o in self.objects if o.name]
-        dup = {n for n in names if names.count(n) > 1}
-        if dup:
-            raise ValueError(f"object names must be unique; repeated: {', '.join(sorted(dup))}")
+        bad = _reference_problems(self.materials, [(o.material, o.name) for o in self.objects])
+        if bad:
+            raise ValueError("\n".join(bad))
         return self
+
+
+def _reference_problems(materials, objects) -> list[str]:
+    """Unknown materials and repeated object names, one ``objects[i].field: ...`` line each.
+
+    Parameters
+    ----------
+    materials : container of str
+        The defined material names.
+    objects : sequence of (material, name)
+        Per object; entries that are not strings are skipped (their type is reported elsewhere).
+    """
+    bad, first = [], {}
+    known = sorted(str(m) for m in materials)
+    for i, (material, name) in enumerate(objects):
+        if isinstance(material, str) and material and material not in materials:
+            close = difflib.get_close_matches(material, known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            defined = f"defined materials are: {', '.join(known)}" if known else \
+                "no materials are defined"
+            bad.append(f"objects[{i}].material: unknown material {material!r}{hint}; {defined}")
+        if isinstance(name, str) and name:
+            if name in first:
+                bad.append(f"objects[{i}].name: object name {name!r} is already used by "
+                           f"objects[{first[name]}]; names must be unique")
+            first.setdefault(name, i)
+    return bad

@@ -16,6 +16,7 @@ material m::
   ``max(N.H, 0)^n`` with ``H = (L + V)/|L + V|`` (``specular="blinn"``); it is 0 wherever
   N.L <= 0 (a light behind the surface contributes nothing at all). Shininess 0 is read
   as ``x^0 = 1`` for every x, 0 included: spec = 1 wherever N.L > 0.
+* A point light exactly at P (d = 0) has no direction and contributes nothing.
 * No clamping: colour stays linear and unbounded until the output encoding.
 
 Two-sided lighting. :func:`illuminate` lights the side N points to, as given;
@@ -24,6 +25,16 @@ uses it with the polygon normal). Gouraud and Phong decide the flip per *face*, 
 geometric face normal (see :func:`face_side`), and apply it to the interpolated vertex
 normals, so a back face seen from behind is lit on its visible side while a smooth normal
 that tilts away from the eye near a silhouette is not flipped on its own.
+
+Two evaluators of the same model:
+
+* :func:`illuminate` - one point, scalar arguments and the packed tables; the readable
+  reference, used where few points are lit (flat shading: one per polygon).
+* :func:`light_block` - a block of points held as structure-of-arrays buffers, written
+  branch-free so LLVM vectorizes it (AVX2 / AVX-512): several times the throughput of the
+  scalar form. Phong shading lights every sample through it, Gouraud every vertex (via
+  :func:`illuminate_points`). It returns the material-free sums ``D = sum w IL max(N.L,0)``
+  and ``S = sum w IL spec`` per channel; ``I = Ia*Ka + Kd*D + Ks*S`` (:func:`combine`).
 
 Packed tables (what the kernels read; built by :func:`pack_materials`, :func:`pack_lights`):
 
@@ -35,19 +46,30 @@ Packed tables (what the kernels read; built by :func:`pack_materials`, :func:`pa
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 
 import numpy as np
 from numba import njit, prange
 
 __all__ = [
     "SPECULAR_MODELS", "specular_code", "pack_materials", "pack_lights", "pack_camera",
-    "specular_term", "illuminate", "illuminate_two_sided", "face_side", "view_vector",
-    "visible_face_mask", "illuminate_points",
+    "integer_shininess", "view_vector", "face_side", "power", "specular_term", "illuminate",
+    "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
+    "illuminate_points", "BLOCK", "refresh_stale_caches",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
 SPECULAR_MODELS = {"phong": 0, "blinn": 1}
+
+#: Shininess values that are integers up to this bound take the exact, vectorizable
+#: repeated-squaring power (11 bits); any other value uses ``pow``.
+_MAX_INT_SHININESS = 2047.0
+
+#: Samples per structure-of-arrays block: the 16 float64 buffers of a block stay in a
+#: 32 KiB L1 data cache.
+BLOCK = 256
 
 
 def specular_code(specular: str) -> int:
@@ -77,6 +99,16 @@ def pack_materials(materials) -> np.ndarray:
     ks = np.asarray(materials.ks, np.float64).reshape(-1, 3)
     n = np.asarray(materials.shininess, np.float64).reshape(-1, 1)
     return np.ascontiguousarray(np.concatenate([ka, kd, ks, n], axis=1))
+
+
+def integer_shininess(mats: np.ndarray) -> bool:
+    """True where every shininess of the packed table is an integer in [0, 2047].
+
+    Those take :func:`light_block`'s exact repeated-squaring power, which vectorizes;
+    otherwise the block uses ``pow``.
+    """
+    n = mats[:, 9]
+    return bool(np.all((n == np.floor(n)) & (n >= 0.0) & (n <= _MAX_INT_SHININESS)))
 
 
 def pack_lights(lights):
@@ -125,31 +157,76 @@ def pack_camera(camera):
 
 
 # --------------------------------------------------------------------------- device functions
-@njit(cache=True)
-def view_vector(px, py, pz, perspective, eye, forward):
-    """Unit vector from the point (px, py, pz) towards the viewer.
+# Small device functions are inlined into the kernels at numba-IR level (inline="always"):
+# an out-of-line call per sample costs as much as the arithmetic. error_model="numpy"
+# drops Python's ZeroDivisionError checks (each division here is guarded or its result
+# masked), which the vectorizer needs.
+_DEVICE = dict(cache=True, inline="always", error_model="numpy")
+#: Options of every kernel that calls the device functions.
+KERNEL = dict(cache=True, error_model="numpy")
 
-    Perspective: ``(eye - P)/|eye - P|`` (``-forward`` if P is the eye itself);
-    orthographic: ``-forward``. Returns a tuple (vx, vy, vz) of float64.
+
+@njit(**_DEVICE)
+def view_vector(px, py, pz, perspective, ex, ey, ez, fx, fy, fz):
+    """Unit vector from the point P towards the viewer.
+
+    Parameters
+    ----------
+    px, py, pz : float
+        The point.
+    perspective : bool
+    ex, ey, ez : float
+        The eye.
+    fx, fy, fz : float
+        The camera's unit forward axis.
+
+    Returns
+    -------
+    (vx, vy, vz) : tuple of float
+        ``(eye - P)/|eye - P|`` for perspective cameras (``-forward`` if P is the eye);
+        ``-forward`` for orthographic ones.
     """
     if perspective:
-        vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
-        d = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if d > 0.0:
-            return vx / d, vy / d, vz / d
-    return -forward[0], -forward[1], -forward[2]
+        vx, vy, vz = ex - px, ey - py, ez - pz
+        d2 = vx * vx + vy * vy + vz * vz
+        if d2 > 0.0:
+            inv = 1.0 / math.sqrt(d2)
+            return vx * inv, vy * inv, vz * inv
+    return -fx, -fy, -fz
 
 
-@njit(cache=True)
+@njit(**_DEVICE)
 def face_side(fx, fy, fz, vx, vy, vz):
-    """+1.0 where the face normal (fx, fy, fz) faces the view vector V (towards the eye),
-    -1.0 where the viewer sees the face's back (F.V < 0). Edge-on and zero normals give +1."""
+    """+1.0 where the face normal F faces the view vector V (from the surface towards the
+    eye), -1.0 where the viewer sees the face's back (F.V < 0). Edge-on and zero normals
+    give +1. V need not be unit."""
     if fx * vx + fy * vy + fz * vz < 0.0:
         return -1.0
     return 1.0
 
 
-@njit(cache=True)
+@njit(**_DEVICE)
+def power(x, n):
+    """``max(x, 0)**n`` with ``0**0 = 1``; exact repeated squaring for integer n <= 2047.
+
+    Shininess is almost always an integer, and a few multiplications are several times
+    cheaper than ``pow`` (exp/log); they differ from ``pow`` by a few ulps times log2(n).
+    """
+    if x <= 0.0:
+        return 1.0 if n == 0.0 else 0.0
+    if 0.0 <= n <= _MAX_INT_SHININESS and n == math.floor(n):
+        k = int(n)
+        r = 1.0
+        while k:
+            if k & 1:
+                r *= x
+            x *= x
+            k >>= 1
+        return r
+    return x ** n
+
+
+@njit(**_DEVICE)
 def specular_term(nx, ny, nz, lx, ly, lz, ndl, vx, vy, vz, shininess, model):
     """The specular factor for one light, where N.L = ``ndl`` > 0 (callers skip N.L <= 0).
 
@@ -176,21 +253,17 @@ def specular_term(nx, ny, nz, lx, ly, lz, ndl, vx, vy, vz, shininess, model):
         return 1.0
     if model == 1:
         hx, hy, hz = lx + vx, ly + vy, lz + vz
-        hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-        if hn == 0.0:
-            return 0.0
-        c = (nx * hx + ny * hy + nz * hz) / hn
+        h2 = hx * hx + hy * hy + hz * hz
+        if h2 == 0.0:
+            return 0.0  # L = -V: no halfway vector
+        c = (nx * hx + ny * hy + nz * hz) / math.sqrt(h2)
     else:
         # R.V = (2 (N.L) N - L).V
         c = 2.0 * ndl * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)
-    if c <= 0.0:
-        return 0.0
-    if shininess == 1.0:
-        return c
-    return c ** shininess
+    return power(c, shininess)
 
 
-@njit(cache=True)
+@njit(**_DEVICE)
 def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs, model):
     """The illumination model at one point, lighting the side the normal points to.
 
@@ -234,10 +307,11 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
         d2 = lx * lx + ly * ly + lz * lz
         if d2 <= 0.0:
             continue  # the light sits on the point: no direction, no contribution
-        d = math.sqrt(d2)
-        lx /= d
-        ly /= d
-        lz /= d
+        inv = 1.0 / math.sqrt(d2)
+        d = d2 * inv
+        lx *= inv
+        ly *= inv
+        lz *= inv
         ndl = nx * lx + ny * ly + nz * lz
         if ndl <= 0.0:
             continue
@@ -264,7 +338,7 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
     return r, g, b
 
 
-@njit(cache=True)
+@njit(**_DEVICE)
 def illuminate_two_sided(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs,
                          model):
     """:func:`illuminate` after flipping N towards the viewer where N.V < 0.
@@ -276,8 +350,132 @@ def illuminate_two_sided(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, p
     return illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs, model)
 
 
+# --------------------------------------------------------------------------- block evaluator
+@njit(**_DEVICE)
+def _int_power(x, n):
+    """``x**n`` for x >= 0 and integer-valued 0 <= n <= 2047, branch-free (0**0 = 1)."""
+    k = np.int64(n)
+    r = 1.0
+    for bit in range(11):
+        r = r * x if (k >> bit) & 1 else r
+        x = x * x
+    return r
+
+
+@njit(**KERNEL)
+def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model, int_shin,
+                dr, dg, db, sr, sg, sb, overwrite):
+    """The lights' diffuse and specular sums over a block of points.
+
+    Branch-free over the points (selects, no early exits), so the loops vectorize. Points
+    with a zero normal receive nothing (use that for uncovered samples).
+
+    Parameters
+    ----------
+    n : int
+        Points in the block (the first ``n`` entries of each buffer).
+    px, py, pz : (>= n,) float64
+        Positions.
+    nx, ny, nz : (>= n,) float64
+        Unit normals, already oriented, or zero.
+    vx, vy, vz : (>= n,) float64
+        Unit view vectors towards the eye.
+    shin : (>= n,) float64
+        Shininess of each point's material.
+    points : (np, 12) float64
+    dirs : (nd, 6) float64
+        Packed lights (:func:`pack_lights`).
+    model : int
+        Specular model code.
+    int_shin : bool
+        Every ``shin`` is an integer in [0, 2047] (:func:`integer_shininess`): use the
+        exact repeated-squaring power, which vectorizes; otherwise ``pow``.
+    dr, dg, db : (>= n,) float64
+        Receive ``sum_lights w * IL * max(N.L, 0)`` (w = fatt * emitter cosine).
+    sr, sg, sb : (>= n,) float64
+        Receive ``sum_lights w * IL * spec``.
+    overwrite : bool
+        Store the sums (the buffers' old contents are ignored, and set to 0 where there
+        are no lights) instead of adding them to what the buffers hold.
+    """
+    blinn = model == 1
+    nl = points.shape[0] + dirs.shape[0]
+    if overwrite and nl == 0:
+        for t in range(n):
+            dr[t] = dg[t] = db[t] = sr[t] = sg[t] = sb[t] = 0.0
+    for k in range(nl):
+        keep = k > 0 or not overwrite
+        point = k < points.shape[0]
+        if point:
+            lpx, lpy, lpz = points[k, 0], points[k, 1], points[k, 2]
+            ir, ig, ib = points[k, 3], points[k, 4], points[k, 5]
+            a0, a1, a2 = points[k, 6], points[k, 7], points[k, 8]
+            ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
+            one_sided = ex * ex + ey * ey + ez * ez > 0.0
+        else:
+            kd = k - points.shape[0]
+            lpx, lpy, lpz = -dirs[kd, 0], -dirs[kd, 1], -dirs[kd, 2]  # L, constant
+            ir, ig, ib = dirs[kd, 3], dirs[kd, 4], dirs[kd, 5]
+            a0, a1, a2 = 1.0, 0.0, 0.0
+            ex, ey, ez = 0.0, 0.0, 0.0
+            one_sided = False
+        for t in range(n):
+            if point:
+                lx = lpx - px[t]
+                ly = lpy - py[t]
+                lz = lpz - pz[t]
+                d2 = lx * lx + ly * ly + lz * lz
+                d = math.sqrt(d2)
+                den = a0 + a1 * d + a2 * d2
+                # one division for both 1/d and fatt = 1/den
+                q = 1.0 / (d * den) if d2 > 0.0 else 0.0
+                inv = den * q
+                w = d * q
+                lx *= inv
+                ly *= inv
+                lz *= inv
+                if one_sided:
+                    c = -(ex * lx + ey * ly + ez * lz)
+                    w = w * c if c > 0.0 else 0.0
+            else:
+                lx, ly, lz = lpx, lpy, lpz
+                w = 1.0
+            ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
+            if blinn:
+                hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
+                h2 = hx * hx + hy * hy + hz * hz
+                hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
+                c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
+            else:
+                c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
+                    - (lx * vx[t] + ly * vy[t] + lz * vz[t])
+            c = c if c > 0.0 else 0.0
+            if int_shin:
+                s = _int_power(c, shin[t])
+            else:
+                s = c ** shin[t]
+            lit = ndl > 0.0
+            wd = w * ndl if lit else 0.0
+            ws = w * s if lit else 0.0
+            # selects, not branches: the old contents may be garbage when not kept
+            dr[t] = (dr[t] if keep else 0.0) + ir * wd
+            dg[t] = (dg[t] if keep else 0.0) + ig * wd
+            db[t] = (db[t] if keep else 0.0) + ib * wd
+            sr[t] = (sr[t] if keep else 0.0) + ir * ws
+            sg[t] = (sg[t] if keep else 0.0) + ig * ws
+            sb[t] = (sb[t] if keep else 0.0) + ib * ws
+
+
+@njit(**_DEVICE)
+def combine(m, mats, ambient, dr, dg, db, sr, sg, sb):
+    """``I = Ia*Ka + Kd*D + Ks*S`` for material ``m``: (r, g, b) tuple of float64."""
+    return (ambient[0] * mats[m, 0] + mats[m, 3] * dr + mats[m, 6] * sr,
+            ambient[1] * mats[m, 1] + mats[m, 4] * dg + mats[m, 7] * sg,
+            ambient[2] * mats[m, 2] + mats[m, 5] * db + mats[m, 8] * sb)
+
+
 # --------------------------------------------------------------------------- shared kernels
-@njit(parallel=True, cache=True)
+@njit(parallel=True, **KERNEL)
 def visible_face_mask(prim, n_faces):
     """Which faces the buffer sees.
 
@@ -303,31 +501,47 @@ def visible_face_mask(prim, n_faces):
     return mask
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, **KERNEL)
 def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, model,
-                              two_sided, out):
-    for i in prange(pts.shape[0]):
-        nx, ny, nz = nrm[i, 0], nrm[i, 1], nrm[i, 2]
-        vx, vy, vz = view[i, 0], view[i, 1], view[i, 2]
-        if two_sided and nx * vx + ny * vy + nz * vz < 0.0:
-            nx, ny, nz = -nx, -ny, -nz
-        r, g, b = illuminate(pts[i, 0], pts[i, 1], pts[i, 2], nx, ny, nz, vx, vy, vz, mat[i],
-                             mats, ambient, points, dirs, model)
-        out[i, 0] = r
-        out[i, 1] = g
-        out[i, 2] = b
+                              int_shin, two_sided, out):
+    n = pts.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    for blk in prange(nblocks):
+        t0 = blk * BLOCK
+        cnt = min(BLOCK, n - t0)
+        buf = np.empty((16, BLOCK))
+        for t in range(cnt):
+            u = t0 + t
+            nx, ny, nz = nrm[u, 0], nrm[u, 1], nrm[u, 2]
+            vx, vy, vz = view[u, 0], view[u, 1], view[u, 2]
+            if two_sided and nx * vx + ny * vy + nz * vz < 0.0:
+                nx, ny, nz = -nx, -ny, -nz
+            buf[0, t], buf[1, t], buf[2, t] = pts[u, 0], pts[u, 1], pts[u, 2]
+            buf[3, t], buf[4, t], buf[5, t] = nx, ny, nz
+            buf[6, t], buf[7, t], buf[8, t] = vx, vy, vz
+            buf[9, t] = mats[mat[u], 9]
+        light_block(cnt, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7],
+                    buf[8], buf[9], points, dirs, model, int_shin,
+                    buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
+        for t in range(cnt):
+            u = t0 + t
+            r, g, b = combine(mat[u], mats, ambient, buf[10, t], buf[11, t], buf[12, t],
+                              buf[13, t], buf[14, t], buf[15, t])
+            out[u, 0] = r
+            out[u, 1] = g
+            out[u, 2] = b
 
 
 def illuminate_points(points, normals, view, material, materials, lights, specular="phong",
-                      two_sided=True):
-    """Evaluate the illumination model at many points (a convenience around the kernels).
+                      two_sided=False):
+    """Evaluate the illumination model at many points (the block evaluator, in parallel).
 
     Parameters
     ----------
     points : (n, 3) float
         World-space positions.
     normals : (n, 3) float
-        Unit normals.
+        Unit normals (zero: ambient only).
     view : (n, 3) float
         Unit view vectors from each point towards the eye.
     material : int or (n,) int
@@ -336,7 +550,7 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     lights : LightTable
     specular : {"phong", "blinn"}
     two_sided : bool
-        Flip each normal towards the viewer where N.V < 0.
+        Flip each normal towards the viewer where N.V < 0 first.
 
     Returns
     -------
@@ -347,8 +561,52 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     nrm = np.ascontiguousarray(np.asarray(normals, np.float64).reshape(-1, 3))
     view = np.ascontiguousarray(np.asarray(view, np.float64).reshape(-1, 3))
     mat = np.ascontiguousarray(np.broadcast_to(np.asarray(material, np.int64), (len(pts),)))
+    mats = pack_materials(materials)
     ambient, pl, dl = pack_lights(lights)
     out = np.empty((len(pts), 3), np.float64)
-    _illuminate_points_kernel(pts, nrm, view, mat, pack_materials(materials), ambient, pl, dl,
-                              specular_code(specular), bool(two_sided), out)
+    _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, pl, dl,
+                              specular_code(specular), integer_shininess(mats),
+                              bool(two_sided), out)
     return out
+
+
+def refresh_stale_caches(*dispatchers, depends_on=(__file__,)):
+    """Flush the on-disk numba caches of kernels whose callees' source changed.
+
+    numba's cache (``cache=True``) keys a compiled function on its own source file only,
+    yet a kernel's machine code includes every jitted function it calls - here the device
+    functions of this module, inlined or linked. Editing this file would leave the
+    kernels of ``flat``, ``gouraud`` and ``phong`` running the old lighting code from
+    their caches. Each method module calls this at import: a hash of ``depends_on`` is
+    kept beside each kernel's cache index, and the cache is flushed when it differs.
+
+    Parameters
+    ----------
+    *dispatchers : numba dispatchers compiled with ``cache=True``
+    depends_on : tuple of str
+        Source files the kernels call into.
+    """
+    h = hashlib.sha256()
+    for path in depends_on:
+        with open(path, "rb") as fh:
+            h.update(fh.read())
+    stamp = h.hexdigest()
+    for d in dispatchers:
+        cache = getattr(d, "_cache", None)
+        try:
+            stamp_path = os.path.join(cache.cache_path, f"{d.py_func.__module__}."
+                                      f"{d.py_func.__qualname__}.deps")
+        except (AttributeError, TypeError):  # caching disabled for this dispatcher
+            continue
+        try:
+            with open(stamp_path) as fh:
+                if fh.read() == stamp:
+                    continue
+        except OSError:
+            pass
+        try:
+            cache.flush()
+            with open(stamp_path, "w") as fh:
+                fh.write(stamp)
+        except OSError:  # a read-only cache location: numba falls back on its own
+            pass

@@ -1,0 +1,315 @@
+"""Command-line overrides (``render.shading=gouraud``) and navigation of the scene schema.
+
+An override is a dotted path into the scene's raw data and a value written as YAML flow
+(``image.width=320``, ``objects[0].material=red``, ``objects.0.material=red``,
+``lights[1].intensity=[1, 1, 1]``). Overrides are applied to the raw mapping *before*
+validation, so type checking stays the schema's; only the path is checked here, against
+the schema, so that a typo is an error naming the override instead of a silent no-op.
+
+The schema helpers (:func:`schema_child`, :func:`field_names`, ...) walk the pydantic
+annotations of :class:`~renderlab.config.schema.Scene`; the loader uses them to turn
+pydantic error locations into field paths and to suggest the key a typo meant.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import types
+from typing import Annotated, Any, Iterable, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, Tag
+
+from renderlab.config.schema import Scene
+from renderlab.errors import SceneError
+
+__all__ = ["apply_overrides", "parse_override", "field_names", "schema_child", "suggest"]
+
+
+# --------------------------------------------------------------------------- schema walking
+def unwrap(tp):
+    """Strip ``Annotated`` and single-member ``Optional`` wrappers."""
+    while True:
+        if get_origin(tp) is Annotated:
+            tp = get_args(tp)[0]
+            continue
+        members = union_members(tp)
+        if members is not None and len(members) == 1:
+            tp = members[0]
+            continue
+        return tp
+
+
+def union_members(tp) -> list | None:
+    """The non-``None`` members of a union type, or None when `tp` is not a union."""
+    while get_origin(tp) is Annotated:
+        tp = get_args(tp)[0]
+    if get_origin(tp) in (Union, types.UnionType):
+        return [m for m in get_args(tp) if m is not type(None)]
+    return None
+
+
+def is_model(tp) -> bool:
+    """True when `tp` (unwrapped) is a pydantic model class."""
+    tp = unwrap(tp)
+    return isinstance(tp, type) and issubclass(tp, BaseModel)
+
+
+def member_tags(member) -> list[str]:
+    """The tags that select `member` of a tagged union (``Tag`` or its ``type`` literal)."""
+    tags = []
+    if get_origin(member) is Annotated:
+        tags += [m.tag for m in get_args(member)[1:] if isinstance(m, Tag)]
+    tp = unwrap(member)
+    if is_model(tp) and "type" in tp.model_fields:
+        ann = unwrap(tp.model_fields["type"].annotation)
+        if get_origin(ann) is Literal:
+            tags += [str(a) for a in get_args(ann)]
+    if isinstance(tp, type):
+        tags.append(tp.__name__)
+    return tags
+
+
+def union_tags(tp) -> list[str]:
+    """The ``type`` values a discriminated union accepts, in schema order."""
+    out = []
+    for m in union_members(tp) or []:
+        tp_m = unwrap(m)
+        if is_model(tp_m) and "type" in tp_m.model_fields:
+            out += [t for t in dict.fromkeys(member_tags(m)[:-1]) if t not in out]
+    return out
+
+
+def pick_member(tp, tag):
+    """The member of union `tp` that `tag` (a pydantic location segment) names, or None."""
+    for m in union_members(tp) or []:
+        if str(tag) in member_tags(m):
+            return m
+    return None
+
+
+def field_names(tp) -> list[str]:
+    """Field names of model `tp` (all members' for a union); empty for non-models."""
+    members = union_members(tp)
+    if members is not None and len(members) > 1:
+        return list(dict.fromkeys(n for m in members for n in field_names(m)))
+    tp = unwrap(tp)
+    return list(tp.model_fields) if is_model(tp) else []
+
+
+def schema_child(tp, seg):
+    """The schema type of ``value[seg]`` where `value` has type `tp` (None: unknown / any)."""
+    tp = unwrap(tp)
+    if tp is None or tp is Any:
+        return None
+    if is_model(tp):
+        field = tp.model_fields.get(seg) if isinstance(seg, str) else None
+        return field.annotation if field is not None else None
+    origin, args = get_origin(tp), get_args(tp)
+    if origin in (list, set, frozenset) and args:
+        return args[0]
+    if origin is tuple and args:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return args[0]
+        return args[seg] if isinstance(seg, int) and -len(args) <= seg < len(args) else None
+    if origin is dict and len(args) == 2:
+        return args[1]
+    return None
+
+
+def container_kind(tp) -> str | None:
+    """``'mapping'`` / ``'list'`` for the schema type `tp`, None for scalars or unknown."""
+    members = union_members(tp)
+    if members is not None and len(members) > 1:
+        kinds = {container_kind(m) for m in members}
+        return kinds.pop() if len(kinds) == 1 else None
+    tp = unwrap(tp)
+    if is_model(tp) or get_origin(tp) is dict or tp is dict:
+        return "mapping"
+    if get_origin(tp) in (list, tuple, set, frozenset) or tp in (list, tuple):
+        return "list"
+    return None
+
+
+def suggest(word, choices: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest of `choices`, or ``""``."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+# --------------------------------------------------------------------------- overrides
+_TOKEN = re.compile(r"""(?:^|\.)([A-Za-z_][\w-]*|\d+)|\[(-?\d+)\]|\[(['"])(.*?)\3\]""")
+
+
+def _tokens(path: str) -> list:
+    """``"objects[0].material"`` -> ``["objects", 0, "material"]``; digits become ints;
+    ``sweep['render.shading']`` quotes a key holding dots."""
+    out, pos = [], 0
+    for m in _TOKEN.finditer(path):
+        if m.start() != pos or (pos == 0 and m.group(0).startswith(".")):
+            break
+        name, index, _, quoted = m.groups()
+        if quoted is not None:
+            out.append(quoted)
+        else:
+            out.append(int(index) if index is not None else int(name) if name.isdigit() else name)
+        pos = m.end()
+    if pos != len(path) or not out:
+        raise ValueError(f"expected a dotted path such as render.shading or objects[0].material, "
+                         f"found {path!r}")
+    return out
+
+
+def parse_override(text: str) -> tuple[list, Any]:
+    """Split ``"path=value"`` into path tokens and the value parsed as YAML flow.
+
+    Raises
+    ------
+    ValueError
+        With a one-line reason, when the text is not ``path=value`` or the value is not YAML.
+    """
+    from renderlab.config.loader import parse_value  # the loader's YAML rules (no cycle)
+
+    path, eq, value = str(text).partition("=")
+    if not eq:
+        raise ValueError("expected dotted.key=value")
+    return _tokens(path.strip()), parse_value(value.strip())
+
+
+def _show(value) -> str:
+    from renderlab.config.loader import show_value
+    return show_value(value)
+
+
+def _step_key(tp, node, tok):
+    """Check key `tok` against the schema at `tp`; return the child type and the real key."""
+    members = union_members(tp)
+    if members is not None and len(members) > 1:
+        if isinstance(tok, int):
+            seq = [m for m in members if container_kind(m) == "list"]
+            if seq:
+                return schema_child(seq[0], tok), tok
+        models = [m for m in members if is_model(m)]
+        chosen = [m for m in models if isinstance(node, dict)
+                  and str(node.get("type")) in member_tags(m)]
+        for m in chosen or models:
+            if tok in field_names(m):
+                return schema_child(m, tok), tok
+        names = field_names(chosen[0]) if chosen else field_names(tp)
+        raise ValueError(f"unknown key {tok!r}{suggest(tok, names)}")
+    base = unwrap(tp)
+    if is_model(base):
+        if not isinstance(tok, str) or tok not in base.model_fields:
+            raise ValueError(f"unknown key {str(tok)!r}{suggest(tok, base.model_fields)}")
+        return schema_child(base, tok), tok
+    kind = container_kind(base)
+    if kind == "mapping":
+        return schema_child(base, str(tok)), str(tok)
+    if kind == "list" or isinstance(node, list):
+        if not isinstance(tok, int):
+            raise ValueError(f"expected a list index such as [0], found key {tok!r}")
+        return schema_child(base, tok), tok
+    if base is None and isinstance(node, dict):
+        return None, str(tok)
+    raise ValueError(f"cannot go into {str(tok)!r}: the value there is not a mapping or a list")
+
+
+def _apply_one(data: dict, tokens: list, value) -> list[tuple]:
+    """Set `value` at `tokens` in `data` (copy-on-write); return the paths it created or set."""
+    tp, node, path, touched = Scene, data, [], []
+    for k, tok in enumerate(tokens):
+        tp, key = _step_key(tp, node, tok)
+        last = k == len(tokens) - 1
+        if isinstance(node, list) != isinstance(key, int):
+            kind = "a list" if isinstance(node, list) else "a mapping"
+            raise ValueError(f"{_path_text(path)} is {kind} here: {_show(node)}")
+        if isinstance(node, list):
+            if not -len(node) <= key < len(node):
+                n = len(node)
+                raise ValueError(f"index {key} is out of range: "
+                                 f"{_path_text(path)} has {n} item{'s' if n != 1 else ''}")
+            key %= len(node)
+            child = node[key]
+        elif isinstance(node, dict):
+            child = node.get(key)
+        else:
+            raise ValueError(f"{_path_text(path)} is {_show(node)}, not a mapping or a list")
+        path.append(key)
+        if last:
+            node[key] = value
+            touched.append(tuple(path))
+            break
+        if isinstance(child, (dict, list)):
+            child = type(child)(child)              # copy on write: aliases stay untouched
+        elif child is None and not isinstance(node, list):
+            if container_kind(tp) == "list" or isinstance(tokens[k + 1], int):
+                raise ValueError(f"index {tokens[k + 1]} is out of range: "
+                                 f"{_path_text(path)} is not set")
+            child = {}
+            touched.append(tuple(path))
+        else:
+            raise ValueError(f"{_path_text(path)} is {_show(child)}, not a mapping or a list")
+        node[key] = child
+        node = child
+    return touched
+
+
+def _path_text(path) -> str:
+    from renderlab.config.loader import path_text
+    return path_text(path) or "the scene"
+
+
+def apply_with_origins(data: dict, overrides: Iterable) -> tuple[dict, dict, list[str]]:
+    """Apply `overrides`; also return ``{path: override text}`` and one-line problems.
+
+    Each override is a ``"path=value"`` string or a ``(path, value)`` pair whose value is
+    already parsed (as a sweep's values are). A bad override is reported and skipped.
+    """
+    data, origins, problems = dict(data), {}, []
+    for item in [overrides] if isinstance(overrides, str) else overrides:
+        if isinstance(item, str):
+            text = item
+        else:
+            text = f"{item[0]}={item[1] if isinstance(item[1], str) else _show(item[1])}"
+        try:
+            if isinstance(item, str):
+                tokens, value = parse_override(item)
+            else:
+                tokens, value = _tokens(str(item[0])), item[1]
+            touched = _apply_one(data, tokens, value)
+        except ValueError as exc:
+            problems.append(f"override {text!r}: {exc}")
+            continue
+        for p in touched:
+            origins = {q: t for q, t in origins.items() if q[:len(p)] != p}
+            origins[p] = text
+    return data, origins, problems
+
+
+def apply_overrides(data: dict, overrides: Iterable) -> dict:
+    """Return a copy of the raw scene mapping `data` with `overrides` applied.
+
+    Parameters
+    ----------
+    data : dict
+        The scene's raw mapping (as read from YAML, before validation); not modified.
+    overrides : iterable of str or (str, object)
+        ``"dotted.path=value"`` strings (value in YAML flow syntax), or ``(path, value)``
+        pairs with the value already parsed. Paths accept ``objects[0].material`` and
+        ``objects.0.material``; negative indices count from the end.
+
+    Returns
+    -------
+    dict
+        The new mapping; containers on the overridden paths are copied, the rest shared.
+
+    Raises
+    ------
+    SceneError
+        One line per bad override (unknown key with a suggestion, index out of range,
+        value that is not YAML), all at once.
+    """
+    new, _, problems = apply_with_origins(data, overrides)
+    if problems:
+        raise SceneError(problems)
+    return new

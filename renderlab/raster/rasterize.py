@@ -1,0 +1,523 @@
+"""Compiled rasterization: band binning, edge functions with a top-left fill rule, the
+depth buffer, and the resolve into a :class:`~renderlab.raster.fragments.FragmentBuffer`.
+
+Edge functions
+--------------
+For a directed edge a -> b and a sample p the edge function is
+``E = (bx - ax) (py - ay) - (by - ay) (px - ax)``, evaluated in float64 DIRECTLY at every
+sample (never accumulated incrementally). Each edge is computed from its canonical endpoint
+order (lexicographically smaller raster (x, y) first) and negated when the triangle uses the
+edge the other way round, so two triangles sharing an edge compute bitwise-opposite values
+at every sample. The triangle's own orientation is folded in too (both windings are
+rasterized: culling is ``front_mask``'s job), so a sample is inside when all three values
+are positive.
+
+Fill rule
+---------
+A sample exactly on an edge (E == 0) belongs to the triangle for which the edge is a
+*top-left* edge: with the edge written as ``E = A (py - oy) - B (px - ox)`` (inside
+positive), the edge is top-left when ``B < 0`` or ``B == 0 and A > 0``. This is the same as
+moving every sample by an infinitesimal ``(e, e*eta)`` (0 < eta << 1) before testing, so each
+sample of a watertight tessellation is covered exactly once, on edges and at vertices.
+
+Depth
+-----
+The test uses NDC z, which is affine in screen space, interpolated with the screen-space
+barycentrics ``E_k / (2 area)``; less is nearer. The fragment's stored depth (view depth
+along ``forward``) and barycentrics are perspective-correct: screen barycentrics ``l_k``
+become ``l_k / w_k`` renormalized, then composed with a clipped sub-triangle's vertex
+barycentrics in its original triangle. Only the winning fragment of each sample is resolved.
+
+Parallelism
+-----------
+The image is split into bands of rows; thread t takes bands t, t + T, t + 2T, ... (balanced
+for objects anywhere in the frame), each with its own band-sized depth and id buffers, and
+loops over the triangles binned to that band in submission order. No two threads write
+the same sample.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from renderlab.raster.fragments import FragmentBuffer
+from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, canonical_area2, sample_bbox
+
+__all__ = ["rasterize", "coverage_counts", "fill_bins", "raster_bands", "edge_setup",
+           "MODE_DEPTH", "MODE_OVERWRITE", "MODE_COUNT"]
+
+#: Rasterizer modes: depth buffer, overwrite in submission order, coverage count.
+MODE_DEPTH, MODE_OVERWRITE, MODE_COUNT = 0, 1, 2
+
+
+@njit(cache=True, parallel=True)
+def fill_bins(status, bands, sub_face, sub_status, sub_bands, sub_chunk_start, starts,
+              chunk_size, nthreads, items):
+    """Write each band's triangle list, in submission order.
+
+    Parameters
+    ----------
+    status : (nf,) int8
+    bands : (nf, 2) int32
+    sub_face : (m,) int32
+        Parent face of each sub-triangle (ascending).
+    sub_status : (m,) int8
+    sub_bands : (m, 2) int32
+    sub_chunk_start : (nchunks,) int64
+        First sub-triangle whose parent is in each chunk.
+    starts : (nbands, nchunks) int64
+        Where chunk c's entries for band b begin in ``items`` (band-major prefix sum).
+    chunk_size, nthreads : int
+    items : (total,) int32
+        Out: triangle references (face ``f`` or sub-triangle ``-(s + 2)``).
+    """
+    nf = status.shape[0]
+    nchunks = starts.shape[1]
+    nsub = sub_face.shape[0]
+    for t in prange(nthreads):
+        for c in range(t, nchunks, nthreads):
+            pos = starts[:, c].copy()
+            cur = sub_chunk_start[c]
+            for f in range(c * chunk_size, min(nf, (c + 1) * chunk_size)):
+                st = status[f]
+                if st == DRAW:
+                    for b in range(bands[f, 0], bands[f, 1] + 1):
+                        items[pos[b]] = f
+                        pos[b] += 1
+                elif st == CLIP:
+                    while cur < nsub and sub_face[cur] == f:
+                        if sub_status[cur] == DRAW:
+                            for b in range(sub_bands[cur, 0], sub_bands[cur, 1] + 1):
+                                items[pos[b]] = -(cur + 2)
+                                pos[b] += 1
+                        cur += 1
+
+
+@njit(cache=True, inline="always")
+def edge_setup(xa, ya, xb, yb, sign):
+    """Canonical edge a -> b: ``E(p) = A (py - oy) - B (px - ox)``, inside positive.
+
+    Parameters
+    ----------
+    xa, ya, xb, yb : float
+        Raster endpoints in the triangle's order.
+    sign : float
+        +1 or -1: the triangle's orientation (sign of its canonical doubled area).
+
+    Returns
+    -------
+    A, B, ox, oy : float
+        Coefficients and canonical origin (the lexicographically smaller endpoint).
+    topleft : bool
+        Whether samples with E == 0 belong to this triangle.
+    """
+    # branch-free: the endpoint order is a coin flip per edge, a branch would mispredict
+    sw = (xa > xb) | ((xa == xb) & (ya > yb))
+    ox = xb if sw else xa
+    oy = yb if sw else ya
+    dx = (xa - xb) if sw else (xb - xa)
+    dy = (ya - yb) if sw else (yb - ya)
+    s = -sign if sw else sign
+    a = s * dx
+    b = s * dy
+    return a, b, ox, oy, (b < 0.0) | ((b == 0.0) & (a > 0.0))
+
+
+#: Spans are only computed for triangles at least this many pixels wide (narrower ones
+#: test every sample of their bounding box).
+_SPAN_MIN_WIDTH = 6
+#: Rows of at most this many samples take the scalar (non-vectorized) loop.
+_NARROW = 4
+#: An edge constrains the span only where |B| > _SPAN_SLOPE * |A|: nearly horizontal edges
+#: give unstable crossings and are left to the exact per-sample test.
+_SPAN_SLOPE = 1e-6
+
+
+@njit(cache=True, inline="always")
+def _span(er, a, b, ox, dxs, jl, jr):
+    """Narrow the column range [jl, jr] of one sample row to where edge E >= 0 may hold.
+
+    Only a speed-up: the exact edge tests still decide every sample, and the span keeps a
+    one-pixel margin around the computed crossing, so rounding here never drops a sample.
+    """
+    if b > _SPAN_SLOPE * abs(a):
+        # E decreasing in px: inside for px <= ox + er / b
+        xr = ox + er / b - dxs + 1.0
+        if xr < jr:
+            jr = int(np.floor(xr)) if xr > jl - 1.0 else jl - 1
+    elif b < -_SPAN_SLOPE * abs(a):
+        xl = ox + er / b - dxs - 1.0
+        if xl > jl:
+            jl = int(np.ceil(xl)) if xl < jr + 1.0 else jr + 1
+    return jl, jr
+
+
+@njit(cache=True, inline="always")
+def _tiny_sample(mode, valid, e0, e1, e2, t0, t1, t2, z0, z1, z2, inva, k, zb, rb, ref):
+    """Branch-free test and update of one sample; returns (covered, written) as 0/1.
+
+    ``valid`` is False for the missing samples of a box one sample wide or high: those
+    come with the index ``k`` of a real sample and change nothing.
+    """
+    ins = (valid & ((e0 > 0.0) | ((e0 == 0.0) & t0))
+           & ((e1 > 0.0) | ((e1 == 0.0) & t1))
+           & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+    if mode == MODE_DEPTH:
+        z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
+        old = zb[k]
+        take = ins & (z < old)
+        zb[k] = z if take else old
+        rb[k] = ref if take else rb[k]
+        return int(ins), int(take)
+    if mode == MODE_OVERWRITE:
+        rb[k] = ref if ins else rb[k]
+        return int(ins), int(ins)
+    rb[k] += ins
+    return int(ins), int(ins)
+
+
+@njit(cache=True, parallel=True)
+def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, faces, scr,
+                 attr, sub_face, sub_scr, sub_attr, sub_bary, mode, prim, depth, bary,
+                 counters):
+    """Rasterize every band and resolve its samples into the output buffers.
+
+    Parameters
+    ----------
+    width, height : int
+    offsets : (S, 2) float64
+        Sample offsets (dx, dy) from the pixel's top-left corner.
+    band_h, nthreads : int
+    band_ptr : (nbands + 1,) int64
+        Band b's triangles are ``items[band_ptr[b]:band_ptr[b + 1]]``.
+    items : (total,) int32
+        Triangle references (face ``f``, or sub-triangle ``-(s + 2)``).
+    faces : (nf, 3) int32
+    scr : (nv, 4) float64
+        Raster x, y, NDC z, outcode per vertex.
+    attr : (nv, 2) float64
+        1/w and view depth per vertex.
+    sub_face : (m,) int32
+    sub_scr : (m, 3, 3) float64
+    sub_attr : (m, 3, 2) float64
+    sub_bary : (m, 3, 3) float64
+    mode : int
+        ``MODE_DEPTH``: the depth buffer. ``MODE_OVERWRITE``: no depth test, every covered
+        sample is overwritten in submission order. ``MODE_COUNT``: ``prim`` receives the
+        number of triangles covering each sample (a fill-rule check; depth and bary are
+        left untouched).
+    prim : (H * W * S,) int32
+        Out: visible face per sample, -1 for none (coverage count in ``MODE_COUNT``).
+    depth : (H * W * S,) float32
+        Out: view depth, +inf for none.
+    bary : (H * W * S * 2,) float32
+        Out: perspective-correct (b1, b2) in the original triangle (0 for none).
+    counters : (nbands, 3) int64
+        Out: covered samples, samples written, samples visible, per band.
+    """
+    S = offsets.shape[0]
+    WS = width * S
+    nbands = band_ptr.shape[0] - 1
+    oxmin = offsets[:, 0].min()
+    oxmax = offsets[:, 0].max()
+    oymin = offsets[:, 1].min()
+    oymax = offsets[:, 1].max()
+    for t in prange(nthreads):
+        zb = np.empty(band_h * WS)
+        rb = np.empty(band_h * WS, np.int32)
+        for band in range(t, nbands, nthreads):
+            r0 = band * band_h
+            r1 = min(height, r0 + band_h) - 1
+            nloc = (r1 - r0 + 1) * WS
+            rinit = 0 if mode == MODE_COUNT else -1
+            for k in range(nloc):
+                zb[k] = np.inf
+                rb[k] = rinit
+            covered = 0
+            written = 0
+            for it in range(band_ptr[band], band_ptr[band + 1]):
+                ref = items[it]
+                if ref >= 0:
+                    v0, v1, v2 = faces[ref, 0], faces[ref, 1], faces[ref, 2]
+                    x0, y0, z0 = scr[v0, 0], scr[v0, 1], scr[v0, 2]
+                    x1, y1, z1 = scr[v1, 0], scr[v1, 1], scr[v1, 2]
+                    x2, y2, z2 = scr[v2, 0], scr[v2, 1], scr[v2, 2]
+                else:
+                    q = -ref - 2
+                    x0, y0, z0 = sub_scr[q, 0, 0], sub_scr[q, 0, 1], sub_scr[q, 0, 2]
+                    x1, y1, z1 = sub_scr[q, 1, 0], sub_scr[q, 1, 1], sub_scr[q, 1, 2]
+                    x2, y2, z2 = sub_scr[q, 2, 0], sub_scr[q, 2, 1], sub_scr[q, 2, 2]
+                area = canonical_area2(x0, y0, x1, y1, x2, y2)
+                if area == 0.0:
+                    continue
+                sign = 1.0 if area > 0.0 else -1.0
+                inva = 1.0 / (sign * area)
+                a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
+                a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
+                a2, b2, ox2, oy2, t2 = edge_setup(x0, y0, x1, y1, sign)
+                i0, i1, j0, j1 = sample_bbox(
+                    min(x0, min(x1, x2)), max(x0, max(x1, x2)),
+                    min(y0, min(y1, y2)), max(y0, max(y1, y2)),
+                    oxmin, oxmax, oymin, oymax, width, height)
+                i0 = max(i0, r0)
+                i1 = min(i1, r1)
+                if S == 1 and i1 - i0 <= 1 and j1 - j0 <= 1 and i1 >= i0 and j1 >= j0:
+                    # tiny triangle (at most 2 x 2 samples): straight-line, branch-free;
+                    # the same expressions as the general loop, so the same bits
+                    pya = i0 + offsets[0, 1]
+                    pyb = i1 + offsets[0, 1]
+                    pxa = j0 + offsets[0, 0]
+                    pxb = j1 + offsets[0, 0]
+                    ea0, ea1, ea2 = a0 * (pya - oy0), a1 * (pya - oy1), a2 * (pya - oy2)
+                    eb0, eb1, eb2 = a0 * (pyb - oy0), a1 * (pyb - oy1), a2 * (pyb - oy2)
+                    fa0, fa1, fa2 = b0 * (pxa - ox0), b1 * (pxa - ox1), b2 * (pxa - ox2)
+                    fb0, fb1, fb2 = b0 * (pxb - ox0), b1 * (pxb - ox1), b2 * (pxb - ox2)
+                    ka = (i0 - r0) * WS + j0
+                    kb = (i1 - r0) * WS + j0
+                    dj = j1 - j0
+                    newc = j1 > j0
+                    newr = i1 > i0
+                    c, w_ = _tiny_sample(mode, True, ea0 - fa0, ea1 - fa1, ea2 - fa2,
+                                         t0, t1, t2, z0, z1, z2, inva, ka, zb, rb, ref)
+                    covered += c
+                    written += w_
+                    c, w_ = _tiny_sample(mode, newc, ea0 - fb0, ea1 - fb1, ea2 - fb2,
+                                         t0, t1, t2, z0, z1, z2, inva, ka + dj, zb, rb, ref)
+                    covered += c
+                    written += w_
+                    c, w_ = _tiny_sample(mode, newr, eb0 - fa0, eb1 - fa1, eb2 - fa2,
+                                         t0, t1, t2, z0, z1, z2, inva, kb, zb, rb, ref)
+                    covered += c
+                    written += w_
+                    c, w_ = _tiny_sample(mode, newr & newc, eb0 - fb0, eb1 - fb1, eb2 - fb2,
+                                         t0, t1, t2, z0, z1, z2, inva, kb + dj, zb, rb, ref)
+                    covered += c
+                    written += w_
+                    continue
+                wide = j1 - j0 + 1 >= _SPAN_MIN_WIDTH
+                for i in range(i0, i1 + 1):
+                    for s in range(S):
+                        py = i + offsets[s, 1]
+                        dxs = offsets[s, 0]
+                        e0r = a0 * (py - oy0)
+                        e1r = a1 * (py - oy1)
+                        e2r = a2 * (py - oy2)
+                        jl, jr = j0, j1
+                        if wide:
+                            jl, jr = _span(e0r, a0, b0, ox0, dxs, jl, jr)
+                            jl, jr = _span(e1r, a1, b1, ox1, dxs, jl, jr)
+                            jl, jr = _span(e2r, a2, b2, ox2, dxs, jl, jr)
+                        # local layout (row, sample, column): this loop is contiguous;
+                        # unsigned indices and branch-free selects let LLVM vectorize it
+                        lbase = (i - r0) * WS + s * width
+                        if mode == MODE_DEPTH and jr - jl < _NARROW:
+                            # a few samples (tiny triangles): a plain scalar loop (signed
+                            # indices keep LLVM from vectorizing it, whose set-up would
+                            # cost more than the work)
+                            for j in range(jl, jr + 1):
+                                px = j + dxs
+                                e0 = e0r - b0 * (px - ox0)
+                                e1 = e1r - b1 * (px - ox1)
+                                e2 = e2r - b2 * (px - ox2)
+                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
+                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
+                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+                                if ins:
+                                    covered += 1
+                                    z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
+                                    kk = lbase + j
+                                    if z < zb[kk]:
+                                        zb[kk] = z
+                                        rb[kk] = ref
+                                        written += 1
+                        elif mode == MODE_DEPTH:
+                            for j in range(jl, jr + 1):
+                                px = j + dxs
+                                e0 = e0r - b0 * (px - ox0)
+                                e1 = e1r - b1 * (px - ox1)
+                                e2 = e2r - b2 * (px - ox2)
+                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
+                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
+                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+                                z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
+                                k = np.uint64(lbase + j)
+                                old = zb[k]
+                                take = ins & (z < old)
+                                zb[k] = z if take else old
+                                rb[k] = ref if take else rb[k]
+                                covered += ins
+                                written += take
+                        else:
+                            for j in range(jl, jr + 1):
+                                px = j + dxs
+                                e0 = e0r - b0 * (px - ox0)
+                                e1 = e1r - b1 * (px - ox1)
+                                e2 = e2r - b2 * (px - ox2)
+                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
+                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
+                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+                                k = np.uint64(lbase + j)
+                                if mode == MODE_OVERWRITE:
+                                    rb[k] = ref if ins else rb[k]
+                                else:
+                                    rb[k] += ins
+                                covered += ins
+                                written += ins
+            # resolve the band: perspective-correct barycentrics and depth of the winners
+            visible = 0
+            gbase = r0 * WS
+            if mode == MODE_COUNT:
+                for i in range(r0, r1 + 1):
+                    for j in range(width):
+                        for s in range(S):
+                            c = rb[(i - r0) * WS + s * width + j]
+                            prim[gbase + (i - r0) * WS + j * S + s] = c
+                            visible += c > 0
+                counters[band, 0] = covered
+                counters[band, 1] = written
+                counters[band, 2] = visible
+                continue
+            last = -1
+            x0 = y0 = ux = uy = vx = vy = den = 0.0
+            w0 = w1 = w2 = d0 = d1 = d2 = 0.0
+            pf = 0
+            q = 0
+            for i in range(r0, r1 + 1):
+                for j in range(width):
+                    for s in range(S):
+                        ref = rb[(i - r0) * WS + s * width + j]
+                        g = gbase + (i - r0) * WS + j * S + s
+                        if ref == -1:
+                            prim[g] = -1
+                            depth[g] = np.inf
+                            bary[2 * g] = 0.0
+                            bary[2 * g + 1] = 0.0
+                            continue
+                        visible += 1
+                        if ref != last:
+                            last = ref
+                            if ref >= 0:
+                                v0, v1, v2 = faces[ref, 0], faces[ref, 1], faces[ref, 2]
+                                x0, y0 = scr[v0, 0], scr[v0, 1]
+                                ux, uy = scr[v1, 0] - x0, scr[v1, 1] - y0
+                                vx, vy = scr[v2, 0] - x0, scr[v2, 1] - y0
+                                w0, d0 = attr[v0, 0], attr[v0, 1]
+                                w1, d1 = attr[v1, 0], attr[v1, 1]
+                                w2, d2 = attr[v2, 0], attr[v2, 1]
+                                pf = ref
+                            else:
+                                q = -ref - 2
+                                x0, y0 = sub_scr[q, 0, 0], sub_scr[q, 0, 1]
+                                ux, uy = sub_scr[q, 1, 0] - x0, sub_scr[q, 1, 1] - y0
+                                vx, vy = sub_scr[q, 2, 0] - x0, sub_scr[q, 2, 1] - y0
+                                w0, d0 = sub_attr[q, 0, 0], sub_attr[q, 0, 1]
+                                w1, d1 = sub_attr[q, 1, 0], sub_attr[q, 1, 1]
+                                w2, d2 = sub_attr[q, 2, 0], sub_attr[q, 2, 1]
+                                pf = sub_face[q]
+                            den = ux * vy - vx * uy
+                        # screen barycentrics up to the common factor 2*area, which
+                        # cancels in the perspective-correct normalization
+                        rx = j + offsets[s, 0] - x0
+                        ry = i + offsets[s, 1] - y0
+                        l1 = rx * vy - vx * ry
+                        l2 = ux * ry - rx * uy
+                        q0 = (den - l1 - l2) * w0
+                        q1 = l1 * w1
+                        q2 = l2 * w2
+                        iq = 1.0 / (q0 + q1 + q2)
+                        c0, c1, c2 = q0 * iq, q1 * iq, q2 * iq
+                        depth[g] = c0 * d0 + c1 * d1 + c2 * d2
+                        prim[g] = pf
+                        if ref >= 0:
+                            bary[2 * g] = c1
+                            bary[2 * g + 1] = c2
+                        else:
+                            bary[2 * g] = (c0 * sub_bary[q, 0, 1] + c1 * sub_bary[q, 1, 1]
+                                           + c2 * sub_bary[q, 2, 1])
+                            bary[2 * g + 1] = (c0 * sub_bary[q, 0, 2] + c1 * sub_bary[q, 1, 2]
+                                               + c2 * sub_bary[q, 2, 2])
+            counters[band, 0] = covered
+            counters[band, 1] = written
+            counters[band, 2] = visible
+
+
+def _bins(tris: ScreenTriangles):
+    """Band pointers (nbands + 1,) int64 and the triangle references (total,) int32."""
+    hist = tris.hist
+    nchunks, nbands = hist.shape
+    flat = hist.T.ravel()
+    starts = np.zeros(flat.size + 1, np.int64)
+    np.cumsum(flat, out=starts[1:])
+    total = int(starts[-1])
+    band_ptr = np.ascontiguousarray(starts[::nchunks][: nbands + 1])
+    band_ptr[-1] = total
+    starts = np.ascontiguousarray(starts[:-1].reshape(nbands, nchunks))
+    items = np.empty(total, np.int32)
+    sub_chunk_start = np.searchsorted(
+        tris.sub_face, np.arange(nchunks, dtype=np.int64) * tris.chunk_size).astype(np.int64)
+    if total:
+        fill_bins(tris.status, tris.bands, tris.sub_face, tris.sub_status, tris.sub_bands,
+                  sub_chunk_start, starts, tris.chunk_size, numba.get_num_threads(), items)
+    return band_ptr, items
+
+
+def _run(tris: ScreenTriangles, mode: int):
+    h, w = tris.height, tris.width
+    s = len(tris.offsets)
+    band_ptr, items = _bins(tris)
+    prim = np.empty((h, w, s), np.int32)
+    depth = np.empty((h, w, s), np.float32)
+    bary = np.empty((h, w, s, 2), np.float32)
+    counters = np.zeros((tris.nbands, 3), np.int64)
+    if h * w * s:
+        raster_bands(w, h, tris.offsets, tris.band_h, numba.get_num_threads(), band_ptr,
+                     items, tris.faces, tris.scr, tris.attr, tris.sub_face, tris.sub_scr,
+                     tris.sub_attr, tris.sub_bary, mode, prim.reshape(-1), depth.reshape(-1),
+                     bary.reshape(-1), counters)
+    return prim, depth, bary, counters.sum(axis=0)
+
+
+def coverage_counts(tris: ScreenTriangles) -> np.ndarray:
+    """How many triangles cover each sample, with the rasterizer's own edge code.
+
+    Parameters
+    ----------
+    tris : ScreenTriangles
+
+    Returns
+    -------
+    (H, W, S) int32
+        0 where nothing covers a sample; a watertight, non-overlapping tessellation gives
+        exactly 1 inside its outline.
+    """
+    return _run(tris, MODE_COUNT)[0]
+
+
+def rasterize(tris: ScreenTriangles, depth_test: bool = True) -> FragmentBuffer:
+    """Rasterize prepared triangles into a FragmentBuffer.
+
+    Parameters
+    ----------
+    tris : ScreenTriangles
+        From :func:`renderlab.raster.setup.prepare`.
+    depth_test : bool
+        True: the depth buffer (nearest NDC z wins, first drawn on ties). False: no depth
+        test, later triangles overwrite earlier ones (``backface_only``).
+
+    Returns
+    -------
+    FragmentBuffer
+        ``prim`` (H, W, S) int32, ``depth`` (H, W, S) float32, ``bary`` (H, W, S, 2)
+        float32; ``stats`` holds the setup counters plus ``samples_covered`` (inside tests
+        passed), ``samples_written`` (buffer writes) and ``samples_visible``.
+    """
+    mode = MODE_DEPTH if depth_test else MODE_OVERWRITE
+    prim, depth, bary, c = _run(tris, mode)
+    stats = dict(tris.stats)
+    stats.update(samples_covered=int(c[0]), samples_written=int(c[1]),
+                 samples_visible=int(c[2]), bands=int(tris.nbands),
+                 depth_test=bool(depth_test))
+    return FragmentBuffer(prim=prim, depth=depth, bary=bary, offsets=tris.offsets,
+                          stats=stats)

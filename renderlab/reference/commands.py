@@ -1,0 +1,93 @@
+"""The ``renderlab reference`` and ``renderlab compare`` commands."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["reference_command", "compare_command", "check_expectations"]
+
+
+def _scene_and_geometry(scene_path, overrides):
+    import renderlab
+    from renderlab.config.loader import scene_dir
+    from renderlab.scene.build import build_geometry
+
+    scene = renderlab.load_scene(scene_path, overrides)
+    return scene, build_geometry(scene, scene_dir(scene))
+
+
+def _describe(res) -> str:
+    m = res.meta
+    if res.status == "cached":
+        return (f"{m.get('name')}: up to date in {res.path}/ (hash {str(m.get('hash'))[:12]}); "
+                f"nothing rendered")
+    return (f"{m.get('name')}: rendered {m.get('kind')} reference, {m.get('spp')} spp, "
+            f"variant {m.get('variant')}, {float((m.get('seconds') or {}).get('make_reference', 0)):.1f} s -> {res.path}/")
+
+
+def reference_command(scene_path, overrides, root, force) -> int:
+    from renderlab.reference import make_reference
+
+    scene, geometry = _scene_and_geometry(scene_path, overrides)
+    print(_describe(make_reference(scene, geometry, root, force=force)))
+    return 0
+
+
+def check_expectations(scene, metrics: dict) -> list[str]:
+    """Lines for each ``expect`` gate the metrics fail (empty when all pass or none set)."""
+    exp = scene.expect
+    failed = []
+    if exp is None:
+        return failed
+    rmse = metrics["image"]["rmse"]
+    if exp.max_rmse is not None and not rmse <= exp.max_rmse:
+        failed.append(f"expect.max_rmse: {exp.max_rmse} but RMSE is {rmse:.4g}")
+    mis = metrics["visibility"]["mismatch_fraction"]
+    if exp.max_visibility_mismatch is not None and not mis <= exp.max_visibility_mismatch:
+        failed.append(f"expect.max_visibility_mismatch: {exp.max_visibility_mismatch} "
+                      f"but the mismatch is {mis:.4g}")
+    return failed
+
+
+def _table(scene, metrics: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    im, vis, ref = metrics["image"], metrics["visibility"], metrics["reference"]
+    t = Table(title=f"{scene.name} vs {ref.get('kind')} reference "
+                    f"({ref.get('spp')} spp, {ref.get('variant')})")
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+
+    def fmt(v, spec=".5g"):
+        return "n/a" if v is None else format(v, spec)
+
+    for key in ("rmse", "relmse", "psnr", "ssim", "flip", "max_abs_error"):
+        if key in im:
+            t.add_row(key, fmt(im[key]))
+    t.add_row("reference noise (RMS std. error)", fmt(ref.get("noise_rmse")))
+    t.add_row("visible object differs (fraction)", fmt(vis.get("mismatch_fraction")))
+    t.add_row("  away from silhouettes", fmt(vis.get("mismatch_fraction_interior")))
+    for key in ("depth_rel_error_mean", "depth_rel_error_max"):
+        if key in vis:
+            t.add_row(key.replace("_", " "), fmt(vis[key]))
+    Console().print(t)
+
+
+def compare_command(scene_path, overrides, out, root) -> int:
+    import renderlab
+    from renderlab.reference import make_reference
+    from renderlab.report.compare import compare
+
+    scene = renderlab.load_scene(scene_path, overrides)
+    result = renderlab.render(scene)
+    ref = make_reference(scene, result.geometry, root)
+    print(_describe(ref))
+    out = Path(out) if out else Path("out") / scene.name / "compare"
+    metrics = compare(result.image, result.object_id, result.depth, ref.path, out)
+    _table(scene, metrics)
+    print(f"wrote {out}/metrics.json, error.png, side_by_side.png")
+    failed = check_expectations(scene, metrics)
+    for line in failed:
+        print(f"renderlab: expectation failed: {line}")
+    return 1 if failed else 0

@@ -1,0 +1,231 @@
+"""The geometry stage: a validated Scene to one world-space triangle mesh (``Geometry``).
+
+Per object, in order:
+
+1. build the shape's canonical object-space mesh (``renderlab.scene.shapes``);
+2. transform to world space (``transform.py``), swapping two vertices of every face under
+   a mirror so faces stay counter-clockwise seen from outside;
+3. merge coincident vertices (``TOL.merge_vertices`` of the object's bounding-box
+   diagonal): a UV sphere's seam, a mesh file's split vertices, an STL's unshared
+   triangles all become one vertex;
+4. drop zero-area faces (``TOL.degenerate_area``, including faces that merging collapsed)
+   and count them; source polygons left without faces are dropped and the rest renumbered;
+5. closedness: every merged edge shared by two oppositely oriented faces, and not inside
+   out (signed volume not negative);
+6. normals, from world-space positions: face normals by the right-hand rule (for an
+   affine map this equals the inverse-transpose map of the object-space normals); polygon
+   normals and area-weighted centroids; for a smooth object, the merged vertices carry
+   angle- or area-weighted vertex normals (``normal_weighting``); for a faceted object,
+   vertices are split per source polygon and carry its normal.
+
+Objects are concatenated with vertex, face and polygon offsets. The whole-mesh passes are
+numba kernels or vectorized numpy (no per-face Python): an icosphere of level 8 (1.3M
+triangles) builds in about a second of CPU (``tests/scene/bench_geometry.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from renderlab.errors import RenderlabError
+from renderlab.scene.geometry import Geometry
+from renderlab.scene.normals import (face_geometry, is_closed, merge_vertices,
+                                     polygon_normals_centroids, signed_volume,
+                                     split_by_polygon, vertex_normals)
+from renderlab.scene.shapes import ShapeContext, build_shape
+from renderlab.scene.transform import transform_matrix, transform_mesh
+
+__all__ = ["build_geometry", "build_geometry_report", "ObjectMesh", "build_object"]
+
+_INT32_MAX = np.iinfo(np.int32).max
+
+
+@dataclass
+class ObjectMesh:
+    """One object in world space, ready to concatenate (indices local to the object).
+
+    Attributes
+    ----------
+    vertices, normals : (nv, 3) float64
+    faces : (nf, 3) int64
+    face_normals : (nf, 3) float64
+    face_polygon : (nf,) int64
+        Local polygon ids ``0 .. npoly - 1``, every id used.
+    polygon_normals, polygon_centroids : (npoly, 3) float64
+    closed : bool
+    degenerate : int
+        Faces dropped as zero-area.
+    """
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    faces: np.ndarray
+    face_normals: np.ndarray
+    face_polygon: np.ndarray
+    polygon_normals: np.ndarray
+    polygon_centroids: np.ndarray
+    closed: bool
+    degenerate: int
+
+
+def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None) -> ObjectMesh:
+    """World-space mesh of one scene object.
+
+    Parameters
+    ----------
+    obj : renderlab.config.schema.SceneObject
+    index : int
+        Position in ``Scene.objects`` (for messages).
+    base_dir : str or os.PathLike, optional
+        Folder mesh paths are relative to.
+    warnings : list of str, optional
+        Appended to: problems that do not stop the build.
+
+    Returns
+    -------
+    ObjectMesh
+    """
+    warnings = [] if warnings is None else warnings
+    where = f"objects[{index}]"
+    label = f"{where} ({obj.name})" if obj.name else where
+    ctx = ShapeContext(base_dir=None if base_dir is None else Path(base_dir), where=where,
+                       warnings=warnings)
+    shape = build_shape(obj.shape, ctx)
+    matrix = transform_matrix(obj.transform)
+    world, faces = transform_mesh(matrix, shape.vertices, shape.faces)
+
+    merged_of, representative = merge_vertices(world)
+    positions = world[representative]
+    faces = merged_of[faces]
+    cross, area2, bad = face_geometry(positions, faces)
+    n_bad = int(bad.sum())
+    polygon = shape.face_polygon
+    if n_bad:
+        keep = ~bad
+        faces, cross, area2, polygon = faces[keep], cross[keep], area2[keep], polygon[keep]
+        warnings.append(f"{label}: dropped {n_bad} zero-area triangle{'s' * (n_bad != 1)} "
+                        f"(repeated, coincident or collinear vertices)")
+    if len(faces) == 0:
+        warnings.append(f"{label}: no triangles with area left; the object is invisible")
+    n_poly = int(polygon.max()) + 1 if len(polygon) else 0
+    if n_bad or (len(polygon) and np.bincount(polygon, minlength=n_poly).min() == 0):
+        used_polygons, polygon = np.unique(polygon, return_inverse=True)   # renumber densely
+        n_poly = len(used_polygons)
+        polygon = polygon.astype(np.int64).ravel()
+
+    closed = is_closed(faces)
+    if closed:
+        volume = signed_volume(positions, faces, cross)
+        if volume < 0:
+            closed = False
+            warnings.append(f"{label}: the closed mesh is inside out (its faces are clockwise "
+                            f"seen from outside, volume {volume:.6g}); treated as open, so "
+                            f"backface_culling: auto keeps its faces: reverse the face "
+                            f"winding in the file")
+
+    fnormals = cross / area2[:, None]            # no zero areas left
+    pnormals, pcentroids = polygon_normals_centroids(positions, faces, polygon, n_poly,
+                                                     cross, area2)
+    if obj.smooth:
+        vnormals = vertex_normals(positions, faces, obj.normal_weighting, cross, area2)
+        used = np.zeros(len(positions), bool)
+        used[faces.ravel()] = True
+        if used.all():
+            out_v, out_n, out_f = positions, vnormals, faces
+        else:
+            new_id = np.cumsum(used) - 1
+            out_v, out_n, out_f = positions[used], vnormals[used], new_id[faces]
+    else:
+        # One vertex per (source polygon, merged vertex) pair, carrying the polygon normal.
+        source, owner, out_f = split_by_polygon(faces, polygon, len(positions))
+        out_v, out_n = positions[source], pnormals[owner]
+    return ObjectMesh(vertices=out_v, normals=out_n, faces=out_f.astype(np.int64),
+                      face_normals=fnormals, face_polygon=polygon,
+                      polygon_normals=pnormals, polygon_centroids=pcentroids,
+                      closed=bool(closed), degenerate=n_bad)
+
+
+def build_geometry_report(scene, base_dir=None):
+    """Build the scene's geometry and say what was worth a warning.
+
+    Parameters
+    ----------
+    scene : renderlab.config.schema.Scene
+    base_dir : str or os.PathLike, optional
+        The scene file's folder (mesh paths are relative to it); the current directory
+        when None.
+
+    Returns
+    -------
+    geometry : Geometry
+    warnings : list of str
+        One line each: dropped zero-area triangles, non-planar or non-convex polygons,
+        inside-out closed meshes, self-intersecting tori.
+
+    Raises
+    ------
+    RenderlabError
+        Mesh files missing, unreadable or empty; more than 2**31 - 1 vertices or faces.
+    """
+    warnings: list[str] = []
+    material_names = tuple(scene.materials)
+    material_index = {name: i for i, name in enumerate(material_names)}
+    parts = [build_object(obj, i, base_dir, warnings) for i, obj in enumerate(scene.objects)]
+
+    nv = np.array([len(p.vertices) for p in parts], dtype=np.int64)
+    nf = np.array([len(p.faces) for p in parts], dtype=np.int64)
+    npoly = np.array([len(p.polygon_normals) for p in parts], dtype=np.int64)
+    if nv.sum() > _INT32_MAX or nf.sum() > _INT32_MAX:
+        raise RenderlabError(f"objects: the scene has {int(nv.sum())} vertices and "
+                             f"{int(nf.sum())} faces, more than int32 indices allow; "
+                             f"lower the subdivision or mesh resolution")
+    v_off = np.concatenate([[0], np.cumsum(nv)[:-1]])
+    p_off = np.concatenate([[0], np.cumsum(npoly)[:-1]])
+
+    def cat(arrays, shape, dtype):
+        if not arrays:
+            return np.zeros(shape, dtype)
+        joined = arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+        return np.ascontiguousarray(joined, dtype=dtype)
+
+    faces = cat([p.faces + o if o else p.faces for p, o in zip(parts, v_off)], (0, 3),
+                np.int32)
+    geometry = Geometry(
+        vertices=cat([p.vertices for p in parts], (0, 3), np.float64),
+        normals=cat([p.normals for p in parts], (0, 3), np.float64),
+        faces=faces.reshape(-1, 3),
+        face_normals=cat([p.face_normals for p in parts], (0, 3), np.float64).reshape(-1, 3),
+        face_object=np.repeat(np.arange(len(parts), dtype=np.int32), nf),
+        face_material=np.repeat(np.array([material_index[o.material] for o in scene.objects],
+                                         dtype=np.int32), nf),
+        face_polygon=cat([p.face_polygon + o if o else p.face_polygon
+                          for p, o in zip(parts, p_off)], (0,), np.int32),
+        polygon_centroids=cat([p.polygon_centroids for p in parts], (0, 3), np.float64),
+        polygon_normals=cat([p.polygon_normals for p in parts], (0, 3), np.float64),
+        object_names=tuple(o.name or f"object{i}" for i, o in enumerate(scene.objects)),
+        object_closed=np.array([p.closed for p in parts], dtype=bool),
+        object_smooth=np.array([o.smooth for o in scene.objects], dtype=bool),
+        material_names=material_names,
+        degenerate_faces=int(sum(p.degenerate for p in parts)),
+    )
+    return geometry, warnings
+
+
+def build_geometry(scene, base_dir=None) -> Geometry:
+    """World-space geometry of a validated scene (see :func:`build_geometry_report`).
+
+    Parameters
+    ----------
+    scene : renderlab.config.schema.Scene
+    base_dir : str or os.PathLike, optional
+        The scene file's folder; the current directory when None.
+
+    Returns
+    -------
+    Geometry
+    """
+    return build_geometry_report(scene, base_dir)[0]

@@ -1,0 +1,99 @@
+"""The command line: render writes complete files; bad input gives one-line errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderlab.cli import main
+from renderlab.io.images import read_exr
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE = ROOT / "configs/depth-buffer-s1-s2.yaml"
+
+
+def test_render_writes_png_exr_and_record(tmp_path, capsys):
+    assert main(["render", str(SCENE), "image.width=40", "image.height=30",
+                 "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"image.png", "image.exr", "run.json"}
+    exr = read_exr(tmp_path / "image.exr")
+    assert exr["RGB"].shape == (30, 40, 3) and exr["Z"].shape == (30, 40)
+    assert np.isinf(exr["Z"]).any() and np.isfinite(exr["Z"]).any()
+    rec = json.loads((tmp_path / "run.json").read_text())
+    assert rec["scene"]["image"]["width"] == 40
+    assert rec["methods"]["visibility"] == "zbuffer"
+    assert {"geometry", "visibility", "shading"} <= set(rec["timings_s"])
+    assert rec["versions"]["numba"]
+    stages = {s["stage"]: s for s in rec["plan"]["steps"]}
+    assert stages["depth_cue"]["ran"] is False and stages["depth_cue"]["why"]
+
+
+def test_formats_are_respected(tmp_path):
+    assert main(["render", str(SCENE), "output.formats=[exr]", "image.width=8",
+                 "image.height=8", "--out", str(tmp_path)]) == 0
+    assert not (tmp_path / "image.png").exists() and (tmp_path / "image.exr").exists()
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    return p
+
+
+GOOD = SCENE.read_text()
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("visibility: zbuffer", "visiblity: zbuffer"), "visiblity"),
+    (("width: 200", "width: -3"), "width"),
+    (("width: 200", "width: 0"), "width"),
+    (("width: 200", "width: 100000"), "max_side"),
+    (("height: 3}", "height: .nan}"), "height"),
+    (("shading: flat", "shading: flatt"), "shading"),
+    (("material: s1", "material: nope"), "nope"),
+])
+def test_bad_scene_one_line_error(tmp_path, capsys, edit, needle):
+    path = _write(tmp_path, GOOD.replace(*edit))
+    assert GOOD != path.read_text()
+    assert main(["render", str(path), "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert needle in err and "bad.yaml:" in err
+    assert not (tmp_path / "o" / "image.png").exists()
+
+
+def test_not_available_yet_is_one_line(tmp_path, capsys):
+    assert main(["render", str(SCENE), "render.visibility=scanline",
+                 "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["renderlab: error: not available yet: render.visibility: scanline"]
+
+
+def test_batch_continues_after_a_bad_scene(tmp_path, capsys):
+    bad = _write(tmp_path, GOOD.replace("visibility: zbuffer", "visiblity: zbuffer"))
+    code = main(["render", str(bad), str(SCENE), "image.width=16", "image.height=12",
+                 "--out", str(tmp_path / "o")])
+    assert code == 1
+    assert (tmp_path / "o" / "depth-buffer-s1-s2" / "image.png").exists()
+    assert "1 of 2 scene(s) failed" in capsys.readouterr().err
+
+
+def test_validate_exit_codes(tmp_path, capsys):
+    assert main(["validate", str(SCENE)]) == 0
+    bad = _write(tmp_path, GOOD.replace("visibility: zbuffer", "visiblity: zbuffer"))
+    assert main(["validate", str(SCENE), str(bad)]) == 1
+
+
+def test_missing_scene_file(tmp_path, capsys):
+    assert main(["render", str(tmp_path / "nope.yaml")]) == 1
+    err = capsys.readouterr().err
+    assert "nope.yaml" in err and "Traceback" not in err
+
+
+def test_python_m_renderlab_help():
+    out = subprocess.run([sys.executable, "-m", "renderlab", "render", "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "dotted.key=value" in out and "--out" in out

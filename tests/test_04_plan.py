@@ -1,0 +1,56 @@
+"""The plan: fields whose method has not landed stop with "not available yet: FIELD"."""
+
+import pytest
+
+from renderlab.config.loader import scene_from_dict
+from renderlab.errors import NotAvailableYet
+from renderlab.plan import make_plan
+
+BASE = {
+    "image": {"width": 8, "height": 8},
+    "camera": {"origin": [0, 0, 5], "target": [0, 0, 0]},
+    "materials": {"m": {"kd": 0.5}},
+    "objects": [{"shape": {"type": "cube"}, "material": "m"}],
+    "lights": [{"type": "ambient", "intensity": 0.1}],
+}
+
+
+def _with(path, value):
+    data = {k: (dict(v) if isinstance(v, dict) else list(v)) for k, v in BASE.items()}
+    head, _, key = path.partition(".")
+    if key:
+        data.setdefault(head, {})
+        data[head] = dict(data[head], **{key: value})
+    else:
+        data[head] = value
+    return scene_from_dict(data)
+
+
+@pytest.mark.parametrize("path,value,field", [
+    ("render.visibility", "scanline", "render.visibility: scanline"),
+    ("render.visibility", "depth_sort", "render.visibility: depth_sort"),
+    ("render.visibility", "area_subdivision", "render.visibility: area_subdivision"),
+    ("render.visibility", "abuffer", "render.visibility: abuffer"),
+    ("render.shading", "fast_phong", "render.shading: fast_phong"),
+    ("render.depth_cue", {"near": 1, "far": 5}, "render.depth_cue"),
+    ("output.formats", ["png", "tiff_cmyk"], "output.formats: tiff_cmyk"),
+    ("output.color_model", "cmyk", "output.color_model: cmyk"),
+    ("sweep", {"render.shading": ["flat", "phong"]}, "sweep"),
+    ("lights", [{"type": "area", "center": [0, 3, 0], "u": [1, 0, 0], "v": [0, 0, 1],
+                 "radiance": 1}], "lights[0]: type area"),
+    ("materials", {"m": {"kd": 0.5, "opacity": 0.5}}, "materials.m.opacity"),
+])
+def test_not_available_yet(path, value, field):
+    scene = _with(path, value)
+    with pytest.raises(NotAvailableYet) as exc:
+        make_plan(scene)
+    assert str(exc.value).startswith(f"not available yet: {field}")
+
+
+def test_available_scene_plans_and_explains_skips():
+    plan = make_plan(scene_from_dict(BASE))
+    steps = {s.stage: s for s in plan.steps}
+    assert steps["direct"].ran is False and "no point or directional" in steps["direct"].why
+    assert steps["specular"].ran is False
+    assert steps["backface"].ran and "auto" in steps["backface"].why
+    assert plan.visibility == "zbuffer" and plan.shading_methods == ("phong",)
