@@ -46,16 +46,20 @@ def cull_objects(geometry, eye: np.ndarray, mode: str) -> np.ndarray:
     if mode == "off":
         return np.zeros(n, bool)
     out = np.zeros(n, bool)
-    for i in range(n):
-        if not geometry.object_closed[i]:
+    closed = np.flatnonzero(geometry.object_closed)
+    if len(closed) == 0:
+        return out
+    # object of each vertex (vertices are never shared between objects)
+    vertex_object = np.full(len(geometry.vertices), -1, np.int32)
+    vertex_object[geometry.faces] = geometry.face_object[:, None]
+    for i in closed:
+        used = geometry.vertices[vertex_object == i]
+        if len(used) == 0:
             continue
-        faces = geometry.faces[geometry.face_object == i]
-        if len(faces) == 0:
-            continue
-        used = geometry.vertices[np.unique(faces)]
         lo, hi = used.min(axis=0), used.max(axis=0)
         if np.any(eye < lo) or np.any(eye > hi):
             out[i] = True
         else:
+            faces = geometry.faces[geometry.face_object == i]
             out[i] = abs(winding_number(geometry.vertices, faces, eye)) < 0.5
     return out

@@ -103,6 +103,7 @@ def render(scene) -> Result:
     """
     from renderlab.config.loader import scene_dir
     from renderlab.culling import cull_objects
+    from renderlab.raster.composite import resolve
     from renderlab.scene.build import build_geometry_report
     from renderlab.scene.camera import camera_from_config
     from renderlab.scene.lights import light_table, material_table
@@ -141,12 +142,8 @@ def render(scene) -> Result:
         lights = light_table(scene.lights)
         rgb = _shade(fragments, geometry, camera, materials, lights, scene, plan, stats)
     with timer("composite"):
-        alpha = fragments.coverage
-        bg = np.asarray(scene.image.background, np.float32)
-        image = (rgb + (1.0 - alpha)[..., None] * bg).astype(np.float32)
-        depth = fragments.depth.min(axis=2)
-        first = fragments.prim[..., 0]
-        object_id = np.where(first >= 0, geometry.face_object[np.maximum(first, 0)], -1)
-    return Result(image=image, alpha=alpha, depth=depth, object_id=object_id.astype(np.int32),
+        image, alpha, depth, object_id = resolve(fragments, rgb, geometry.face_object,
+                                                 scene.image.background)
+    return Result(image=image, alpha=alpha, depth=depth, object_id=object_id,
                   fragments=fragments, timings=timer.times, plan=plan, stats=stats,
                   scene=scene, geometry=geometry, camera=camera)

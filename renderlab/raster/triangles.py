@@ -1,0 +1,166 @@
+"""A flat list of screen-space triangles, and FragmentBuffers from per-sample triangle ids.
+
+For the visible-surface methods that are not the depth buffer (scan-line, depth sort, area
+subdivision, A-buffer): they decide *which* triangle each sample sees from this list, and
+:func:`fragments_from_ids` computes the depth and perspective-correct barycentrics of that
+triangle at the sample exactly as the depth buffer does, so every method's FragmentBuffer
+is directly comparable and every shading method works with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from renderlab.raster.fragments import FragmentBuffer
+from renderlab.raster.setup import DRAW, prepare
+
+__all__ = ["TriangleList", "triangle_list", "fragments_from_ids"]
+
+
+@dataclass(frozen=True)
+class TriangleList:
+    """Drawable triangles after culling and clipping, in submission order.
+
+    Attributes
+    ----------
+    face : (m,) int32
+        Original face (``Geometry.faces`` index) of each triangle; a face clipped into
+        several pieces appears once per piece, pieces adjacent.
+    xy : (m, 3, 2) float64
+        Raster x (column), raster y (row, down) of the corners.
+    z : (m, 3) float64
+        NDC z of the corners (screen-affine; smaller is nearer).
+    invw : (m, 3) float64
+        1 / w of the corners (perspective-correct interpolation weights).
+    depth : (m, 3) float64
+        View depth of the corners (along the camera's forward axis).
+    bary : (m, 3, 3) float64
+        Barycentric coordinates of each corner in the original face (identity rows for
+        faces that were not clipped).
+    width, height : int
+    offsets : (S, 2) float64
+        Sample offsets within a pixel.
+    stats : dict
+        Setup counters (triangles_in, culled, rejected, clipped, ...).
+    """
+
+    face: np.ndarray
+    xy: np.ndarray
+    z: np.ndarray
+    invw: np.ndarray
+    depth: np.ndarray
+    bary: np.ndarray
+    width: int
+    height: int
+    offsets: np.ndarray
+    stats: dict
+
+    def __len__(self) -> int:
+        return len(self.face)
+
+
+def triangle_list(geometry, camera, front_mask=None, samples: int = 1) -> TriangleList:
+    """Project, cull and clip ``geometry`` (the depth buffer's own setup) into a flat list.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    camera : CameraModel
+    front_mask : (nf,) bool or None
+        Faces kept by back-face detection; None keeps all.
+    samples : int
+
+    Returns
+    -------
+    TriangleList
+    """
+    st = prepare(geometry, camera, front_mask, samples)
+    drawn = np.flatnonzero(st.status == DRAW).astype(np.int32)
+    corners = st.faces[drawn]
+    sub = np.flatnonzero(st.sub_status == DRAW)
+    face = np.concatenate([drawn, st.sub_face[sub]]).astype(np.int32)
+    xy = np.concatenate([st.scr[corners][..., :2], st.sub_scr[sub][..., :2]])
+    z = np.concatenate([st.scr[corners][..., 2], st.sub_scr[sub][..., 2]])
+    invw = np.concatenate([st.attr[corners][..., 0], st.sub_attr[sub][..., 0]])
+    depth = np.concatenate([st.attr[corners][..., 1], st.sub_attr[sub][..., 1]])
+    eye = np.broadcast_to(np.eye(3), (len(drawn), 3, 3))
+    bary = np.concatenate([eye, st.sub_bary[sub]])
+    order = np.argsort(face, kind="stable")
+    return TriangleList(face=np.ascontiguousarray(face[order]),
+                        xy=np.ascontiguousarray(xy[order]), z=np.ascontiguousarray(z[order]),
+                        invw=np.ascontiguousarray(invw[order]),
+                        depth=np.ascontiguousarray(depth[order]),
+                        bary=np.ascontiguousarray(bary[order]), width=st.width,
+                        height=st.height, offsets=st.offsets, stats=dict(st.stats))
+
+
+@njit(cache=True, parallel=True)
+def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
+    h, w, s = ids.shape
+    for i in prange(h):
+        for j in range(w):
+            for k in range(s):
+                t = ids[i, j, k]
+                if t < 0:
+                    prim[i, j, k] = -1
+                    zout[i, j, k] = np.inf
+                    bout[i, j, k, 0] = 0.0
+                    bout[i, j, k, 1] = 0.0
+                    continue
+                px = j + offsets[k, 0]
+                py = i + offsets[k, 1]
+                x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
+                x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
+                x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
+                area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
+                l1 = ((px - x0) * (y2 - y0) - (py - y0) * (x2 - x0)) / area
+                l2 = ((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) / area
+                l0 = 1.0 - l1 - l2
+                m0, m1, m2 = l0 * invw[t, 0], l1 * invw[t, 1], l2 * invw[t, 2]
+                norm = m0 + m1 + m2
+                m0, m1, m2 = m0 / norm, m1 / norm, m2 / norm
+                prim[i, j, k] = face[t]
+                zout[i, j, k] = m0 * depth[t, 0] + m1 * depth[t, 1] + m2 * depth[t, 2]
+                for c in range(2):
+                    bout[i, j, k, c] = (m0 * bary[t, 0, c + 1] + m1 * bary[t, 1, c + 1]
+                                        + m2 * bary[t, 2, c + 1])
+
+
+def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,
+                       layers=None) -> FragmentBuffer:
+    """FragmentBuffer from the visible triangle of every sample.
+
+    Parameters
+    ----------
+    tris : TriangleList
+    ids : (H, W, S) int32
+        Index into ``tris`` of the triangle each sample sees; -1 for none.
+    stats : dict, optional
+        Method counters, merged over the setup's.
+    layers : object, optional
+        Method-specific extras (A-buffer fragment lists).
+
+    Returns
+    -------
+    FragmentBuffer
+        ``prim`` the original face, ``depth`` view depth, ``bary`` (b1, b2) in the original
+        face, perspective-correct.
+    """
+    h, w, s = ids.shape
+    prim = np.empty((h, w, s), np.int32)
+    zout = np.empty((h, w, s), np.float32)
+    bout = np.empty((h, w, s, 2), np.float32)
+    if len(tris):
+        _resolve_ids(np.ascontiguousarray(ids, np.int32), tris.face, tris.xy, tris.invw,
+                     tris.depth, tris.bary, tris.offsets, prim, zout, bout)
+    else:
+        prim.fill(-1)
+        zout.fill(np.inf)
+        bout.fill(0)
+    all_stats = dict(tris.stats)
+    all_stats.update(stats or {})
+    return FragmentBuffer(prim=prim, depth=zout, bary=bout, offsets=tris.offsets,
+                          stats=all_stats, layers=layers)
