@@ -68,9 +68,10 @@ def _shade(fragments, geometry, camera, materials, lights, scene, plan, stats):
     from renderlab.raster.fragments import FragmentBuffer
     from renderlab.shading import METHODS as SHADING
 
+    counters = stats.setdefault("shading", {})
     if len(plan.shading_methods) == 1:
         return SHADING[plan.shading_methods[0]](fragments, geometry, camera, materials,
-                                                 lights, plan.specular)
+                                                 lights, plan.specular, stats=counters)
     # Per-object shading overrides: each method shades only its own objects' fragments.
     face_method = np.array([o.shading or plan.shading for o in scene.objects])[geometry.face_object]
     rgb = np.zeros(fragments.prim.shape[:2] + (3,), np.float32)
@@ -80,7 +81,10 @@ def _shade(fragments, geometry, camera, materials, lights, scene, plan, stats):
         part = FragmentBuffer(prim=np.where(mine, fragments.prim, -1).astype(np.int32),
                               depth=fragments.depth, bary=fragments.bary,
                               offsets=fragments.offsets)
-        rgb += SHADING[method](part, geometry, camera, materials, lights, plan.specular)
+        mine_stats: dict = {}
+        rgb += SHADING[method](part, geometry, camera, materials, lights, plan.specular,
+                               stats=mine_stats)
+        counters[method] = mine_stats
     return rgb
 
 
@@ -134,16 +138,34 @@ def render(scene) -> Result:
             front_mask = None
             stats["faces_culled"] = 0
         stats["objects_culled"] = [geometry.object_names[i] for i in np.flatnonzero(culled)]
+    materials = material_table(scene.materials, geometry.material_names)
+    lights = light_table(scene.lights)
+    options = {}
+    if plan.visibility == "depth_sort":
+        options["split"] = scene.render.depth_sort.split
+    elif plan.visibility == "abuffer":
+        opacity = materials.opacity[geometry.face_material]
+        options["opacity"] = opacity if (opacity < 1).any() else None
     with timer("visibility"):
-        fragments = VISIBILITY[plan.visibility](geometry, camera, front_mask, plan.samples)
+        fragments = VISIBILITY[plan.visibility](geometry, camera, front_mask, plan.samples,
+                                                **options)
     stats["visibility"] = dict(fragments.stats)
     with timer("shading"):
-        materials = material_table(scene.materials, geometry.material_names)
-        lights = light_table(scene.lights)
-        rgb = _shade(fragments, geometry, camera, materials, lights, scene, plan, stats)
+        if plan.visibility == "abuffer":
+            from renderlab.shading.abuffer_resolve import composite
+
+            def shade(frags, *args, **kwargs):
+                return _shade(frags, geometry, camera, materials, lights, scene, plan, stats)
+
+            rgb, alpha = composite(fragments, geometry, camera, materials, lights,
+                                   plan.specular, shade)
+        else:
+            rgb = _shade(fragments, geometry, camera, materials, lights, scene, plan, stats)
+            alpha = None
     with timer("composite"):
-        image, alpha, depth, object_id = resolve(fragments, rgb, geometry.face_object,
-                                                 scene.image.background)
+        image, coverage, depth, object_id = resolve(
+            fragments, rgb, geometry.face_object, scene.image.background, alpha)
+        alpha = coverage if alpha is None else alpha
     return Result(image=image, alpha=alpha, depth=depth, object_id=object_id,
                   fragments=fragments, timings=timer.times, plan=plan, stats=stats,
                   scene=scene, geometry=geometry, camera=camera)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from renderlab.errors import NotAvailableYet
+from renderlab.errors import NotAvailableYet, RenderlabError
 
 __all__ = ["Plan", "Step", "make_plan", "AVAILABLE_VISIBILITY", "AVAILABLE_SHADING"]
 
 #: Methods that have landed. A method named in the schema but not here stops with
 #: "not available yet" (each arrives with its own issue).
-AVAILABLE_VISIBILITY = ("backface_only", "zbuffer")
+AVAILABLE_VISIBILITY = ("backface_only", "zbuffer", "scanline", "depth_sort", "abuffer")
 AVAILABLE_SHADING = ("flat", "gouraud", "phong")
 
 
@@ -79,19 +79,36 @@ def _check_available(scene) -> None:
             raise NotAvailableYet(f"lights[{i}]: type area (distributed light sources)")
     if r.depth_cue is not None:
         raise NotAvailableYet("render.depth_cue")
-    if not r.depth_sort.split:
-        raise NotAvailableYet("render.depth_sort.split")
     if "tiff_cmyk" in scene.output.formats:
         raise NotAvailableYet("output.formats: tiff_cmyk")
     if scene.output.color_model != "rgb":
         raise NotAvailableYet("output.color_model: cmyk")
     if scene.sweep:
         raise NotAvailableYet("sweep", "render one point with dotted overrides meanwhile")
-    used = {o.material for o in scene.objects}
-    for name in sorted(used):
-        if scene.materials[name].opacity < 1.0:
-            raise NotAvailableYet(f"materials.{name}.opacity",
-                                  "transparency needs the A-buffer")
+    if r.visibility != "abuffer":
+        used = {o.material for o in scene.objects}
+        for name in sorted(used):
+            if scene.materials[name].opacity < 1.0:
+                raise RenderlabError(
+                    f"materials.{name}.opacity: {scene.materials[name].opacity} < 1 needs "
+                    f"render.visibility: abuffer (only the A-buffer composites transparent "
+                    f"surfaces); set it, or make the material opaque")
+
+
+def _visibility_note(scene) -> str:
+    r = scene.render
+    if r.visibility == "depth_sort":
+        return "depth_sort: " + ("overlap tests, reordering and splitting" if r.depth_sort.split
+                                 else "split: false (the naive painter's: cycles stay wrong)")
+    if r.visibility == "abuffer":
+        used = {o.material for o in scene.objects}
+        transparent = any(scene.materials[m].opacity < 1 for m in used)
+        if not transparent and r.samples == 1:
+            return ("abuffer: no transparency and samples 1, so it reduces to the depth "
+                    "buffer (identical image)")
+        return f"abuffer: {r.samples} sample(s) per pixel" + (
+            ", transparent surfaces composited in depth order" if transparent else "")
+    return r.visibility
 
 
 def make_plan(scene) -> Plan:
@@ -116,7 +133,7 @@ def make_plan(scene) -> Plan:
     else:
         steps.append(Step("backface", True,
                           "auto: closed meshes seen from outside (decided per object)"))
-    steps.append(Step("visibility", True, r.visibility))
+    steps.append(Step("visibility", True, _visibility_note(scene)))
     steps.append(Step("shading", True, ", ".join(methods)))
     kinds = {light.type for light in scene.lights}
     if "ambient" not in kinds:

@@ -66,10 +66,10 @@ def test_bad_scene_one_line_error(tmp_path, capsys, edit, needle):
 
 
 def test_not_available_yet_is_one_line(tmp_path, capsys):
-    assert main(["render", str(SCENE), "render.visibility=scanline",
+    assert main(["render", str(SCENE), "render.shading=fast_phong",
                  "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["renderlab: error: not available yet: render.visibility: scanline"]
+    assert err == ["renderlab: error: not available yet: render.shading: fast_phong"]
 
 
 def test_batch_continues_after_a_bad_scene(tmp_path, capsys):

@@ -3,7 +3,7 @@
 import pytest
 
 from renderlab.config.loader import scene_from_dict
-from renderlab.errors import NotAvailableYet
+from renderlab.errors import NotAvailableYet, RenderlabError
 from renderlab.plan import make_plan
 
 BASE = {
@@ -27,10 +27,7 @@ def _with(path, value):
 
 
 @pytest.mark.parametrize("path,value,field", [
-    ("render.visibility", "scanline", "render.visibility: scanline"),
-    ("render.visibility", "depth_sort", "render.visibility: depth_sort"),
     ("render.visibility", "area_subdivision", "render.visibility: area_subdivision"),
-    ("render.visibility", "abuffer", "render.visibility: abuffer"),
     ("render.shading", "fast_phong", "render.shading: fast_phong"),
     ("render.depth_cue", {"near": 1, "far": 5}, "render.depth_cue"),
     ("output.formats", ["png", "tiff_cmyk"], "output.formats: tiff_cmyk"),
@@ -38,7 +35,6 @@ def _with(path, value):
     ("sweep", {"render.shading": ["flat", "phong"]}, "sweep"),
     ("lights", [{"type": "area", "center": [0, 3, 0], "u": [1, 0, 0], "v": [0, 0, 1],
                  "radiance": 1}], "lights[0]: type area"),
-    ("materials", {"m": {"kd": 0.5, "opacity": 0.5}}, "materials.m.opacity"),
 ])
 def test_not_available_yet(path, value, field):
     scene = _with(path, value)
@@ -54,3 +50,16 @@ def test_available_scene_plans_and_explains_skips():
     assert steps["specular"].ran is False
     assert steps["backface"].ran and "auto" in steps["backface"].why
     assert plan.visibility == "zbuffer" and plan.shading_methods == ("phong",)
+
+
+def test_transparency_needs_the_abuffer():
+    data = dict(BASE, materials={"m": {"kd": 0.5, "opacity": 0.5}})
+    with pytest.raises(RenderlabError, match="materials.m.opacity.*render.visibility: abuffer"):
+        make_plan(scene_from_dict(data))
+    plan = make_plan(scene_from_dict(dict(data, render={"visibility": "abuffer"})))
+    assert "transparent" in {s.stage: s for s in plan.steps}["visibility"].why
+
+
+def test_abuffer_plan_says_it_reduces_to_the_depth_buffer():
+    plan = make_plan(scene_from_dict(dict(BASE, render={"visibility": "abuffer"})))
+    assert "reduces to the depth buffer" in {s.stage: s for s in plan.steps}["visibility"].why

@@ -3,12 +3,16 @@
 
 ``front_mask`` is a (nf,) bool array of the faces kept by back-face detection
 (:func:`renderlab.visibility.backface.front_facing`, applied or not by the plan), or None
-for no culling.
+for no culling. Method-specific options (``split`` for depth_sort, ``opacity`` for the
+A-buffer) are keyword arguments the pipeline passes from the scene.
 """
 
 from __future__ import annotations
 
+from renderlab.visibility.abuffer import abuffer
 from renderlab.visibility.backface_only import backface_only
+from renderlab.visibility.depth_sort import depth_sort
+from renderlab.visibility.scanline import scanline
 from renderlab.visibility.zbuffer import zbuffer
 
 __all__ = ["METHODS"]
@@ -17,4 +21,7 @@ __all__ = ["METHODS"]
 METHODS: dict = {
     "backface_only": backface_only,
     "zbuffer": zbuffer,
+    "scanline": scanline,
+    "depth_sort": depth_sort,
+    "abuffer": abuffer,
 }

@@ -1,0 +1,250 @@
+"""Compositing the A-buffer's fragment lists: transparent surfaces, area-averaged.
+
+For every sub-pixel sample the fragments covering it are walked front to back in the
+sample's own depth order (each fragment's plane evaluated at the sample, ties to the first
+submitted triangle), up to and including the first opaque one::
+
+    C_s = sum_k  T_k * a_k * c_k,      T_k = prod_{l < k} (1 - a_l),
+    A_s = sum_k  T_k * a_k             (= 1 - prod (1 - a_k) over the walked fragments)
+
+with ``a_k`` the fragment's opacity (``MaterialTable.opacity`` of its face's material,
+clipped to [0, 1]) and ``c_k`` its shaded colour at the sample. The pixel's colour and
+alpha are the averages over its S samples (the course's "summing up all of its
+sub-pixels"); uncovered samples add 0, so the result is premultiplied and the background
+goes under it as ``rgb + (1 - alpha) * background``, like every other shading result.
+
+Shading reuses the ordinary shading methods: layer ``k`` of every sample (its k-th
+fragment in depth order) becomes a FragmentBuffer with exact per-sample depth and
+barycentrics (:func:`~renderlab.raster.triangles.fragments_from_ids`); all layers are
+stacked into one (L*H, W*S, 1) buffer (shading depends only on prim and bary, not on the
+pixel position) and shaded in one call, so each needed (fragment, sample) is lit once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from renderlab.raster.fragments import FragmentBuffer
+from renderlab.raster.triangles import fragments_from_ids
+from renderlab.visibility.abuffer import ABufferLists, sample_z
+
+__all__ = ["composite", "layer_ids"]
+
+
+@njit(cache=True, inline="always")
+def _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s, px, py, zs, ts):
+    """Fragments of pixel ``p`` covering sample ``s``, sorted by (z at the sample, tri).
+
+    Writes them into ``zs``/``ts`` and returns how many."""
+    n = 0
+    for k in range(pixel_start[p], pixel_start[p + 1]):
+        if (frag_mask[k] >> np.uint64(s)) & np.uint64(1):
+            t = frag_tri[k]
+            z = sample_z(coef, t, px, py)
+            if not (z == z):
+                continue  # the depth buffer never takes a NaN depth
+            q = n - 1
+            while q >= 0 and (zs[q] > z or (zs[q] == z and ts[q] > t)):
+                zs[q + 1] = zs[q]
+                ts[q + 1] = ts[q]
+                q -= 1
+            zs[q + 1] = z
+            ts[q + 1] = t
+            n += 1
+    return n
+
+
+@njit(cache=True, parallel=True)
+def _count_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width,
+                  height, maxlen, nl):
+    S = offsets.shape[0]
+    for i in prange(height):
+        zs = np.empty(maxlen + 1)
+        ts = np.empty(maxlen + 1, np.int64)
+        for j in range(width):
+            p = i * width + j
+            for s in range(S):
+                n = _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s,
+                                  j + offsets[s, 0], i + offsets[s, 1], zs, ts)
+                c = 0
+                for k in range(n):
+                    c += 1
+                    if tri_alpha[ts[k]] >= 1.0:
+                        break
+                nl[i, j, s] = c
+
+
+@njit(cache=True, parallel=True)
+def _fill_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width, height,
+                 maxlen, ids, weight):
+    S = offsets.shape[0]
+    L = ids.shape[0]
+    for i in prange(height):
+        zs = np.empty(maxlen + 1)
+        ts = np.empty(maxlen + 1, np.int64)
+        for j in range(width):
+            p = i * width + j
+            for s in range(S):
+                n = _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s,
+                                  j + offsets[s, 0], i + offsets[s, 1], zs, ts)
+                trans = 1.0
+                k = 0
+                while k < n and k < L:
+                    t = ts[k]
+                    a = tri_alpha[t]
+                    ids[k, i, j, s] = t
+                    weight[k, i, j, s] = trans * a
+                    k += 1
+                    if a >= 1.0:
+                        break
+                    trans *= 1.0 - a
+                while k < L:
+                    ids[k, i, j, s] = -1
+                    weight[k, i, j, s] = 0.0
+                    k += 1
+
+
+@njit(cache=True, parallel=True)
+def _accumulate(col, weight, rgb, alpha):
+    """rgb[i, j] = mean_s sum_k weight[k, i, j, s] * col[k, i, j, s]; alpha likewise."""
+    L, h, w, S = weight.shape
+    inv = 1.0 / S
+    for i in prange(h):
+        for j in range(w):
+            r = 0.0
+            g = 0.0
+            b = 0.0
+            a = 0.0
+            for k in range(L):
+                for s in range(S):
+                    wt = weight[k, i, j, s]
+                    if wt != 0.0:
+                        r += wt * col[k, i, j, s, 0]
+                        g += wt * col[k, i, j, s, 1]
+                        b += wt * col[k, i, j, s, 2]
+                        a += wt
+            rgb[i, j, 0] = r * inv
+            rgb[i, j, 1] = g * inv
+            rgb[i, j, 2] = b * inv
+            alpha[i, j] = a * inv
+
+
+def _lists_of(fragments) -> ABufferLists:
+    lists = fragments.layers
+    if not isinstance(lists, ABufferLists):
+        raise ValueError("composite needs the A-buffer's fragment lists "
+                         "(FragmentBuffer.layers from renderlab.visibility.abuffer)")
+    return lists
+
+
+def _face_alpha(lists: ABufferLists, geometry, materials) -> np.ndarray:
+    """(nf,) float64 opacity of every face, checked against what the lists were built with."""
+    alpha = np.clip(np.asarray(materials.opacity, np.float64)[
+        np.asarray(geometry.face_material, np.int64)], 0.0, 1.0)
+    built = (np.ones(len(alpha)) if lists.opacity is None
+             else np.clip(np.asarray(lists.opacity, np.float64), 0.0, 1.0))
+    if built.shape != alpha.shape or np.any((built >= 1.0) & (alpha < 1.0)):
+        raise ValueError("the A-buffer lists were pruned as opaque where the materials are "
+                         "transparent: pass opacity= to abuffer()")
+    return alpha
+
+
+def layer_ids(fragments, tri_alpha: np.ndarray):
+    """Front-to-back layers of every sample, up to the first opaque fragment.
+
+    Parameters
+    ----------
+    fragments : FragmentBuffer
+        From :func:`renderlab.visibility.abuffer.abuffer` (``layers`` = the lists).
+    tri_alpha : (m,) float64
+        Opacity of every screen triangle (``TriangleList`` order), in [0, 1].
+
+    Returns
+    -------
+    ids : (L, H, W, S) int32
+        ``TriangleList`` index of each sample's k-th fragment, -1 past its last.
+    weight : (L, H, W, S) float64
+        Its compositing weight ``T_k * a_k``.
+    """
+    lists = _lists_of(fragments)
+    h, w, S = lists.height, lists.width, lists.samples
+    offsets = np.ascontiguousarray(lists.tris.offsets, np.float64)
+    maxlen = int(np.diff(lists.pixel_start).max()) if h * w else 0
+    tri_alpha = np.ascontiguousarray(tri_alpha, np.float64)
+    nl = np.zeros((h, w, S), np.int32)
+    if maxlen:
+        _count_layers(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef,
+                      tri_alpha, offsets, w, h, maxlen, nl)
+    L = int(nl.max()) if nl.size else 0
+    ids = np.empty((L, h, w, S), np.int32)
+    weight = np.empty((L, h, w, S), np.float64)
+    if L:
+        _fill_layers(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef,
+                     tri_alpha, offsets, w, h, maxlen, ids, weight)
+    return ids, weight
+
+
+def composite(fragments, geometry, camera, materials, lights, specular="phong",
+              shade_method="phong", *, stats=None):
+    """Shade and composite the A-buffer's fragments front to back, area-averaged.
+
+    Parameters
+    ----------
+    fragments : FragmentBuffer
+        From :func:`renderlab.visibility.abuffer.abuffer`, built with the per-face opacity
+        of ``materials`` (or None when every material is opaque).
+    geometry : Geometry
+    camera : CameraModel
+    materials : MaterialTable
+        ``opacity`` (nm,) per material, indexed by ``geometry.face_material``.
+    lights : LightTable
+    specular : {"phong", "blinn"}
+    shade_method : str or callable
+        A name in :data:`renderlab.shading.METHODS` ("flat", "gouraud", "phong") or a
+        function with that signature.
+    stats : dict, optional
+        Filled with ``composite_layers`` (L, the most fragments any sample walks),
+        ``samples_composited`` (walked (fragment, sample) pairs) and the shading method's
+        own counters.
+
+    Returns
+    -------
+    rgb : (H, W, 3) float32
+        Premultiplied linear RGB averaged over the samples (uncovered samples add 0).
+    alpha : (H, W) float32
+        Accumulated coverage times opacity, averaged over the samples.
+    """
+    from renderlab.shading import METHODS
+
+    shade = METHODS[shade_method] if isinstance(shade_method, str) else shade_method
+    lists = _lists_of(fragments)
+    face_alpha = _face_alpha(lists, geometry, materials)
+    tris = lists.tris
+    tri_alpha = face_alpha[tris.face] if len(tris) else np.empty(0)
+    ids, weight = layer_ids(fragments, tri_alpha)
+    L = ids.shape[0]
+    h, w, S = lists.height, lists.width, lists.samples
+    rgb = np.zeros((h, w, 3), np.float32)
+    alpha = np.zeros((h, w), np.float32)
+    if L:
+        prim = np.empty((L, h, w, S), np.int32)
+        depth = np.empty((L, h, w, S), np.float32)
+        bary = np.empty((L, h, w, S, 2), np.float32)
+        for k in range(L):  # one compiled pass per layer
+            fb = fragments_from_ids(tris, ids[k])
+            prim[k], depth[k], bary[k] = fb.prim, fb.depth, fb.bary
+        stacked = FragmentBuffer(prim=prim.reshape(L * h, w * S, 1),
+                                 depth=depth.reshape(L * h, w * S, 1),
+                                 bary=bary.reshape(L * h, w * S, 1, 2),
+                                 offsets=np.array([[0.5, 0.5]]))
+        shade_stats = {}
+        col = shade(stacked, geometry, camera, materials, lights, specular, stats=shade_stats)
+        col = np.ascontiguousarray(col, np.float32).reshape(L, h, w, S, 3)
+        _accumulate(col, weight, rgb, alpha)
+        if stats is not None:
+            stats.update(shade_stats)
+    if stats is not None:
+        stats["composite_layers"] = int(L)
+        stats["samples_composited"] = int(np.count_nonzero(ids >= 0))
+    return rgb, alpha
