@@ -14,7 +14,8 @@ __all__ = ["Plan", "Step", "make_plan", "AVAILABLE_VISIBILITY", "AVAILABLE_SHADI
 
 #: Methods that have landed. A method named in the schema but not here stops with
 #: "not available yet" (each arrives with its own issue).
-AVAILABLE_VISIBILITY = ("backface_only", "zbuffer", "scanline", "depth_sort", "abuffer")
+AVAILABLE_VISIBILITY = ("backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
+                        "abuffer")
 AVAILABLE_SHADING = ("flat", "gouraud", "phong")
 
 

@@ -27,7 +27,6 @@ def _with(path, value):
 
 
 @pytest.mark.parametrize("path,value,field", [
-    ("render.visibility", "area_subdivision", "render.visibility: area_subdivision"),
     ("render.shading", "fast_phong", "render.shading: fast_phong"),
     ("render.depth_cue", {"near": 1, "far": 5}, "render.depth_cue"),
     ("output.formats", ["png", "tiff_cmyk"], "output.formats: tiff_cmyk"),

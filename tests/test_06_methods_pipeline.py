@@ -11,7 +11,7 @@ from renderlab.config.loader import scene_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
-METHODS = ["scanline", "depth_sort", "abuffer"]
+METHODS = ["scanline", "depth_sort", "area_subdivision", "abuffer"]
 
 
 @pytest.mark.parametrize("method", METHODS)

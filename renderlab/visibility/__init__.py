@@ -10,6 +10,7 @@ A-buffer) are keyword arguments the pipeline passes from the scene.
 from __future__ import annotations
 
 from renderlab.visibility.abuffer import abuffer
+from renderlab.visibility.area_subdivision import area_subdivision
 from renderlab.visibility.backface_only import backface_only
 from renderlab.visibility.depth_sort import depth_sort
 from renderlab.visibility.scanline import scanline
@@ -23,5 +24,6 @@ METHODS: dict = {
     "zbuffer": zbuffer,
     "scanline": scanline,
     "depth_sort": depth_sort,
+    "area_subdivision": area_subdivision,
     "abuffer": abuffer,
 }

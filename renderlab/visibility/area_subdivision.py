@@ -1,0 +1,537 @@
+"""The area-subdivision method (Warnock's algorithm; course section 5, "Area-Subdivision
+Method"), an image-space method.
+
+The viewing area is divided into four (nearly) equal parts, recursively, until each area is
+easy to decide. Every area carries the list of surfaces (screen-space triangles of
+:func:`~renderlab.raster.triangles.triangle_list`) that are *not outside* it; each of those
+is classified by one of the course's four relationships:
+
+* **surrounding**: the triangle encloses the area (every sample of the area is inside it);
+* **overlapping**: partly inside, partly outside;
+* **inside**: the triangle lies entirely within the area (its sample bounding box does);
+* **outside**: no intersection, by a separating-axis test between the triangle and the
+  area's rectangle (the two box axes, then the three edge normals).
+
+No further subdivision is needed when
+
+1. all surfaces are outside: the area shows the background;
+2. only one inside, overlapping or surrounding surface is in the area: the area is filled
+   from it alone (its per-sample coverage, no depth);
+3. a surrounding surface obscures all the others: its depth (the plane of the triangle:
+   NDC z is affine in screen space) at the area's four corners is nearer than every other
+   surface's minimum depth over the area (bounded below by its nearest vertex and by its
+   own plane at the area's corners, whichever is larger): the area is filled from it.
+
+Otherwise the area is split into four (unevenly when a side is odd, into two when a side is
+one pixel), down to single pixels, where each sample is resolved by depth among the area's
+candidates: nearest wins, the first submitted on exact ties (as the depth buffer).
+
+Exactness
+---------
+Coverage of a sample by a triangle is the depth buffer's own test (canonical edges from
+:func:`renderlab.raster.rasterize.edge_setup`, the top-left rule, the rasterizer's
+sample-bounding-box from :func:`renderlab.raster.setup.sample_bbox`), evaluated with the
+same floating-point expressions. The edge functions are monotone in each sample coordinate
+even after rounding, so evaluating them at the area's extreme samples (its sample-bbox
+corners, which are real sample positions) decides "no sample of the area is inside this
+edge" (outside) and "every sample is inside all edges" (surrounding) exactly. Condition 3
+compares plane depths with a per-triangle rounding bound (``zerr``), so it only fires when
+the surrounding surface is strictly nearer at every sample with the rasterizer's own
+arithmetic; the pixel-level resolve uses the rasterizer's depth expression bit for bit. The
+result's ``prim`` therefore equals the depth buffer's on every sample.
+
+The subdivision uses an explicit stack (depth first) and one pool of candidate lists used
+as a stack too: children's lists are appended in the order the children are pushed, so the
+area on top of the stack always owns the topmost list and popping it frees everything
+above. The first ``_PAR_LEVEL`` levels run serially; the areas left at that level cover
+disjoint pixels and are subdivided in parallel (``prange``), each with its own stacks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from renderlab.raster.fragments import FragmentBuffer
+from renderlab.raster.rasterize import edge_setup
+from renderlab.raster.setup import canonical_area2, sample_bbox
+from renderlab.raster.triangles import fragments_from_ids, triangle_list
+
+__all__ = ["area_subdivision", "classify_triangle", "OUTSIDE", "OVERLAPPING", "INSIDE",
+           "SURROUNDING", "RELATION_NAMES", "STOP_CONDITIONS"]
+
+#: The four relationships of a surface to an area (course section 5).
+OUTSIDE, OVERLAPPING, INSIDE, SURROUNDING = 0, 1, 2, 3
+RELATION_NAMES = ("outside", "overlapping", "inside", "surrounding")
+#: Keys of ``stats['areas_by_stop_condition']``: conditions 1, 2, 3 and the pixel level.
+STOP_CONDITIONS = ("all_outside", "single_surface", "surrounding_obscures", "pixel")
+
+_ULP = 2.0 ** -52
+#: Absolute slack added to the depth comparison of condition 3 (NDC units).
+_ZSLACK = 1e-12
+
+
+@njit(cache=True)
+def _setup(xy, z, offsets, width, height, E, TL, inva, box, plane, zmin, zerr, valid):
+    """Per-triangle edge functions, sample boxes and depth planes.
+
+    Parameters
+    ----------
+    xy : (m, 3, 2) float64
+        Raster corners.
+    z : (m, 3) float64
+        NDC z of the corners.
+    offsets : (S, 2) float64
+    width, height : int
+    E : (m, 3, 4) float64
+        Out: edge k (opposite corner k): A, B, ox, oy of ``E = A (py - oy) - B (px - ox)``.
+    TL : (m, 3) bool
+        Out: top-left flag of each edge.
+    inva : (m,) float64
+        Out: 1 / (2 |area|).
+    box : (m, 4) int64
+        Out: the rasterizer's sample bounding box (i0, i1, j0, j1), inclusive.
+    plane : (m, 5) float64
+        Out: z0, dz/dx, dz/dy, x0, y0: ``z(x, y) = z0 + gx (x - x0) + gy (y - y0)``.
+    zmin : (m,) float64
+        Out: the nearest corner z.
+    zerr : (m,) float64
+        Out: bound on the rounding of the rasterizer's (and the plane's) z anywhere in the
+        image.
+    valid : (m,) bool
+        Out: False for zero-area triangles and those with no sample in the image.
+    """
+    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
+    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    m = xy.shape[0]
+    dimg = float(max(width, height)) + 2.0
+    for t in range(m):
+        x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
+        x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
+        x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
+        z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
+        area = canonical_area2(x0, y0, x1, y1, x2, y2)
+        valid[t] = False
+        if area == 0.0 or not np.isfinite(area):
+            continue
+        sign = 1.0 if area > 0.0 else -1.0
+        ia = 1.0 / (sign * area)
+        inva[t] = ia
+        a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
+        a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
+        a2, b2, ox2, oy2, t2 = edge_setup(x0, y0, x1, y1, sign)
+        E[t, 0, 0], E[t, 0, 1], E[t, 0, 2], E[t, 0, 3], TL[t, 0] = a0, b0, ox0, oy0, t0
+        E[t, 1, 0], E[t, 1, 1], E[t, 1, 2], E[t, 1, 3], TL[t, 1] = a1, b1, ox1, oy1, t1
+        E[t, 2, 0], E[t, 2, 1], E[t, 2, 2], E[t, 2, 3], TL[t, 2] = a2, b2, ox2, oy2, t2
+        xmn, xmx = min(x0, min(x1, x2)), max(x0, max(x1, x2))
+        ymn, ymx = min(y0, min(y1, y2)), max(y0, max(y1, y2))
+        i0, i1, j0, j1 = sample_bbox(xmn, xmx, ymn, ymx, oxmin, oxmax, oymin, oymax,
+                                     width, height)
+        box[t, 0], box[t, 1], box[t, 2], box[t, 3] = i0, i1, j0, j1
+        if i0 > i1 or j0 > j1:
+            continue
+        valid[t] = True
+        gx = -(b0 * z0 + b1 * z1 + b2 * z2) * ia
+        gy = (a0 * z0 + a1 * z1 + a2 * z2) * ia
+        plane[t, 0], plane[t, 1], plane[t, 2], plane[t, 3], plane[t, 4] = z0, gx, gy, x0, y0
+        zmin[t] = min(z0, min(z1, z2))
+        zabs = max(abs(z0), max(abs(z1), abs(z2)))
+        d = dimg + max(xmx - xmn, ymx - ymn)
+        coef = (abs(a0) + abs(b0) + abs(a1) + abs(b1) + abs(a2) + abs(b2)) * d * ia
+        zerr[t] = 64.0 * _ULP * (coef + 3.0) * (zabs + (abs(gx) + abs(gy)) * d + 1.0)
+
+
+@njit(cache=True, inline="always")
+def _inside(E, TL, t, px, py):
+    """The depth buffer's inside test of sample (px, py) against triangle t."""
+    e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
+    e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
+    e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
+    return (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
+            & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
+            & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
+
+
+@njit(cache=True, inline="always")
+def _edge_in(E, TL, t, k, px, py):
+    e = E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2])
+    return (e > 0.0) | ((e == 0.0) & TL[t, k])
+
+
+@njit(cache=True)
+def _classify(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
+    """Relation of triangle t to the area of pixels [i0, i1] x [j0, j1].
+
+    ``cx0, cx1, cy0, cy1`` are the area's extreme sample coordinates (its sample bbox).
+    Returns OUTSIDE, OVERLAPPING, INSIDE or SURROUNDING.
+    """
+    bi0, bi1, bj0, bj1 = box[t, 0], box[t, 1], box[t, 2], box[t, 3]
+    # separating axes x and y: the rasterizer never looks outside the sample bbox
+    if bj1 < j0 or bj0 > j1 or bi1 < i0 or bi0 > i1:
+        return OUTSIDE
+    allin = True
+    for k in range(3):
+        c = (int(_edge_in(E, TL, t, k, cx0, cy0)) + int(_edge_in(E, TL, t, k, cx1, cy0))
+             + int(_edge_in(E, TL, t, k, cx0, cy1)) + int(_edge_in(E, TL, t, k, cx1, cy1)))
+        if c == 0:
+            return OUTSIDE          # separating axis: this edge's normal
+        if c < 4:
+            allin = False
+    if allin and bi0 <= i0 and bi1 >= i1 and bj0 <= j0 and bj1 >= j1:
+        return SURROUNDING
+    if bi0 >= i0 and bi1 <= i1 and bj0 >= j0 and bj1 <= j1:
+        return INSIDE
+    return OVERLAPPING
+
+
+@njit(cache=True, inline="always")
+def _plane_range(plane, t, cx0, cx1, cy0, cy1):
+    """(min, max) of triangle t's depth plane over the rectangle's four corners."""
+    z0, gx, gy, x0, y0 = plane[t, 0], plane[t, 1], plane[t, 2], plane[t, 3], plane[t, 4]
+    a = z0 + gx * (cx0 - x0) + gy * (cy0 - y0)
+    b = z0 + gx * (cx1 - x0) + gy * (cy0 - y0)
+    c = z0 + gx * (cx0 - x0) + gy * (cy1 - y0)
+    d = z0 + gx * (cx1 - x0) + gy * (cy1 - y0)
+    return min(min(a, b), min(c, d)), max(max(a, b), max(c, d))
+
+
+@njit(cache=True)
+def _classify_all(E, TL, box, valid, offsets, i0, i1, j0, j1, out):
+    """Relation of every triangle to one area (for tests): out (m,) int8."""
+    cx0 = j0 + offsets[:, 0].min()
+    cx1 = j1 + offsets[:, 0].max()
+    cy0 = i0 + offsets[:, 1].min()
+    cy1 = i1 + offsets[:, 1].max()
+    for t in range(E.shape[0]):
+        out[t] = _classify(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1) \
+            if valid[t] else OUTSIDE
+
+
+@njit(cache=True)
+def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, cand_t, cand_r,
+         emit_level, ids, counters, tasks):
+    """Warnock's subdivision of one area, depth first with an explicit stack.
+
+    Parameters
+    ----------
+    E, TL, inva, box, plane, zmin, zerr
+        From :func:`_setup`.
+    z : (m, 3) float64
+        NDC z of the corners.
+    offsets : (S, 2) float64
+    i0r, i1r, j0r, j1r : int
+        The area (pixel rows and columns, inclusive).
+    cand_t : (n,) int32
+        Triangles not outside the area, ascending (submission order).
+    cand_r : (n,) int8
+        Their relation to the area.
+    emit_level : int
+        Areas popped at this subdivision level (the given area is level 0) are not
+        processed but appended to ``tasks`` (rows i0, i1, j0, j1); -1: process everything.
+    ids : (H, W, S) int32
+        Out (pre-filled with -1): visible triangle per sample.
+    counters : (6,) int64
+        Out, accumulated: areas visited, stopped by condition 1, 2, 3, at a pixel,
+        subdivided.
+    tasks : (T, 4) int64
+        Out: emitted areas.
+
+    Returns
+    -------
+    int
+        Number of emitted areas.
+    """
+    S = offsets.shape[0]
+    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
+    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    n0 = cand_t.shape[0]
+    cap = 4 * n0 + 1024
+    pool_t = np.empty(cap, np.int32)
+    pool_r = np.empty(cap, np.int8)
+    pool_t[:n0] = cand_t
+    pool_r[:n0] = cand_r
+    stack = np.empty((256, 7), np.int64)     # i0, i1, j0, j1, list start, length, level
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = i0r, i1r, j0r, j1r
+    stack[0, 4], stack[0, 5], stack[0, 6] = 0, n0, 0
+    sp = 1
+    nemit = 0
+    while sp > 0:
+        sp -= 1
+        i0, i1, j0, j1 = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
+        start, n, level = stack[sp, 4], stack[sp, 5], stack[sp, 6]
+        top = start + n
+        if level == emit_level:
+            tasks[nemit, 0], tasks[nemit, 1], tasks[nemit, 2], tasks[nemit, 3] = i0, i1, j0, j1
+            nemit += 1
+            continue
+        counters[0] += 1
+        # condition 1: all surfaces outside -> background (ids already -1)
+        if n == 0:
+            counters[1] += 1
+            continue
+        cx0, cx1 = j0 + oxmin, j1 + oxmax
+        cy0, cy1 = i0 + oymin, i1 + oymax
+        # condition 2: a single surface in the area -> its own coverage, no depth
+        if n == 1:
+            t = pool_t[start]
+            if pool_r[start] == SURROUNDING:
+                for i in range(i0, i1 + 1):
+                    for j in range(j0, j1 + 1):
+                        for k in range(S):
+                            ids[i, j, k] = t
+            else:
+                for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
+                    for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
+                        for k in range(S):
+                            if _inside(E, TL, t, j + offsets[k, 0], i + offsets[k, 1]):
+                                ids[i, j, k] = t
+            counters[2] += 1
+            continue
+        # condition 3: a surrounding surface nearer than every other one over the area
+        best = -1
+        bestz = np.inf
+        for q in range(start, top):
+            if pool_r[q] == SURROUNDING:
+                t = pool_t[q]
+                zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
+                if zmx < bestz:
+                    bestz = zmx
+                    best = t
+        if best >= 0:
+            ok = True
+            for q in range(start, top):
+                t = pool_t[q]
+                if t == best:
+                    continue
+                lo = max(zmin[t], _plane_range(plane, t, cx0, cx1, cy0, cy1)[0])
+                if not (bestz + _ZSLACK < lo - zerr[t]):
+                    ok = False
+                    break
+            if ok:
+                for i in range(i0, i1 + 1):
+                    for j in range(j0, j1 + 1):
+                        for k in range(S):
+                            ids[i, j, k] = best
+                counters[3] += 1
+                continue
+        # a single pixel: resolve each sample by depth, as the depth buffer does
+        if i0 == i1 and j0 == j1:
+            for k in range(S):
+                px = j0 + offsets[k, 0]
+                py = i0 + offsets[k, 1]
+                bz = np.inf
+                bt = -1
+                for q in range(start, top):
+                    t = pool_t[q]
+                    e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
+                    e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
+                    e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
+                    ins = (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
+                           & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
+                           & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
+                    if ins:
+                        zz = (e0 * z[t, 0] + e1 * z[t, 1] + e2 * z[t, 2]) * inva[t]
+                        if zz < bz:
+                            bz = zz
+                            bt = t
+                ids[i0, j0, k] = bt
+            counters[4] += 1
+            continue
+        # subdivide into four (two where a side is one pixel); children pushed last-first,
+        # their lists appended in the same order so the top of the stack owns the top list
+        counters[5] += 1
+        im = (i0 + i1) // 2
+        jm = (j0 + j1) // 2
+        for c in range(3, -1, -1):
+            a0 = i0 if c < 2 else im + 1
+            a1 = im if c < 2 else i1
+            b0 = j0 if c % 2 == 0 else jm + 1
+            b1 = jm if c % 2 == 0 else j1
+            if a0 > a1 or b0 > b1:
+                continue
+            if top + n > cap:
+                ncap = 2 * (top + n)
+                nt = np.empty(ncap, np.int32)
+                nr = np.empty(ncap, np.int8)
+                nt[:top] = pool_t[:top]
+                nr[:top] = pool_r[:top]
+                pool_t, pool_r, cap = nt, nr, ncap
+            dx0, dx1 = b0 + oxmin, b1 + oxmax
+            dy0, dy1 = a0 + oymin, a1 + oymax
+            cstart = top
+            for q in range(start, start + n):
+                t = pool_t[q]
+                r = _classify(E, TL, box, t, a0, a1, b0, b1, dx0, dx1, dy0, dy1)
+                if r != OUTSIDE:
+                    pool_t[top] = t
+                    pool_r[top] = r
+                    top += 1
+            if sp >= stack.shape[0]:
+                ns = np.empty((2 * stack.shape[0], 7), np.int64)
+                ns[:sp] = stack[:sp]
+                stack = ns
+            stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = a0, a1, b0, b1
+            stack[sp, 4], stack[sp, 5], stack[sp, 6] = cstart, top - cstart, level + 1
+            sp += 1
+    return nemit
+
+
+@njit(cache=True)
+def _candidates(E, TL, box, valid, offsets, i0, i1, j0, j1, tris):
+    """Triangles of ``tris`` (ascending) not outside an area, and their relations."""
+    cx0, cx1 = j0 + offsets[:, 0].min(), j1 + offsets[:, 0].max()
+    cy0, cy1 = i0 + offsets[:, 1].min(), i1 + offsets[:, 1].max()
+    out_t = np.empty(tris.shape[0], np.int32)
+    out_r = np.empty(tris.shape[0], np.int8)
+    n = 0
+    for q in range(tris.shape[0]):
+        t = tris[q]
+        if valid[t]:
+            r = _classify(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1)
+            if r != OUTSIDE:
+                out_t[n] = t
+                out_r[n] = r
+                n += 1
+    return out_t[:n], out_r[:n]
+
+
+#: The first levels of the subdivision are run serially; the areas still to do at this
+#: level (at most 4**_PAR_LEVEL) are then processed in parallel, each depth first.
+_PAR_LEVEL = 3
+
+
+@njit(cache=True, parallel=True)
+def _warnock(E, TL, inva, z, box, plane, zmin, zerr, valid, offsets, width, height, ids,
+             counters):
+    """Warnock's subdivision of the whole viewport.
+
+    The areas left at level ``_PAR_LEVEL`` after the serial first levels are independent
+    (disjoint pixels); each is processed in parallel with its candidate list (the
+    triangles not outside it: the same list the serial descent would have passed down,
+    since a triangle's relation to an area does not depend on the parent).
+
+    Parameters
+    ----------
+    E, TL, inva, box, plane, zmin, zerr, valid
+        From :func:`_setup`.
+    z : (m, 3) float64
+    offsets : (S, 2) float64
+    width, height : int
+    ids : (H, W, S) int32
+        Out (pre-filled with -1).
+    counters : (6,) int64
+        Out: see :func:`_dfs`.
+    """
+    root_t, root_r = _candidates(E, TL, box, valid, offsets, 0, height - 1, 0, width - 1,
+                                 np.arange(E.shape[0]).astype(np.int32))
+    tasks = np.empty((4 ** _PAR_LEVEL, 4), np.int64)
+    ntask = _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, 0, height - 1, 0,
+                 width - 1, root_t, root_r, _PAR_LEVEL, ids, counters, tasks)
+    part = np.zeros((max(ntask, 1), 6), np.int64)
+    for k in prange(ntask):
+        i0, i1, j0, j1 = tasks[k, 0], tasks[k, 1], tasks[k, 2], tasks[k, 3]
+        ct, cr = _candidates(E, TL, box, valid, offsets, i0, i1, j0, j1, root_t)
+        _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0, i1, j0, j1, ct, cr, -1,
+             ids, part[k], tasks[:0])
+    for k in range(ntask):
+        for c in range(6):
+            counters[c] += part[k, c]
+
+
+def _prepare(tris):
+    """Run :func:`_setup` on a TriangleList; returns its arrays as a tuple."""
+    m = len(tris)
+    E = np.zeros((m, 3, 4))
+    TL = np.zeros((m, 3), np.bool_)
+    inva = np.zeros(m)
+    box = np.zeros((m, 4), np.int64)
+    plane = np.zeros((m, 5))
+    zmin = np.zeros(m)
+    zerr = np.zeros(m)
+    valid = np.zeros(m, np.bool_)
+    if m:
+        _setup(tris.xy, tris.z, tris.offsets, tris.width, tris.height, E, TL, inva, box,
+               plane, zmin, zerr, valid)
+    return E, TL, inva, box, plane, zmin, zerr, valid
+
+
+def classify_triangle(xy, area, offsets=None, width: int = 1 << 20,
+                      height: int = 1 << 20) -> str:
+    """The relation of one raster triangle to one area (for tests and teaching).
+
+    Parameters
+    ----------
+    xy : (3, 2) array_like
+        Raster corners (x right, y down).
+    area : tuple of int
+        ``(i0, i1, j0, j1)``: rows i0..i1 and columns j0..j1, inclusive.
+    offsets : (S, 2) array_like, optional
+        Sample offsets; default the pixel centre.
+    width, height : int
+        Image size (the triangle's sample box is clamped to it).
+
+    Returns
+    -------
+    str
+        One of ``RELATION_NAMES``: 'outside', 'overlapping', 'inside', 'surrounding'.
+    """
+    xy = np.ascontiguousarray(np.asarray(xy, np.float64).reshape(1, 3, 2))
+    off = np.ascontiguousarray(np.asarray([[0.5, 0.5]] if offsets is None else offsets,
+                                          np.float64).reshape(-1, 2))
+    E = np.zeros((1, 3, 4))
+    TL = np.zeros((1, 3), np.bool_)
+    inva, zmin, zerr = np.zeros(1), np.zeros(1), np.zeros(1)
+    box = np.zeros((1, 4), np.int64)
+    plane = np.zeros((1, 5))
+    valid = np.zeros(1, np.bool_)
+    _setup(xy, np.zeros((1, 3)), off, width, height, E, TL, inva, box, plane, zmin, zerr,
+           valid)
+    out = np.zeros(1, np.int8)
+    i0, i1, j0, j1 = (int(v) for v in area)
+    _classify_all(E, TL, box, valid, off, i0, i1, j0, j1, out)
+    return RELATION_NAMES[int(out[0])]
+
+
+def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
+    """Render visibility by area subdivision (Warnock's algorithm).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        World-space mesh: ``vertices`` (nv, 3), ``faces`` (nf, 3).
+    camera : CameraModel
+    front_mask : (nf,) bool or None
+        Faces to keep (back-face culling done by the caller); None keeps every face.
+    samples : int
+        Samples per pixel (``raster.samples.SUPPORTED_SAMPLES``). Areas are pixel
+        rectangles; at a single pixel each sample is resolved.
+
+    Returns
+    -------
+    FragmentBuffer
+        ``prim`` (H, W, S), ``depth`` (H, W, S), ``bary`` (H, W, S, 2), equal to the depth
+        buffer's (``prim`` on every sample). ``stats`` adds ``method`` ('area_subdivision'),
+        ``areas_visited`` (areas popped from the subdivision stack, the whole viewport
+        included), ``areas_subdivided`` and ``areas_by_stop_condition``, a dict of counts
+        keyed by ``STOP_CONDITIONS``: 'all_outside' (condition 1), 'single_surface'
+        (condition 2), 'surrounding_obscures' (condition 3), 'pixel' (resolved per sample).
+        With one sample per pixel a one-pixel area holds only surrounding triangles, so
+        condition 3 settles it unless two depths are within rounding of each other; the
+        'pixel' count is then usually 0.
+    """
+    tris = triangle_list(geometry, camera, front_mask, samples)
+    h, w, s = tris.height, tris.width, len(tris.offsets)
+    ids = np.full((h, w, s), -1, np.int32)
+    counters = np.zeros(6, np.int64)
+    E, TL, inva, box, plane, zmin, zerr, valid = _prepare(tris)
+    if h * w:
+        _warnock(E, TL, inva, np.ascontiguousarray(tris.z), box, plane, zmin, zerr, valid,
+                 tris.offsets, w, h, ids, counters)
+    stats = {
+        "method": "area_subdivision",
+        "areas_visited": int(counters[0]),
+        "areas_subdivided": int(counters[5]),
+        "areas_by_stop_condition": {k: int(counters[1 + i])
+                                    for i, k in enumerate(STOP_CONDITIONS)},
+    }
+    return fragments_from_ids(tris, ids, stats)
