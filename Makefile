@@ -34,10 +34,13 @@ test: $(STAMP) ## run the test suite
 bench: $(STAMP) ## print frame times (1024x1024, Phong, 20k and 1M triangle spheres)
 	$(PY) -m benchmarks.frame_time
 
+bench-methods: $(STAMP) ## time all six visible-surface methods against the depth buffer
+	$(PY) -m benchmarks.visibility_methods
+
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
 
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render validate test bench references clean
+.PHONY: help venv render validate test bench bench-methods references clean

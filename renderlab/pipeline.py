@@ -140,18 +140,20 @@ def render(scene) -> Result:
         stats["objects_culled"] = [geometry.object_names[i] for i in np.flatnonzero(culled)]
     materials = material_table(scene.materials, geometry.material_names)
     lights = light_table(scene.lights)
-    options = {}
-    if plan.visibility == "depth_sort":
+    method, options = plan.visibility, {}
+    if method == "depth_sort":
         options["split"] = scene.render.depth_sort.split
-    elif plan.visibility == "abuffer":
+    elif method == "abuffer":
         opacity = materials.opacity[geometry.face_material]
-        options["opacity"] = opacity if (opacity < 1).any() else None
+        if (opacity < 1).any():
+            options["opacity"] = opacity
+        elif plan.samples == 1:
+            method = "zbuffer"  # the plan's "reduces to the depth buffer": same image, less work
     with timer("visibility"):
-        fragments = VISIBILITY[plan.visibility](geometry, camera, front_mask, plan.samples,
-                                                **options)
+        fragments = VISIBILITY[method](geometry, camera, front_mask, plan.samples, **options)
     stats["visibility"] = dict(fragments.stats)
     with timer("shading"):
-        if plan.visibility == "abuffer":
+        if method == "abuffer":
             from renderlab.shading.abuffer_resolve import composite
 
             def shade(frags, *args, **kwargs):

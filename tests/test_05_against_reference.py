@@ -97,3 +97,22 @@ def test_diffuse_plane_three_way(camera, lights):
     mine, theirs = result.image[..., 0], arrays["rgb"][..., 0]
     assert np.max(np.abs(mine - expect) / expect) < 1e-4
     assert np.max(np.abs(theirs - expect) / expect) < 1e-4, info.get("variant")
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+def test_abuffer_edge_coverage_against_box_filtered_reference(samples):
+    """The reference's alpha is the box-filtered covered area (256 stratified spp, error
+    ~5e-3). The A-buffer's alpha is the fraction of its S stratified samples covered: on a
+    straight edge through an nx x ny sample grid a pixel is off by at most (nx+ny-1)/(2S)
+    (each cut cell by at most half a cell), and on average by far less than 1/S."""
+    scene = renderlab.load_scene(ROOT / "configs/spheres-shading.yaml",
+                                 ["render.visibility=abuffer", f"render.samples={samples}"])
+    result = renderlab.render(scene)
+    ref = load_reference(ROOT / "references/spheres-shading")
+    edge = (ref.alpha > 0.0) & (ref.alpha < 1.0)
+    assert edge.sum() > 200
+    err = np.abs(result.alpha - ref.alpha)
+    nx, ny = {4: (2, 2), 16: (4, 4)}[samples]
+    assert err[edge].max() <= (nx + ny - 1) / (2 * samples) + 0.01
+    assert err[edge].mean() <= 1.0 / samples
+    assert err[~edge].max() <= 1e-6  # fully inside or outside: exact
