@@ -7,6 +7,7 @@ through the open side of a bowl, the faces turned away from the eye are the visi
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 __all__ = ["cull_objects", "winding_number"]
 
@@ -46,20 +47,36 @@ def cull_objects(geometry, eye: np.ndarray, mode: str) -> np.ndarray:
     if mode == "off":
         return np.zeros(n, bool)
     out = np.zeros(n, bool)
-    closed = np.flatnonzero(geometry.object_closed)
-    if len(closed) == 0:
+    if not geometry.object_closed.any():
         return out
-    # object of each vertex (vertices are never shared between objects)
-    vertex_object = np.full(len(geometry.vertices), -1, np.int32)
-    vertex_object[geometry.faces] = geometry.face_object[:, None]
-    for i in closed:
-        used = geometry.vertices[vertex_object == i]
-        if len(used) == 0:
+    if geometry.object_bounds is not None:
+        lo, hi = geometry.object_bounds[:, 0], geometry.object_bounds[:, 1]
+    else:
+        lo, hi = _object_bounds(geometry.vertices, geometry.faces, geometry.face_object, n)
+    for i in np.flatnonzero(geometry.object_closed):
+        if lo[i, 0] > hi[i, 0]:  # no faces
             continue
-        lo, hi = used.min(axis=0), used.max(axis=0)
-        if np.any(eye < lo) or np.any(eye > hi):
+        if np.any(eye < lo[i]) or np.any(eye > hi[i]):
             out[i] = True
         else:
             faces = geometry.faces[geometry.face_object == i]
             out[i] = abs(winding_number(geometry.vertices, faces, eye)) < 0.5
     return out
+
+
+@njit(cache=True)
+def _object_bounds(vertices, faces, face_object, n):
+    """(n, 3) lower and upper corners of each object's bounding box (lo > hi if empty)."""
+    lo = np.full((n, 3), np.inf)
+    hi = np.full((n, 3), -np.inf)
+    for f in range(faces.shape[0]):
+        o = face_object[f]
+        for k in range(3):
+            v = faces[f, k]
+            for c in range(3):
+                x = vertices[v, c]
+                if x < lo[o, c]:
+                    lo[o, c] = x
+                if x > hi[o, c]:
+                    hi[o, c] = x
+    return lo, hi

@@ -62,3 +62,23 @@ def test_transparency_needs_the_abuffer():
 def test_abuffer_plan_says_it_reduces_to_the_depth_buffer():
     plan = make_plan(scene_from_dict(dict(BASE, render={"visibility": "abuffer"})))
     assert "reduces to the depth buffer" in {s.stage: s for s in plan.steps}["visibility"].why
+
+
+def test_auto_culling_spares_a_closed_mesh_with_the_eye_inside():
+    import numpy as np
+
+    from renderlab.culling import cull_objects
+    from renderlab.scene.build import build_geometry
+
+    data = dict(BASE, objects=[
+        {"name": "room", "shape": {"type": "cube"}, "material": "m",
+         "transform": {"scale": 10}},
+        {"name": "box", "shape": {"type": "cube"}, "material": "m"},
+        {"name": "floor", "shape": {"type": "plane"}, "material": "m",
+         "transform": {"translate": [0, -2, 0]}}])
+    geo = build_geometry(scene_from_dict(data))
+    eye = np.array([0.0, 0.0, 5.0])  # inside the room, outside the box
+    assert cull_objects(geo, eye, "auto").tolist() == [False, True, False]
+    hand_built = type(geo)(**{**geo.__dict__, "object_bounds": None})
+    assert cull_objects(hand_built, eye, "auto").tolist() == [False, True, False]
+    assert cull_objects(geo, eye, "on").all() and not cull_objects(geo, eye, "off").any()

@@ -128,8 +128,6 @@ def edge_setup(xa, ya, xb, yb, sign):
 #: Spans are only computed for triangles at least this many pixels wide (narrower ones
 #: test every sample of their bounding box).
 _SPAN_MIN_WIDTH = 6
-#: Rows of at most this many samples take the scalar (non-vectorized) loop.
-_NARROW = 4
 #: An edge constrains the span only where |B| > _SPAN_SLOPE * |A|: nearly horizontal edges
 #: give unstable crossings and are left to the exact per-sample test.
 _SPAN_SLOPE = 1e-6
@@ -152,30 +150,6 @@ def _span(er, a, b, ox, dxs, jl, jr):
         if xl > jl:
             jl = int(np.ceil(xl)) if xl < jr + 1.0 else jr + 1
     return jl, jr
-
-
-@njit(cache=True, inline="always")
-def _tiny_sample(mode, valid, e0, e1, e2, t0, t1, t2, z0, z1, z2, inva, k, zb, rb, ref):
-    """Branch-free test and update of one sample; returns (covered, written) as 0/1.
-
-    ``valid`` is False for the missing samples of a box one sample wide or high: those
-    come with the index ``k`` of a real sample and change nothing.
-    """
-    ins = (valid & ((e0 > 0.0) | ((e0 == 0.0) & t0))
-           & ((e1 > 0.0) | ((e1 == 0.0) & t1))
-           & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
-    if mode == MODE_DEPTH:
-        z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
-        old = zb[k]
-        take = ins & (z < old)
-        zb[k] = z if take else old
-        rb[k] = ref if take else rb[k]
-        return int(ins), int(take)
-    if mode == MODE_OVERWRITE:
-        rb[k] = ref if ins else rb[k]
-        return int(ins), int(ins)
-    rb[k] += ins
-    return int(ins), int(ins)
 
 
 @njit(cache=True, parallel=True)
@@ -263,39 +237,6 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                     oxmin, oxmax, oymin, oymax, width, height)
                 i0 = max(i0, r0)
                 i1 = min(i1, r1)
-                if S == 1 and i1 - i0 <= 1 and j1 - j0 <= 1 and i1 >= i0 and j1 >= j0:
-                    # tiny triangle (at most 2 x 2 samples): straight-line, branch-free;
-                    # the same expressions as the general loop, so the same bits
-                    pya = i0 + offsets[0, 1]
-                    pyb = i1 + offsets[0, 1]
-                    pxa = j0 + offsets[0, 0]
-                    pxb = j1 + offsets[0, 0]
-                    ea0, ea1, ea2 = a0 * (pya - oy0), a1 * (pya - oy1), a2 * (pya - oy2)
-                    eb0, eb1, eb2 = a0 * (pyb - oy0), a1 * (pyb - oy1), a2 * (pyb - oy2)
-                    fa0, fa1, fa2 = b0 * (pxa - ox0), b1 * (pxa - ox1), b2 * (pxa - ox2)
-                    fb0, fb1, fb2 = b0 * (pxb - ox0), b1 * (pxb - ox1), b2 * (pxb - ox2)
-                    ka = (i0 - r0) * WS + j0
-                    kb = (i1 - r0) * WS + j0
-                    dj = j1 - j0
-                    newc = j1 > j0
-                    newr = i1 > i0
-                    c, w_ = _tiny_sample(mode, True, ea0 - fa0, ea1 - fa1, ea2 - fa2,
-                                         t0, t1, t2, z0, z1, z2, inva, ka, zb, rb, ref)
-                    covered += c
-                    written += w_
-                    c, w_ = _tiny_sample(mode, newc, ea0 - fb0, ea1 - fb1, ea2 - fb2,
-                                         t0, t1, t2, z0, z1, z2, inva, ka + dj, zb, rb, ref)
-                    covered += c
-                    written += w_
-                    c, w_ = _tiny_sample(mode, newr, eb0 - fa0, eb1 - fa1, eb2 - fa2,
-                                         t0, t1, t2, z0, z1, z2, inva, kb, zb, rb, ref)
-                    covered += c
-                    written += w_
-                    c, w_ = _tiny_sample(mode, newr & newc, eb0 - fb0, eb1 - fb1, eb2 - fb2,
-                                         t0, t1, t2, z0, z1, z2, inva, kb + dj, zb, rb, ref)
-                    covered += c
-                    written += w_
-                    continue
                 wide = j1 - j0 + 1 >= _SPAN_MIN_WIDTH
                 for i in range(i0, i1 + 1):
                     for s in range(S):
@@ -312,27 +253,7 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                         # local layout (row, sample, column): this loop is contiguous;
                         # unsigned indices and branch-free selects let LLVM vectorize it
                         lbase = (i - r0) * WS + s * width
-                        if mode == MODE_DEPTH and jr - jl < _NARROW:
-                            # a few samples (tiny triangles): a plain scalar loop (signed
-                            # indices keep LLVM from vectorizing it, whose set-up would
-                            # cost more than the work)
-                            for j in range(jl, jr + 1):
-                                px = j + dxs
-                                e0 = e0r - b0 * (px - ox0)
-                                e1 = e1r - b1 * (px - ox1)
-                                e2 = e2r - b2 * (px - ox2)
-                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
-                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
-                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
-                                if ins:
-                                    covered += 1
-                                    z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
-                                    kk = lbase + j
-                                    if z < zb[kk]:
-                                        zb[kk] = z
-                                        rb[kk] = ref
-                                        written += 1
-                        elif mode == MODE_DEPTH:
+                        if mode == MODE_DEPTH:
                             for j in range(jl, jr + 1):
                                 px = j + dxs
                                 e0 = e0r - b0 * (px - ox0)

@@ -211,6 +211,9 @@ def build_geometry_report(scene, base_dir=None):
         object_smooth=np.array([o.smooth for o in scene.objects], dtype=bool),
         material_names=material_names,
         degenerate_faces=int(sum(p.degenerate for p in parts)),
+        object_bounds=np.array([[p.vertices.min(axis=0), p.vertices.max(axis=0)]
+                                if len(p.vertices) else [[np.inf] * 3, [-np.inf] * 3]
+                                for p in parts], np.float64).reshape(-1, 2, 3),
     )
     return geometry, warnings
 

@@ -47,6 +47,9 @@ class Geometry:
     material_names : tuple of str
     degenerate_faces : int
         Zero-area faces dropped while building (reported in the run record).
+    object_bounds : (nobj, 2, 3) float64 or None
+        Lower and upper corner of each object's bounding box (lower > upper for an object
+        with no vertices); None when not computed (hand-built geometry).
     """
 
     vertices: np.ndarray
@@ -63,6 +66,7 @@ class Geometry:
     object_smooth: np.ndarray
     material_names: tuple
     degenerate_faces: int = 0
+    object_bounds: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:
