@@ -84,22 +84,6 @@ def _vdotn(vertices, faces, normals, eye, forward, perspective, out):
         out[f, 1] = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
 
 
-@njit(cache=True, parallel=True)
-def _front(vertices, faces, normals, eye, forward, perspective, tol, out):
-    for f in prange(faces.shape[0]):
-        if perspective:
-            a = faces[f, 0]
-            vx = vertices[a, 0] - eye[0]
-            vy = vertices[a, 1] - eye[1]
-            vz = vertices[a, 2] - eye[2]
-        else:
-            vx, vy, vz = forward[0], forward[1], forward[2]
-        nx, ny, nz = normals[f, 0], normals[f, 1], normals[f, 2]
-        d = vx * nx + vy * ny + vz * nz
-        scale = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
-        out[f] = not (d > tol * scale)
-
-
 def _inputs(geometry, camera):
     return (np.ascontiguousarray(geometry.vertices, np.float64),
             np.ascontiguousarray(geometry.faces, np.int32),
@@ -146,8 +130,5 @@ def front_facing(geometry, camera) -> np.ndarray:
         True for front-facing and edge-on faces (V.N <= 0 within ``TOL.edge_on``), False
         for back faces (V.N > 0).
     """
-    args = _inputs(geometry, camera)
-    out = np.empty(len(args[1]), np.bool_)
-    if len(out):
-        _front(*args, float(TOL.edge_on), out)
-    return out
+    vn = view_dot_normal(geometry, camera)
+    return ~(vn[:, 0] > TOL.edge_on * vn[:, 1])
