@@ -113,7 +113,7 @@ def edge_setup(xa, ya, xb, yb, sign):
     topleft : bool
         Whether samples with E == 0 belong to this triangle.
     """
-    # branch-free: the endpoint order is a coin flip per edge, a branch would mispredict
+    # selects, not branches: the endpoint order is a coin flip per edge
     sw = (xa > xb) | ((xa == xb) & (ya > yb))
     ox = xb if sw else xa
     oy = yb if sw else ya

@@ -106,6 +106,7 @@ def _hash_inputs(scene) -> dict:
     for o in scene.objects:
         d = _dump(o)
         d.pop("name", None)
+        d.pop("shading", None)  # renderlab's method choice, not the ground truth
         objects.append(d)
     image = _dump(scene.image)
     image.pop("max_side", None)

@@ -111,3 +111,6 @@ def test_renderlab_only_settings_keep_the_hash():
     for render in ({"shading": "gouraud"}, {"visibility": "scanline"}, {"samples": 4}):
         assert reference_hash(_scene(render=render), _geo()) == base
     assert reference_hash(_scene(output={"formats": ["png"]}), _geo()) == base
+    v, f = quad(3.0)
+    per_object = [dict(polygon_object(v, f, name="floor"), shading="flat")]
+    assert reference_hash(_scene(objects=per_object), _geo()) == base

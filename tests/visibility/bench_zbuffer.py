@@ -10,6 +10,7 @@ import argparse
 import math
 import time
 
+import numba
 import numpy as np
 
 from renderlab.scene.camera import CameraModel
@@ -73,6 +74,7 @@ def camera(size, fov=45.0, dist=3.0):
 
 
 def median_ms(fn, repeat):
+    """Median and minimum wall time (ms) of ``fn()`` after two warm-up calls."""
     fn()
     fn()
     ts = []
@@ -80,7 +82,7 @@ def median_ms(fn, repeat):
         t0 = time.perf_counter()
         fn()
         ts.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(ts))
+    return 1e3 * float(np.median(ts)), 1e3 * float(np.min(ts))
 
 
 def main():
@@ -98,8 +100,10 @@ def main():
         t_mask = median_ms(lambda: zb(g, cam, mask, 1), args.repeat)
         t_ff = median_ms(lambda: front_facing(g, cam), args.repeat)
         st = zb(g, cam, mask, 1).stats
-        print(f"{g.n_faces:>8} faces {args.size}x{args.size}: zbuffer no-cull {t_none:6.1f} ms, "
-              f"culled {t_mask:6.1f} ms, front_facing {t_ff:5.1f} ms; "
+        print(f"{g.n_faces:>8} faces {args.size}x{args.size} ({numba.get_num_threads()} threads), "
+              f"median (min) ms: zbuffer no culling {t_none[0]:6.1f} ({t_none[1]:6.1f}), "
+              f"with front_mask {t_mask[0]:6.1f} ({t_mask[1]:6.1f}), "
+              f"front_facing {t_ff[0]:5.1f} ({t_ff[1]:5.1f}); "
               f"visible samples {st['samples_visible']}")
 
 

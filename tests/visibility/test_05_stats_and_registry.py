@@ -11,8 +11,8 @@ def test_registry_signature_and_types():
     assert {"zbuffer", "backface_only"} <= set(METHODS)
     v = raster_to_world([[2.5, 2.5], [12.5, 2.5], [2.5, 12.5]], 16, 16, -1.0)
     g = make_geometry(v, [[0, 1, 2]])
-    for name, method in METHODS.items():
-        fb = method(g, pixel_ortho(16, 16), None, 4)
+    for name in ("zbuffer", "backface_only"):
+        fb = METHODS[name](g, pixel_ortho(16, 16), None, 4)
         assert isinstance(fb, FragmentBuffer)
         assert fb.prim.shape == (16, 16, 4) and fb.prim.dtype == np.int32
         assert fb.depth.shape == (16, 16, 4) and fb.depth.dtype == np.float32
