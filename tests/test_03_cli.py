@@ -97,3 +97,26 @@ def test_python_m_renderlab_help():
     out = subprocess.run([sys.executable, "-m", "renderlab", "render", "--help"],
                          capture_output=True, text=True, check=True).stdout
     assert "dotted.key=value" in out and "--out" in out
+
+
+def test_reference_then_cached(tmp_path, capsys):
+    args = ["reference", str(SCENE), "image.width=24", "image.height=18",
+            "reference.spp=4", "--root", str(tmp_path)]
+    assert main(args) == 0
+    assert "rendered" in capsys.readouterr().out
+    assert main(args) == 0
+    assert "nothing rendered" in capsys.readouterr().out
+    assert {p.name for p in (tmp_path / "depth-buffer-s1-s2").iterdir()} == {
+        "reference.exr", "aov.exr", "stderr.exr", "meta.json"}
+
+
+def test_compare_uses_committed_reference_and_checks_expect(tmp_path, capsys):
+    ok = main(["compare", str(SCENE), "--out", str(tmp_path / "a")])
+    out = capsys.readouterr().out
+    assert ok == 0 and "nothing rendered" in out and "rmse" in out
+    assert {"metrics.json", "error.png", "side_by_side.png"} <= {
+        p.name for p in (tmp_path / "a").iterdir()}
+    # an impossible gate fails the command and says which
+    bad = main(["compare", str(SCENE), "expect.max_rmse=0", "render.shading=gouraud",
+                "--out", str(tmp_path / "b")])
+    assert bad == 1 and "expect.max_rmse" in capsys.readouterr().out
