@@ -2,7 +2,7 @@
 
 The notebook API is three names::
 
-    scene = renderlab.load_scene("configs/spheres.yaml", ["render.shading=gouraud"])
+    scene = renderlab.load_scene("configs/spheres-shading.yaml", ["render.shading=gouraud"])
     result = renderlab.render(scene)      # image, depth, fragments, timings, plan
 """
 

@@ -11,11 +11,11 @@ from renderlab.errors import RenderlabError
 __all__ = ["main"]
 
 _EPILOG = """examples:
-  renderlab render configs/spheres.yaml
-  renderlab render configs/spheres.yaml render.shading=gouraud image.width=320 --out out/try
+  renderlab render configs/spheres-shading.yaml
+  renderlab render configs/spheres-shading.yaml render.shading=gouraud image.width=320 --out out/try
   renderlab validate configs/*.yaml
-  renderlab reference configs/spheres.yaml
-  renderlab compare configs/spheres.yaml
+  renderlab reference configs/spheres-shading.yaml
+  renderlab compare configs/spheres-shading.yaml
 """
 
 

@@ -1,7 +1,7 @@
 """Scene configuration: the schema, the YAML loader and command-line overrides.
 
 >>> from renderlab.config import load_scene
->>> scene = load_scene("configs/spheres.yaml", ["render.shading=gouraud"])  # doctest: +SKIP
+>>> scene = load_scene("configs/spheres-shading.yaml", ["render.shading=gouraud"])  # doctest: +SKIP
 """
 
 from renderlab.config.loader import (
