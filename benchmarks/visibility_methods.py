@@ -56,7 +56,7 @@ def main(argv=None) -> None:
         scene = renderlab.load_scene(path)
         geo = build_geometry(scene, scene_dir(scene))
         cam = camera_from_config(scene.camera, scene.image.width, scene.image.height)
-        culled = cull_objects(geo, cam.eye, scene.render.backface_culling)
+        culled = cull_objects(geo, cam.eye, scene.render.backface_culling, cam)
         mask = (front_facing(geo, cam) | ~culled[geo.face_object]) if culled.any() else None
         print(f"\n{label}: {geo.n_faces:,} triangles, {cam.width}x{cam.height}, "
               f"culling {'on' if mask is not None else 'off'}, median of {args.repeat}")

@@ -64,8 +64,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _split_targets(targets):
-    scenes = [Path(t) for t in targets if "=" not in t]
-    overrides = [t for t in targets if "=" in t]
+    """Scene files and overrides: an argument is an override when it has '=' and is not an
+    existing file (so a folder named ``a=b`` still works)."""
+    def is_override(t):
+        return "=" in t and not Path(t).is_file()
+
+    scenes = [Path(t) for t in targets if not is_override(t)]
+    overrides = [t for t in targets if is_override(t)]
     return scenes, overrides
 
 
@@ -79,11 +84,17 @@ def _render_one(path: Path, overrides, out: Path | None, many: bool) -> None:
         out = Path("out") / scene.name
     elif many:
         out = out / scene.name
-    written = write_outputs(result, out)
-    total = sum(v for k, v in result.timings.items() if k != "write")
+    for warning in result.stats.get("warnings", []):
+        print(f"renderlab: warning: {scene.name}: {warning}", file=sys.stderr)
+    try:
+        written = write_outputs(result, out)
+    except OSError as exc:
+        raise RenderlabError(f"cannot write into {out}/ ({exc.strerror or exc}); "
+                             f"choose another --out folder") from exc
+    total = sum(result.timings.values())
     print(f"{scene.name}: {scene.image.width}x{scene.image.height}, "
           f"{result.plan.visibility} + {'/'.join(result.plan.shading_methods)}, "
-          f"{result.stats['faces']} triangles, {total * 1e3:.1f} ms -> {out}/ "
+          f"{result.stats['faces']} triangles, {total * 1e3:.1f} ms incl. writing -> {out}/ "
           f"({', '.join(Path(p).name for p in written.values())})")
 
 
@@ -98,7 +109,9 @@ def _cmd_render(args) -> int:
         except RenderlabError as exc:
             failed.append(path)
             for line in str(exc).splitlines():
-                print(f"renderlab: error: {line}", file=sys.stderr)
+                # schema errors already start with the file; name it for the others too
+                where = "" if line.startswith(str(path)) else f"{path}: "
+                print(f"renderlab: error: {where}{line}", file=sys.stderr)
     if failed and len(scenes) > 1:
         print(f"renderlab: {len(failed)} of {len(scenes)} scene(s) failed: "
               f"{', '.join(map(str, failed))}", file=sys.stderr)
@@ -106,9 +119,16 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from renderlab.config.loader import validate_files
+    from renderlab.config.loader import load_scene, validate_files
+    from renderlab.plan import make_plan
 
     problems = validate_files(args.scenes)
+    if not problems:  # the schema is fine: also ask the plan (unavailable or unsupported)
+        for path in args.scenes:
+            try:
+                make_plan(load_scene(path))
+            except RenderlabError as exc:
+                problems.append(f"{path}: {exc}")
     for line in problems:
         print(line, file=sys.stderr)
     if not problems:

@@ -34,12 +34,25 @@ def winding_number(vertices: np.ndarray, faces: np.ndarray, point: np.ndarray) -
     return float(np.sum(2.0 * np.arctan2(det, den)) / (4.0 * np.pi))
 
 
-def cull_objects(geometry, eye: np.ndarray, mode: str) -> np.ndarray:
+def cull_objects(geometry, eye: np.ndarray, mode: str, camera=None,
+                 transparent: np.ndarray | None = None) -> np.ndarray:
     """(nobj,) bool: objects whose back faces are removed.
 
-    ``on`` culls every object, ``off`` none, ``auto`` the closed meshes whose inside does
-    not contain the eye (bounding-box test first; the winding number only when the eye is
-    inside the box).
+    ``on`` culls every object, ``off`` none, ``auto`` the closed, opaque meshes whose inside
+    does not contain the eye and that the near plane does not cut open (bounding-box tests
+    first; the winding number only when the eye is inside the box). A transparent object's
+    far side shows through its near side, and a mesh opened by the near plane shows its
+    inside: culling either would remove visible surfaces.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    eye : (3,) float
+    mode : {"auto", "on", "off"}
+    camera : CameraModel, optional
+        For the near-plane test (skipped when None).
+    transparent : (nobj,) bool, optional
+        Objects whose material has opacity < 1.
     """
     n = len(geometry.object_names)
     if mode == "on":
@@ -56,12 +69,24 @@ def cull_objects(geometry, eye: np.ndarray, mode: str) -> np.ndarray:
     for i in np.flatnonzero(geometry.object_closed):
         if lo[i, 0] > hi[i, 0]:  # no faces
             continue
+        if transparent is not None and transparent[i]:
+            continue
+        if camera is not None and _cut_by_near_plane(lo[i], hi[i], camera):
+            continue
         if np.any(eye < lo[i]) or np.any(eye > hi[i]):
             out[i] = True
         else:
             faces = geometry.faces[geometry.face_object == i]
             out[i] = abs(winding_number(geometry.vertices, faces, eye)) < 0.5
     return out
+
+
+def _cut_by_near_plane(lo: np.ndarray, hi: np.ndarray, camera) -> bool:
+    """True when some corner of the box lies nearer than the near plane (the box can be
+    cut open by near clipping; conservative)."""
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+    return bool(((corners - camera.eye) @ camera.forward).min() < camera.near)
 
 
 @njit(cache=True)

@@ -130,7 +130,8 @@ def render(scene) -> Result:
         if plan.visibility == "backface_only":
             culled = np.ones(len(geometry.object_names), bool)
         else:
-            culled = cull_objects(geometry, camera.eye, plan.culling)
+            opacity = np.array([scene.materials[o.material].opacity for o in scene.objects])
+            culled = cull_objects(geometry, camera.eye, plan.culling, camera, opacity < 1)
         if culled.any():
             front_mask = front_facing(geometry, camera) | ~culled[geometry.face_object]
             stats["faces_culled"] = int((~front_mask).sum())

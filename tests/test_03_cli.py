@@ -69,7 +69,7 @@ def test_not_available_yet_is_one_line(tmp_path, capsys):
     assert main(["render", str(SCENE), "render.shading=fast_phong",
                  "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["renderlab: error: not available yet: render.shading: fast_phong"]
+    assert err == [f"renderlab: error: {SCENE}: not available yet: render.shading: fast_phong"]
 
 
 def test_batch_continues_after_a_bad_scene(tmp_path, capsys):
@@ -106,17 +106,66 @@ def test_reference_then_cached(tmp_path, capsys):
     assert "rendered" in capsys.readouterr().out
     assert main(args) == 0
     assert "nothing rendered" in capsys.readouterr().out
-    assert {p.name for p in (tmp_path / "depth-buffer-s1-s2").iterdir()} == {
+    (folder,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    assert folder.name.startswith("depth-buffer-s1-s2-")  # overrides: a folder of its own
+    assert {p.name for p in folder.iterdir()} == {
         "reference.exr", "aov.exr", "stderr.exr", "meta.json"}
 
 
 def test_compare_uses_committed_reference_and_checks_expect(tmp_path, capsys):
-    ok = main(["compare", str(SCENE), "--out", str(tmp_path / "a")])
+    refs = ["--root", str(ROOT / "references")]
+    ok = main(["compare", str(SCENE), "--out", str(tmp_path / "a")] + refs)
     out = capsys.readouterr().out
     assert ok == 0 and "nothing rendered" in out and "rmse" in out
     assert {"metrics.json", "error.png", "side_by_side.png"} <= {
         p.name for p in (tmp_path / "a").iterdir()}
     # an impossible gate fails the command and says which
     bad = main(["compare", str(SCENE), "expect.max_rmse=0", "render.shading=gouraud",
-                "--out", str(tmp_path / "b")])
+                "--out", str(tmp_path / "b")] + refs)
     assert bad == 1 and "expect.max_rmse" in capsys.readouterr().out
+
+
+def test_reference_with_overrides_gets_its_own_folder(tmp_path, capsys):
+    import shutil
+
+    shutil.copytree(ROOT / "references" / "depth-buffer-s1-s2", tmp_path / "depth-buffer-s1-s2")
+    assert main(["reference", str(SCENE), "--root", str(tmp_path)]) == 0
+    assert "nothing rendered" in capsys.readouterr().out
+    assert main(["reference", str(SCENE), "image.width=20", "image.height=15",
+                 "reference.spp=4", "--root", str(tmp_path)]) == 0
+    folders = sorted(p.name for p in tmp_path.iterdir() if p.is_dir())
+    assert folders[0] == "depth-buffer-s1-s2" and len(folders) == 2
+    assert folders[1].startswith("depth-buffer-s1-s2-")
+    # the scene as written is still current: the variant did not overwrite it
+    assert main(["reference", str(SCENE), "--root", str(tmp_path)]) == 0
+    assert "nothing rendered" in capsys.readouterr().out
+
+
+def test_validate_also_asks_the_plan(tmp_path, capsys):
+    glass = _write(tmp_path, GOOD.replace("s1: {kd: [0.9, 0.2, 0.2]}",
+                                          "s1: {kd: [0.9, 0.2, 0.2], opacity: 0.5}"))
+    assert "opacity: 0.5" in glass.read_text()
+    assert main(["validate", str(glass)]) == 1
+    err = capsys.readouterr().err
+    assert "bad.yaml" in err and "render.visibility: abuffer" in err
+
+
+def test_render_error_names_the_scene_file(tmp_path, capsys):
+    glass = _write(tmp_path, GOOD.replace("s1: {kd: [0.9, 0.2, 0.2]}",
+                                          "s1: {kd: [0.9, 0.2, 0.2], opacity: 0.5}"))
+    assert main(["render", str(glass), "--out", str(tmp_path / "o")]) == 1
+    assert f"{glass}: materials.s1.opacity" in capsys.readouterr().err
+
+
+def test_unwritable_out_folder_is_one_line(tmp_path, capsys):
+    (tmp_path / "afile").write_text("")
+    assert main(["render", str(SCENE), "--out", str(tmp_path / "afile")]) == 1
+    err = capsys.readouterr().err
+    assert "cannot write into" in err and "Traceback" not in err
+
+
+def test_warnings_are_printed(tmp_path, capsys):
+    flat = _write(tmp_path, GOOD.replace("[[-1.5, -0.8, 1], [0.5, -0.8, 1], [0.5, 0.8, 1], [-1.5, 0.8, 1]]",
+                                         "[[-1.5, -0.8, 1], [0.5, -0.8, 1], [1.5, -0.8, 1], [-1.5, -0.8, 1]]"))
+    assert main(["render", str(flat), "--out", str(tmp_path / "o")]) == 0
+    assert "renderlab: warning:" in capsys.readouterr().err

@@ -20,6 +20,13 @@ def test_method_matches_depth_buffer_image(path, method):
     small = ["image.width=64", "image.height=48"]
     z = renderlab.render(renderlab.load_scene(path, small + ["render.visibility=zbuffer"]))
     m = renderlab.render(renderlab.load_scene(path, small + [f"render.visibility={method}"]))
+    if method == "abuffer":  # opaque at 1 sample the pipeline runs the depth buffer
+        assert m.stats["visibility"]["method"] == "zbuffer"
+        m = renderlab.render(renderlab.load_scene(path, small + ["render.visibility=abuffer",
+                                                                 "render.samples=4"]))
+        z = renderlab.render(renderlab.load_scene(path, small + ["render.visibility=zbuffer",
+                                                                 "render.samples=4"]))
+    assert m.stats["visibility"]["method"] == method
     same = m.fragments.prim == z.fragments.prim
     assert same.mean() == 1.0, f"{method}: {(~same).sum()} samples differ"
     np.testing.assert_allclose(m.image, z.image, rtol=1e-5, atol=1e-6)
@@ -46,9 +53,61 @@ def test_abuffer_transparent_quad_over_opaque_through_pipeline():
     np.testing.assert_allclose(result.alpha, 1.0, rtol=1e-6)
 
 
+def _interpenetrating(**render):
+    return scene_from_dict({
+        "image": {"width": 48, "height": 32},
+        "camera": {"type": "orthographic", "origin": [0, 0, 5], "target": [0, 0, 0], "height": 2},
+        "materials": {"a": {"kd": [1, 0, 0]}, "b": {"kd": [0, 0, 1]}},
+        "objects": [
+            {"shape": {"type": "polygons", "vertices": [[-1.5, -0.8, -0.5], [1.5, -0.8, 0.5], [0, 0.9, 0]],
+                       "faces": [[0, 1, 2]]}, "material": "a"},
+            {"shape": {"type": "polygons", "vertices": [[-1.5, -0.6, 0.5], [1.5, -0.6, -0.5], [0, 0.8, 0]],
+                       "faces": [[0, 1, 2]]}, "material": "b"}],
+        "lights": [{"type": "ambient", "intensity": 1.0}],
+        "render": {"visibility": "depth_sort", "backface_culling": "off", **render},
+    })
+
+
 def test_depth_sort_split_option_reaches_the_method():
-    path = ROOT / "configs/concave-torus.yaml"
-    a = renderlab.render(renderlab.load_scene(path, ["render.visibility=depth_sort"]))
-    b = renderlab.render(renderlab.load_scene(path, ["render.visibility=depth_sort",
-                                                     "render.depth_sort.split=false"]))
-    assert a.stats["visibility"]["split"] is True and b.stats["visibility"]["split"] is False
+    z = renderlab.render(_interpenetrating(visibility="zbuffer"))
+    split = renderlab.render(_interpenetrating())
+    naive = renderlab.render(_interpenetrating(depth_sort={"split": False}))
+    assert split.stats["visibility"]["splits"] > 0
+    assert np.array_equal(split.fragments.prim, z.fragments.prim)
+    wrong = (naive.fragments.prim != z.fragments.prim).sum()
+    assert wrong > 50, "the naive painter's must get the interpenetration wrong"
+
+
+def _glass_sphere(**extra):
+    data = {
+        "image": {"width": 48, "height": 48},
+        "camera": {"origin": [0, 0, 4], "target": [0, 0, 0], "fov": 40},
+        "materials": {"glass": {"kd": [0.2, 0.4, 0.9], "opacity": 0.4}},
+        "objects": [{"shape": {"type": "sphere", "subdivisions": 2}, "material": "glass"}],
+        "lights": [{"type": "ambient", "intensity": 1.0}],
+        "render": {"visibility": "abuffer"},
+    }
+    data.update(extra)
+    return scene_from_dict(data)
+
+
+def test_auto_culling_keeps_the_far_side_of_transparent_closed_objects():
+    auto = renderlab.render(_glass_sphere())
+    assert auto.stats["faces_culled"] == 0
+    off = renderlab.render(_glass_sphere(render={"visibility": "abuffer",
+                                                 "backface_culling": "off"}))
+    np.testing.assert_array_equal(auto.image, off.image)
+    centre = auto.image[24, 24, 2]
+    assert centre == pytest.approx(0.9 * (1 - 0.6 ** 2), rel=1e-5)  # two layers of 0.4
+
+
+def test_auto_culling_spares_a_mesh_opened_by_the_near_plane():
+    cam = {"origin": [0, 0, 1.2], "target": [0, 0, 0], "fov": 60, "near": 0.5}
+    scene = scene_from_dict({
+        "image": {"width": 32, "height": 32}, "camera": cam,
+        "materials": {"m": {"kd": 0.5}},
+        "objects": [{"shape": {"type": "sphere", "subdivisions": 3}, "material": "m"}],
+        "lights": [{"type": "ambient", "intensity": 1.0}]})
+    result = renderlab.render(scene)
+    assert result.stats["faces_culled"] == 0
+    assert (result.object_id >= 0).all()  # the inside of the cut sphere fills the view

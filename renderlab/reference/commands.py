@@ -25,11 +25,29 @@ def _describe(res) -> str:
             f"variant {m.get('variant')}, {float((m.get('seconds') or {}).get('make_reference', 0)):.1f} s -> {res.path}/")
 
 
+def _folder_name(scene, geometry, overrides):
+    """The scene's name; with overrides that change the reference, name + short hash, so a
+    variant never overwrites the reference of the scene as written (e.g. a committed one)."""
+    import renderlab
+    from renderlab.config.loader import scene_dir, scene_source
+    from renderlab.reference import reference_hash
+    from renderlab.scene.build import build_geometry
+
+    if not overrides:
+        return scene.name
+    plain = renderlab.load_scene(scene_source(scene))
+    if reference_hash(plain, build_geometry(plain, scene_dir(plain))) == \
+            reference_hash(scene, geometry):
+        return scene.name
+    return f"{scene.name}-{reference_hash(scene, geometry)[:10]}"
+
+
 def reference_command(scene_path, overrides, root, force) -> int:
     from renderlab.reference import make_reference
 
     scene, geometry = _scene_and_geometry(scene_path, overrides)
-    print(_describe(make_reference(scene, geometry, root, force=force)))
+    name = _folder_name(scene, geometry, overrides)
+    print(_describe(make_reference(scene, geometry, root, name=name, force=force)))
     return 0
 
 
@@ -81,7 +99,8 @@ def compare_command(scene_path, overrides, out, root) -> int:
 
     scene = renderlab.load_scene(scene_path, overrides)
     result = renderlab.render(scene)
-    ref = make_reference(scene, result.geometry, root)
+    ref = make_reference(scene, result.geometry, root,
+                         name=_folder_name(scene, result.geometry, overrides))
     print(_describe(ref))
     out = Path(out) if out else Path("out") / scene.name / "compare"
     metrics = compare(result.image, result.object_id, result.depth, ref.path, out)
