@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .illumination import __file__ as _illumination_file
 from .illumination import (KERNEL, illuminate_points, pack_camera, refresh_stale_caches,
                            specular_code, view_vector, visible_face_mask)
 
@@ -135,4 +136,4 @@ def shade_flat(fragments, geometry, camera, materials, lights, specular="phong",
     return out
 
 
-refresh_stale_caches(_polygon_slots, _gather_flat)
+refresh_stale_caches(_polygon_slots, _gather_flat, depends_on=(_illumination_file,))

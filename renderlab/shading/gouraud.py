@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..tolerances import TOL
+from .illumination import __file__ as _illumination_file
 from .illumination import (KERNEL, face_side, illuminate_points, pack_camera, refresh_stale_caches,
                            specular_code, view_vector, visible_face_mask)
 
@@ -181,4 +182,4 @@ def shade_gouraud(fragments, geometry, camera, materials, lights, specular="phon
     return out
 
 
-refresh_stale_caches(_vertex_slots, _gather_gouraud)
+refresh_stale_caches(_vertex_slots, _gather_gouraud, depends_on=(_illumination_file,))

@@ -53,6 +53,8 @@ import os
 import numpy as np
 from numba import njit, prange
 
+from renderlab._jit import refresh_stale_caches
+
 __all__ = [
     "SPECULAR_MODELS", "specular_code", "pack_materials", "pack_lights", "pack_camera",
     "integer_shininess", "view_vector", "face_side", "power", "specular_term", "illuminate",
@@ -570,43 +572,3 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     return out
 
 
-def refresh_stale_caches(*dispatchers, depends_on=(__file__,)):
-    """Flush the on-disk numba caches of kernels whose callees' source changed.
-
-    numba's cache (``cache=True``) keys a compiled function on its own source file only,
-    yet a kernel's machine code includes every jitted function it calls - here the device
-    functions of this module, inlined or linked. Editing this file would leave the
-    kernels of ``flat``, ``gouraud`` and ``phong`` running the old lighting code from
-    their caches. Each method module calls this at import: a hash of ``depends_on`` is
-    kept beside each kernel's cache index, and the cache is flushed when it differs.
-
-    Parameters
-    ----------
-    *dispatchers : numba dispatchers compiled with ``cache=True``
-    depends_on : tuple of str
-        Source files the kernels call into.
-    """
-    h = hashlib.sha256()
-    for path in depends_on:
-        with open(path, "rb") as fh:
-            h.update(fh.read())
-    stamp = h.hexdigest()
-    for d in dispatchers:
-        cache = getattr(d, "_cache", None)
-        try:
-            stamp_path = os.path.join(cache.cache_path, f"{d.py_func.__module__}."
-                                      f"{d.py_func.__qualname__}.deps")
-        except (AttributeError, TypeError):  # caching disabled for this dispatcher
-            continue
-        try:
-            with open(stamp_path) as fh:
-                if fh.read() == stamp:
-                    continue
-        except OSError:
-            pass
-        try:
-            cache.flush()
-            with open(stamp_path, "w") as fh:
-                fh.write(stamp)
-        except OSError:  # a read-only cache location: numba falls back on its own
-            pass

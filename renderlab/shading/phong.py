@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..tolerances import TOL
+from .illumination import __file__ as _illumination_file
 from .illumination import (BLOCK, KERNEL, combine, face_side, integer_shininess, light_block,
                            pack_camera, pack_lights, pack_materials, refresh_stale_caches,
                            specular_code)
@@ -219,4 +220,4 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
     return out
 
 
-refresh_stale_caches(_phong_kernel)
+refresh_stale_caches(_phong_kernel, depends_on=(_illumination_file,))

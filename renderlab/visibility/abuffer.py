@@ -529,3 +529,13 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None
                  samples_visible=int(np.count_nonzero(ids >= 0)),
                  transparent_triangles=int(np.count_nonzero(~tri_opaque)))
     return fragments_from_ids(tris, ids, stats, lists)
+
+
+def _refresh_caches():
+    from renderlab._jit import refresh_module_caches
+    from renderlab.raster import rasterize, setup
+
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+
+
+_refresh_caches()

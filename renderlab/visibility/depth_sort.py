@@ -612,3 +612,13 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
              "passed_front": c[_C_PASS + 4], "passed_projection": c[_C_PASS + 5],
              "samples_written": written}
     return fragments_from_ids(pieces, ids, stats)
+
+
+def _refresh_caches():
+    from renderlab._jit import refresh_module_caches
+    from renderlab.raster import rasterize, setup
+
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+
+
+_refresh_caches()

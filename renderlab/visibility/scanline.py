@@ -578,3 +578,13 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuf
         "ael_max": int(c[7]),
     }
     return fragments_from_ids(tris, ids, stats)
+
+
+def _refresh_caches():
+    from renderlab._jit import refresh_module_caches
+    from renderlab.raster import rasterize, setup
+
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+
+
+_refresh_caches()
