@@ -169,3 +169,12 @@ def test_warnings_are_printed(tmp_path, capsys):
                                          "[[-1.5, -0.8, 1], [0.5, -0.8, 1], [1.5, -0.8, 1], [-1.5, -0.8, 1]]"))
     assert main(["render", str(flat), "--out", str(tmp_path / "o")]) == 0
     assert "renderlab: warning:" in capsys.readouterr().err
+
+
+def test_scene_path_with_equals_sign_is_a_scene(tmp_path):
+    folder = tmp_path / "a=b"
+    folder.mkdir()
+    (folder / "s.yaml").write_text(GOOD)
+    assert main(["render", str(folder / "s.yaml"), "image.width=8", "image.height=6",
+                 "--out", str(tmp_path / "o")]) == 0
+    assert (tmp_path / "o" / "image.png").exists()
