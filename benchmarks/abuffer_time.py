@@ -25,7 +25,7 @@ from renderlab.scene.build import build_geometry
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.lights import light_table, material_table
 from renderlab.shading import METHODS as SHADING
-from renderlab.shading.abuffer_resolve import composite
+from renderlab.shading.composite import composite
 from renderlab.visibility.abuffer import abuffer
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer

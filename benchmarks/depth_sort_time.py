@@ -17,16 +17,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests" / "raster"))
 
 import renderlab  # noqa: E402
-from _geom import look_at, make_geometry  # noqa: E402
 from renderlab.config.loader import scene_dir  # noqa: E402
 from renderlab.scene.build import build_geometry  # noqa: E402
 from renderlab.scene.camera import camera_from_config  # noqa: E402
 from renderlab.visibility.backface import front_facing  # noqa: E402
 from renderlab.visibility.depth_sort import depth_sort  # noqa: E402
 from renderlab.visibility.zbuffer import zbuffer  # noqa: E402
+from tests.helpers import look_at, mesh  # noqa: E402
 
 
 def _median(fn, reps=3):
@@ -54,7 +53,7 @@ def _quads(n=50, seed=1):
             verts.append((x, y, z + tilt[0] * x + tilt[1] * y))
         faces += [(o, o + 1, o + 2), (o, o + 2, o + 3)]
     order = rng.permutation(len(faces))       # submission order unrelated to depth
-    return make_geometry(np.array(verts), np.array(faces)[order])
+    return mesh(np.array(verts), np.array(faces)[order])
 
 
 def main():

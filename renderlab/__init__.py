@@ -6,9 +6,24 @@ The notebook API is three names::
     result = renderlab.render(scene)      # image, depth, fragments, timings, plan
 """
 
-from renderlab.config.loader import load_scene
+import importlib
+
 from renderlab.errors import NotAvailableYet, RenderlabError, SceneError
-from renderlab.pipeline import Result, render
 
 __all__ = ["load_scene", "render", "Result", "RenderlabError", "SceneError", "NotAvailableYet"]
 __version__ = "0.1.0"
+
+# Imported on first use, so that importing a low-level package (renderlab.reference,
+# renderlab.metrics) does not pull in the pipeline above it.
+_LAZY = {"load_scene": "renderlab.config.loader", "render": "renderlab.pipeline",
+         "Result": "renderlab.pipeline"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'renderlab' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_LAZY))

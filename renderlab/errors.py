@@ -15,7 +15,7 @@ class SceneError(RenderlabError):
     Parameters
     ----------
     problems : list of str
-        One line each, formatted ``file:line:col: path: message`` (see ``config.loader``).
+        One line each, formatted ``file:line:col: path: message`` (see ``config._messages``).
     """
 
     def __init__(self, problems):

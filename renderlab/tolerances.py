@@ -1,4 +1,11 @@
-"""Every numerical tolerance renderlab uses, in one place, each with the reason for its value."""
+"""Every numerical tolerance renderlab uses, in one place, each with the reason for its value.
+
+numba kernels read module globals as compile-time constants but cannot read attributes of
+a Python object, so a numba module keeps a module-level alias read from :data:`TOL`
+(``_PLANE_EPS = TOL.plane_side``) and lists this file in its
+:func:`renderlab._jit.refresh_module_caches` ``depends_on``: numba's on-disk cache keys a
+kernel on its own source file only and would otherwise keep the old value.
+"""
 
 from __future__ import annotations
 
@@ -40,6 +47,60 @@ class Tolerances:
     #: coordinates stay below ~G * size, where float64 edge functions keep ~1e-5 pixel^2
     #: absolute precision at 4k images.
     guard_band: float = 256.0
+    #: Rasterizer spans: an edge narrows a sample row's column span only where
+    #: |B| > this * |A|; nearly horizontal edges give unstable crossings and are left to the
+    #: exact per-sample edge test (the span is only a speed-up, never decides coverage).
+    span_slope: float = 1e-6
+    #: Depth sort: a corner within this of a triangle's plane, relative to
+    #: |z0| + |gx dx| + |gy dy| + |z| + 1 (NDC z is O(1)), is on the plane. Far above the
+    #: float64 round-off of the plane evaluation, so triangles that share corners (every
+    #: mesh) are still ordered by tests 4 and 5; far below any depth step that matters: a
+    #: wrong call only swaps surfaces whose depths at a sample agree to ~1e-10, a tie.
+    plane_side: float = 1e-10
+    #: Depth sort: image-plane line tolerance of the cycle-breaking split along an edge
+    #: line, in pixels (the edge function is compared with this times |dx| + |dy| of the
+    #: edge): a corner that close to the line is on it, and a split needs corners strictly
+    #: on both sides, so round-off never cuts a sliver piece.
+    split_line: float = 1e-9
+    #: Area subdivision, condition 3 ("a surrounding surface obscures all the others"):
+    #: absolute slack (NDC units) added to the depth comparison on top of the per-triangle
+    #: rounding bounds, so the condition only fires when the surrounding surface is
+    #: strictly nearer; a near-tie goes on to subdivision and the exact per-sample resolve.
+    obscure_depth_slack: float = 1e-12
+    #: Scan-line: safety factor on the rounding bounds (incremental walk, the depth
+    #: buffer's expression, the plane gradients) that make each polygon's depth ``guard``;
+    #: candidates closer than the summed guards are re-evaluated exactly, so a generous
+    #: factor only costs rechecks, while a bound that is too small would break exactness.
+    depth_guard_factor: float = 8.0
+    #: Written-out polygons: absolute slack (radians) on the summed turning angle in the
+    #: "wound twice" test (> 2 pi (1 + polygon_convexity)), covering the round-off of
+    #: adding one arctan2 per corner.
+    winding_slack: float = 1e-9
+    #: Scene file: a vector (rotation axis, light direction, an area light's u x v, the
+    #: camera's target - origin and up) shorter than this is zero: there is no direction to
+    #: normalize. Coordinates are typed with a few digits, so any real vector is far longer.
+    zero_vector: float = 1e-12
+    #: Scene file: camera up is parallel to the view direction when
+    #: |d x up| <= this * |d| |up| (the sine of their angle): the camera basis would be
+    #: round-off amplified beyond use.
+    parallel_up: float = 1e-9
+    #: Scene file: a scale component smaller than this in magnitude is zero: a zero scale
+    #: flattens the object and its normal transform (the inverse transpose) is singular.
+    zero_scale: float = 1e-12
+    #: Scene file and mesh files: the largest magnitude of any number (coordinates, sizes,
+    #: scales, intensities, coefficients). A vertex times a scale, plus a translation, then
+    #: stays below ~2e30, inside float32's 3.4e38 (the depth buffer and the EXR's type) with
+    #: room for sums over lights; the geometry stage's highest-degree terms (|e1 x e2|^2,
+    #: of degree 4 in the world coordinates) stay below ~1e122, far inside float64's 1.8e308.
+    #: Real scenes are written in units near 1: a light-year is ~1e13 metres.
+    max_magnitude: float = 1e15
+    #: Perspective cameras: the largest far / near. The depth test compares NDC z in
+    #: float64, where z = A - B / depth is crowded against 1 (spacing 1.1e-16): depths at the
+    #: far plane are resolved only to ~1.1e-16 * far / near relative. With far / near <= 1e9
+    #: that is ~1.1e-7, float32's own precision (eps 1.2e-7, the stored depth buffer and the
+    #: EXR's Z), so the test never confuses depths the stored buffer tells apart; beyond it,
+    #: near 1e-14 with far 100 gives the wrong surface on hundreds of pixels.
+    max_far_near: float = 1e9
 
 
 TOL = Tolerances()

@@ -15,8 +15,8 @@ from renderlab.config.loader import scene_dir
 from renderlab.metrics.visibility import silhouette_mask, visibility_metrics
 from renderlab.reference import load_reference, reference_hash
 from renderlab.scene.build import build_geometry
-
-from test_02_closed_form import DIRECTIONAL, ORTHO, PERSP, _closed_form, _pixel_points, _scene
+from tests.helpers import (PLANE_DIRECTIONAL, PLANE_ORTHO, PLANE_PERSP, lit_plane_closed_form,
+                           lit_plane_points, lit_plane_scene, tol)
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
@@ -79,21 +79,21 @@ def test_phong_sphere_close_to_reference_and_beats_gouraud_and_flat():
     assert errors["gouraud"] > 2 * errors["phong"], errors
 
 
-@pytest.mark.parametrize("camera", [ORTHO, PERSP], ids=["ortho", "persp"])
+@pytest.mark.parametrize("camera", [PLANE_ORTHO, PLANE_PERSP], ids=["ortho", "persp"])
 @pytest.mark.parametrize("lights", [
-    [{"type": "point", "position": [0.3, 2.0, 0.4], "intensity": 5.0}], [DIRECTIONAL]],
+    [{"type": "point", "position": [0.3, 2.0, 0.4], "intensity": 5.0}], [PLANE_DIRECTIONAL]],
     ids=["point", "directional"])
 def test_diffuse_plane_three_way(camera, lights):
     """renderlab, the textbook reference and the closed form agree to 1e-4 relative."""
     from renderlab.reference.render import render_job
 
-    scene = _scene(camera, lights, size=(20, 14))
+    scene = lit_plane_scene(camera, lights, size=(20, 14))
     scene = scene.model_copy(update={"materials": {"m": scene.materials["m"].model_copy(
         update={"ks": (0.0, 0.0, 0.0)})}})
     result = renderlab.render(scene)
     arrays, info = render_job(scene, result.geometry, spp=1, pixel_centres=True)
-    p, v = _pixel_points(result.camera)
-    expect = _closed_form(p, v, lights, "phong", ks=0.0)
+    p, v = lit_plane_points(result.camera)
+    expect = lit_plane_closed_form(p, v, lights, "phong", ks=0.0)
     mine, theirs = result.image[..., 0], arrays["rgb"][..., 0]
     assert np.max(np.abs(mine - expect) / expect) < 1e-4
     assert np.max(np.abs(theirs - expect) / expect) < 1e-4, info.get("variant")
@@ -115,4 +115,4 @@ def test_abuffer_edge_coverage_against_box_filtered_reference(samples):
     nx, ny = {4: (2, 2), 16: (4, 4)}[samples]
     assert err[edge].max() <= (nx + ny - 1) / (2 * samples) + 0.01
     assert err[edge].mean() <= 1.0 / samples
-    assert err[~edge].max() <= 1e-6  # fully inside or outside: exact
+    assert err[~edge].max() <= tol.f32  # fully inside or outside: exact

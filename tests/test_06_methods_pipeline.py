@@ -8,6 +8,7 @@ import pytest
 
 import renderlab
 from renderlab.config.loader import scene_from_dict
+from tests.helpers import tol
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
@@ -29,7 +30,7 @@ def test_method_matches_depth_buffer_image(path, method):
     assert m.stats["visibility"]["method"] == method
     same = m.fragments.prim == z.fragments.prim
     assert same.mean() == 1.0, f"{method}: {(~same).sum()} samples differ"
-    np.testing.assert_allclose(m.image, z.image, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(m.image, z.image, rtol=tol.shade, atol=tol.f32)
 
 
 def test_abuffer_transparent_quad_over_opaque_through_pipeline():
@@ -48,9 +49,9 @@ def test_abuffer_transparent_quad_over_opaque_through_pipeline():
         "render": {"visibility": "abuffer", "shading": "flat"},
     })
     result = renderlab.render(scene)
-    np.testing.assert_allclose(result.image[..., 0], 0.4, rtol=1e-6)
-    np.testing.assert_allclose(result.image[..., 2], 0.6, rtol=1e-6)
-    np.testing.assert_allclose(result.alpha, 1.0, rtol=1e-6)
+    np.testing.assert_allclose(result.image[..., 0], 0.4, rtol=tol.f32)
+    np.testing.assert_allclose(result.image[..., 2], 0.6, rtol=tol.f32)
+    np.testing.assert_allclose(result.alpha, 1.0, rtol=tol.f32)
 
 
 def _interpenetrating(**render):
@@ -98,7 +99,7 @@ def test_auto_culling_keeps_the_far_side_of_transparent_closed_objects():
                                                  "backface_culling": "off"}))
     np.testing.assert_array_equal(auto.image, off.image)
     centre = auto.image[24, 24, 2]
-    assert centre == pytest.approx(0.9 * (1 - 0.6 ** 2), rel=1e-5)  # two layers of 0.4
+    assert centre == pytest.approx(0.9 * (1 - 0.6 ** 2), rel=tol.shade)  # two layers of 0.4
 
 
 def test_auto_culling_spares_a_mesh_opened_by_the_near_plane():

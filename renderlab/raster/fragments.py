@@ -1,7 +1,9 @@
 """The FragmentBuffer: the one seam between visibility and shading.
 
 Every hidden-surface method ends here, so every shading method works with every
-visibility method, and only visible fragments are shaded.
+visibility method, and only visible fragments are shaded. A method that keeps every
+contributing surface (the A-buffer) adds its per-pixel fragment lists (``lists``), which
+the shading stage composites; nothing else about it is special.
 """
 
 from __future__ import annotations
@@ -10,7 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["FragmentBuffer", "empty_fragments"]
+from renderlab.raster.fragment_lists import FragmentLists
+
+__all__ = ["FragmentBuffer"]
 
 
 @dataclass(frozen=True)
@@ -31,8 +35,9 @@ class FragmentBuffer:
         Sub-pixel sample positions from the pixel's top-left corner (see ``raster.samples``).
     stats : dict
         Method counters for the run record (triangles rasterized, depth tests, ...).
-    layers : object or None
-        Method-specific extras (the A-buffer's per-pixel fragment lists); None otherwise.
+    lists : FragmentLists or None
+        Per-pixel fragment lists (every surface covering each pixel, with coverage masks)
+        from a method that produces them (the A-buffer); None otherwise.
     """
 
     prim: np.ndarray
@@ -40,7 +45,7 @@ class FragmentBuffer:
     bary: np.ndarray
     offsets: np.ndarray
     stats: dict = field(default_factory=dict)
-    layers: object = None
+    lists: FragmentLists | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -56,13 +61,3 @@ class FragmentBuffer:
         """(H, W) float32: fraction of each pixel's samples that see a surface."""
         return (self.prim >= 0).mean(axis=2, dtype=np.float32)
 
-
-def empty_fragments(height: int, width: int, offsets: np.ndarray) -> FragmentBuffer:
-    """A buffer that sees nothing: prim -1, depth +inf."""
-    s = len(offsets)
-    return FragmentBuffer(
-        prim=np.full((height, width, s), -1, np.int32),
-        depth=np.full((height, width, s), np.inf, np.float32),
-        bary=np.zeros((height, width, s, 2), np.float32),
-        offsets=np.asarray(offsets, np.float64),
-    )

@@ -44,6 +44,7 @@ from numba import njit, prange
 
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, canonical_area2, sample_bbox
+from renderlab.tolerances import TOL
 
 __all__ = ["rasterize", "coverage_counts", "fill_bins", "raster_bands", "edge_setup",
            "MODE_DEPTH", "MODE_OVERWRITE", "MODE_COUNT"]
@@ -128,9 +129,8 @@ def edge_setup(xa, ya, xb, yb, sign):
 #: Spans are only computed for triangles at least this many pixels wide (narrower ones
 #: test every sample of their bounding box).
 _SPAN_MIN_WIDTH = 6
-#: An edge constrains the span only where |B| > _SPAN_SLOPE * |A|: nearly horizontal edges
-#: give unstable crossings and are left to the exact per-sample test.
-_SPAN_SLOPE = 1e-6
+#: An edge constrains the span only where |B| > _SPAN_SLOPE * |A| (``TOL.span_slope``).
+_SPAN_SLOPE = TOL.span_slope
 
 
 @njit(cache=True, inline="always")
@@ -442,3 +442,14 @@ def rasterize(tris: ScreenTriangles, depth_test: bool = True) -> FragmentBuffer:
                  depth_test=bool(depth_test))
     return FragmentBuffer(prim=prim, depth=depth, bary=bary, offsets=tris.offsets,
                           stats=stats)
+
+
+def _refresh_caches():
+    from renderlab import tolerances
+    from renderlab._jit import refresh_module_caches
+    from renderlab.raster import setup
+
+    refresh_module_caches(globals(), (setup.__file__, tolerances.__file__))
+
+
+_refresh_caches()

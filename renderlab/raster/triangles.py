@@ -130,7 +130,7 @@ def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
 
 
 def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,
-                       layers=None) -> FragmentBuffer:
+                       lists=None) -> FragmentBuffer:
     """FragmentBuffer from the visible triangle of every sample.
 
     Parameters
@@ -140,8 +140,8 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
         Index into ``tris`` of the triangle each sample sees; -1 for none.
     stats : dict, optional
         Method counters, merged over the setup's.
-    layers : object, optional
-        Method-specific extras (A-buffer fragment lists).
+    lists : FragmentLists, optional
+        Per-pixel fragment lists, from a method that produces them (the A-buffer).
 
     Returns
     -------
@@ -163,4 +163,4 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
     all_stats = dict(tris.stats)
     all_stats.update(stats or {})
     return FragmentBuffer(prim=prim, depth=zout, bary=bout, offsets=tris.offsets,
-                          stats=all_stats, layers=layers)
+                          stats=all_stats, lists=lists)

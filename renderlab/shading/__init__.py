@@ -1,6 +1,6 @@
-"""Shading: the course's illumination model under flat, Gouraud and Phong shading.
+"""Shading: the course's illumination model under flat, Gouraud, Phong and fast Phong shading.
 
-``METHODS`` maps each shading method's name (``render.shading``) to a function::
+Each shading method is one file, registered in :data:`renderlab.registry.SHADING`::
 
     method(fragments, geometry, camera, materials, lights, specular="phong", *, stats=None)
         -> (H, W, 3) float32
@@ -15,21 +15,24 @@ samples counting 0: composite the background with ``fragments.coverage`` as alph
 visible fragments are shaded. ``stats``, if given a dict, receives counters for the run
 record (``polygons_lit``, ``vertices_lit`` or ``samples_lit``).
 
-The illumination model, the two-sided convention and the packed tables the kernels read
-are in :mod:`renderlab.shading.illumination`.
+The stage itself (per-object methods, compositing fragment lists) is
+:func:`renderlab.shading.stage.shade`. The illumination model, the two-sided convention and
+the packed tables the kernels read are in :mod:`renderlab.shading.illumination`.
 """
 
 from __future__ import annotations
 
-from .flat import shade_flat
-from .gouraud import shade_gouraud
-from .phong import shade_phong
+import importlib
 
-__all__ = ["METHODS", "shade_flat", "shade_gouraud", "shade_phong"]
+from renderlab.registry import SHADING
 
-#: Shading methods by name. ``fast_phong`` is not here yet.
-METHODS = {
-    "flat": shade_flat,
-    "gouraud": shade_gouraud,
-    "phong": shade_phong,
-}
+__all__ = ["METHODS"]
+
+#: The registry line: one module per method, each declaring its ``METHOD``.
+_MODULES = ("flat", "gouraud", "phong", "fast_phong")
+
+for _name in _MODULES:
+    SHADING.register(importlib.import_module(f"{__name__}.{_name}").METHOD)
+
+#: name (``render.shading``) -> :class:`~renderlab.registry.Method` (callable).
+METHODS = SHADING

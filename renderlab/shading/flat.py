@@ -15,11 +15,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..registry import Method
 from .illumination import __file__ as _illumination_file
 from .illumination import (KERNEL, illuminate_points, pack_camera, refresh_stale_caches,
                            specular_code, view_vector, visible_face_mask)
 
-__all__ = ["shade_flat"]
+__all__ = ["shade_flat", "METHOD"]
 
 
 @njit(**KERNEL)
@@ -134,6 +135,10 @@ def shade_flat(fragments, geometry, camera, materials, lights, specular="phong",
     if stats is not None:
         stats["polygons_lit"] = int(len(s_mat))
     return out
+
+
+METHOD = Method("flat", "shading", shade_flat,
+                "constant (flat) shading: each polygon lit once, at its centroid (section 5.2.4)")
 
 
 refresh_stale_caches(_polygon_slots, _gather_flat, depends_on=(_illumination_file,))

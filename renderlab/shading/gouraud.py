@@ -27,11 +27,12 @@ import numpy as np
 from numba import njit, prange
 
 from ..tolerances import TOL
+from ..registry import Method
 from .illumination import __file__ as _illumination_file
 from .illumination import (KERNEL, face_side, illuminate_points, pack_camera, refresh_stale_caches,
                            specular_code, view_vector, visible_face_mask)
 
-__all__ = ["shade_gouraud"]
+__all__ = ["shade_gouraud", "METHOD"]
 
 
 @njit(**KERNEL)
@@ -180,6 +181,11 @@ def shade_gouraud(fragments, geometry, camera, materials, lights, specular="phon
     if stats is not None:
         stats["vertices_lit"] = int(len(s_mat))
     return out
+
+
+METHOD = Method("gouraud", "shading", shade_gouraud,
+                "Gouraud: intensities lit at the vertices, interpolated across (section 5.2.4)",
+                needs=frozenset({"vertex_normals"}))
 
 
 refresh_stale_caches(_vertex_slots, _gather_gouraud, depends_on=(_illumination_file,))

@@ -46,9 +46,7 @@ Packed tables (what the kernels read; built by :func:`pack_materials`, :func:`pa
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 
 import numpy as np
 from numba import njit, prange

@@ -27,12 +27,13 @@ import numpy as np
 from numba import njit, prange
 
 from ..tolerances import TOL
+from ..registry import Method
 from .illumination import __file__ as _illumination_file
 from .illumination import (BLOCK, KERNEL, combine, face_side, integer_shininess, light_block,
                            pack_camera, pack_lights, pack_materials, refresh_stale_caches,
                            specular_code)
 
-__all__ = ["shade_phong"]
+__all__ = ["shade_phong", "METHOD"]
 
 
 @njit(parallel=True, **KERNEL)
@@ -218,6 +219,11 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
     if stats is not None:
         stats["samples_lit"] = int(np.count_nonzero(prim >= 0))
     return out
+
+
+METHOD = Method("phong", "shading", shade_phong,
+                "Phong: normals interpolated, every visible sample lit (section 5.2.4)",
+                needs=frozenset({"vertex_normals"}))
 
 
 refresh_stale_caches(_phong_kernel, depends_on=(_illumination_file,))

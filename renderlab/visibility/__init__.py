@@ -1,29 +1,26 @@
-"""Hidden-surface methods: each ``method(geometry, camera, front_mask, samples)`` returns a
-:class:`renderlab.raster.fragments.FragmentBuffer`.
+"""Hidden-surface methods, one file each, registered in :data:`renderlab.registry.VISIBILITY`.
 
-``front_mask`` is a (nf,) bool array of the faces kept by back-face detection
-(:func:`renderlab.visibility.backface.front_facing`, applied or not by the plan), or None
-for no culling. Method-specific options (``split`` for depth_sort, ``opacity`` for the
-A-buffer) are keyword arguments the pipeline passes from the scene.
+A method is ``run(geometry, camera, front_mask, samples, **options, **inputs)`` returning a
+:class:`renderlab.raster.fragments.FragmentBuffer`. ``front_mask`` is a (nf,) bool array of
+the faces kept by back-face detection (:func:`renderlab.visibility.backface.front_facing`,
+applied or not by the plan), or None for no culling; ``options`` are the fields of the
+method's options model (``render.<name>`` in the scene) and ``inputs`` what its ``needs``
+name (``opacity`` for ``face_opacity``). See ``docs/internals.md``, "Adding a method".
 """
 
 from __future__ import annotations
 
-from renderlab.visibility.abuffer import abuffer
-from renderlab.visibility.area_subdivision import area_subdivision
-from renderlab.visibility.backface_only import backface_only
-from renderlab.visibility.depth_sort import depth_sort
-from renderlab.visibility.scanline import scanline
-from renderlab.visibility.zbuffer import zbuffer
+import importlib
+
+from renderlab.registry import VISIBILITY
 
 __all__ = ["METHODS"]
 
-#: name (``render.visibility``) -> method
-METHODS: dict = {
-    "backface_only": backface_only,
-    "zbuffer": zbuffer,
-    "scanline": scanline,
-    "depth_sort": depth_sort,
-    "area_subdivision": area_subdivision,
-    "abuffer": abuffer,
-}
+#: The registry line: one module per method, each declaring its ``METHOD``.
+_MODULES = ("backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision", "abuffer")
+
+for _name in _MODULES:
+    VISIBILITY.register(importlib.import_module(f"{__name__}.{_name}").METHOD)
+
+#: name (``render.visibility``) -> :class:`~renderlab.registry.Method` (callable).
+METHODS = VISIBILITY

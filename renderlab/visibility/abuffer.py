@@ -32,24 +32,25 @@ interpenetrating surfaces are ordered per sample, not per pixel.
 The returned :class:`~renderlab.raster.fragments.FragmentBuffer` holds, per sample, the
 *nearest* covering fragment (the front layer; with only opaque surfaces: the visible
 surface, identical to the depth buffer's, ties going to the first submitted triangle), and
-``layers`` the :class:`ABufferLists` for compositing transparent surfaces
-(:func:`renderlab.shading.abuffer_resolve.composite`).
+``lists`` the :class:`~renderlab.raster.fragment_lists.FragmentLists` for compositing
+transparent surfaces (the shading stage, :func:`renderlab.shading.composite.composite`).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 from numba import njit, prange
 
+from renderlab.raster.fragment_lists import FragmentLists, sample_z
+from renderlab.raster.fragment_lists import edge_values as _edges
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import _span, edge_setup
 from renderlab.raster.setup import canonical_area2, sample_bbox
-from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
+from renderlab.raster.triangles import fragments_from_ids, triangle_list
+from renderlab.registry import Method
 
-__all__ = ["abuffer", "ABufferLists", "MAX_SAMPLES"]
+__all__ = ["abuffer", "MAX_SAMPLES", "METHOD"]
 
 #: Sample masks are uint64 bit sets.
 MAX_SAMPLES = 64
@@ -61,56 +62,6 @@ _SPAN_MIN_WIDTH = 6
 # columns of the per-triangle coefficient table
 _A0, _B0, _OX0, _OY0 = 0, 1, 2, 3
 _Z0, _INVA = 12, 15
-
-
-@dataclass(frozen=True)
-class ABufferLists:
-    """Per-pixel fragment lists (CSR), sorted front to back by centre depth.
-
-    Attributes
-    ----------
-    pixel_start : (H*W + 1,) int64
-        Pixel ``p = i*W + j`` owns fragments ``pixel_start[p]:pixel_start[p+1]``.
-    frag_tri : (n,) int32
-        Index into ``tris`` (the screen triangle; a clipped face has several).
-    frag_face : (n,) int32
-        Original face (``Geometry.faces`` index).
-    frag_z : (n,) float64
-        NDC z of the triangle's plane at the pixel centre (sort key; smaller is nearer).
-    frag_mask : (n,) uint64
-        Bit ``s`` set where the triangle covers sample ``s`` (depth-buffer inside test).
-    tris : TriangleList
-        The culled, clipped screen triangles the fragments refer to.
-    coef : (m, 16) float64
-        Per triangle: canonical edge coefficients (A, B, ox, oy) x 3, NDC z of the corners,
-        1 / (2 area) (see :func:`triangle_coefficients`).
-    flags : (m,) int8
-        Bits 0-2: top-left flag of each edge; bit 3: drawable (non-zero area).
-    opacity : (nf,) float64 or None
-        Per-face opacity the lists were pruned with; None: every face opaque.
-    width, height, samples : int
-    """
-
-    pixel_start: np.ndarray
-    frag_tri: np.ndarray
-    frag_face: np.ndarray
-    frag_z: np.ndarray
-    frag_mask: np.ndarray
-    tris: TriangleList
-    coef: np.ndarray
-    flags: np.ndarray
-    opacity: np.ndarray | None
-    width: int
-    height: int
-    samples: int
-
-    @property
-    def n_fragments(self) -> int:
-        return int(self.pixel_start[-1])
-
-    def list_lengths(self) -> np.ndarray:
-        """(H, W) int64: number of fragments in each pixel's list."""
-        return np.diff(self.pixel_start).reshape(self.height, self.width)
 
 
 # --------------------------------------------------------------------------- kernels
@@ -164,22 +115,6 @@ def triangle_coefficients(xy, z, width, height, offsets, coef, flags, bbox):
                                      min(y0, min(y1, y2)), max(y0, max(y1, y2)),
                                      oxmin, oxmax, oymin, oymax, width, height)
         bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = i0, i1, j0, j1
-
-
-@njit(cache=True, inline="always")
-def _edges(coef, t, px, py):
-    """The three edge values of triangle ``t`` at (px, py): the rasterizer's expressions."""
-    e0 = coef[t, 0] * (py - coef[t, 3]) - coef[t, 1] * (px - coef[t, 2])
-    e1 = coef[t, 4] * (py - coef[t, 7]) - coef[t, 5] * (px - coef[t, 6])
-    e2 = coef[t, 8] * (py - coef[t, 11]) - coef[t, 9] * (px - coef[t, 10])
-    return e0, e1, e2
-
-
-@njit(cache=True, inline="always")
-def sample_z(coef, t, px, py):
-    """NDC z of triangle ``t``'s plane at raster point (px, py), bitwise as the depth buffer."""
-    e0, e1, e2 = _edges(coef, t, px, py)
-    return (e0 * coef[t, 12] + e1 * coef[t, 13] + e2 * coef[t, 14]) * coef[t, 15]
 
 
 @njit(cache=True, inline="always")
@@ -449,9 +384,9 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None
     FragmentBuffer
         ``prim`` (H, W, S), ``depth`` (H, W, S), ``bary`` (H, W, S, 2): the nearest
         fragment of each sample (with only opaque faces, the depth buffer's result).
-        ``layers``: the :class:`ABufferLists`. ``stats`` (besides the setup counters):
-        method, fragments_built (all (triangle, pixel) pairs with coverage; their mean per
-        pixel is the depth complexity), fragments (kept after removing fragments hidden
+        ``lists``: the :class:`~renderlab.raster.fragment_lists.FragmentLists`. ``stats``
+        (besides the setup counters): method, fragments_built (all (triangle, pixel) pairs
+        with coverage; their mean per pixel is the depth complexity), fragments (kept after removing fragments hidden
         by opaque ones), max_list_length, mean_depth_complexity, pixels_multi,
         samples_covered, samples_visible.
     """
@@ -516,7 +451,7 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None
 
     ids = np.empty((h, w, S), np.int32)
     nearest_ids(start, f_tri, f_mask, coef, offsets, w, h, ids)
-    lists = ABufferLists(pixel_start=start, frag_tri=f_tri,
+    lists = FragmentLists(pixel_start=start, frag_tri=f_tri,
                          frag_face=(tris.face[f_tri] if m else np.empty(0, np.int32)),
                          frag_z=f_z, frag_mask=f_mask, tris=tris, coef=coef, flags=flags,
                          opacity=face_opacity, width=w, height=h, samples=S)
@@ -531,11 +466,20 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None
     return fragments_from_ids(tris, ids, stats, lists)
 
 
+METHOD = Method("abuffer", "visibility", abuffer,
+                "A-buffer (Carpenter): per-pixel surface lists with coverage masks and "
+                "opacity (section 5.1, method 3)",
+                needs=frozenset({"face_opacity", "subsamples"}),
+                produces=frozenset({"fragment_lists"}), equivalent="zbuffer")
+
+
 def _refresh_caches():
     from renderlab._jit import refresh_module_caches
-    from renderlab.raster import rasterize, setup
+    from renderlab import tolerances
+    from renderlab.raster import fragment_lists, rasterize, setup
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__,
+                                      fragment_lists.__file__, tolerances.__file__))
 
 
 _refresh_caches()

@@ -56,6 +56,8 @@ from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import edge_setup
 from renderlab.raster.setup import canonical_area2, sample_bbox
 from renderlab.raster.triangles import fragments_from_ids, triangle_list
+from renderlab.registry import Method
+from renderlab.tolerances import TOL
 
 __all__ = ["area_subdivision", "classify_triangle", "OUTSIDE", "OVERLAPPING", "INSIDE",
            "SURROUNDING", "RELATION_NAMES", "STOP_CONDITIONS"]
@@ -67,8 +69,9 @@ RELATION_NAMES = ("outside", "overlapping", "inside", "surrounding")
 STOP_CONDITIONS = ("all_outside", "single_surface", "surrounding_obscures", "pixel")
 
 _ULP = 2.0 ** -52
-#: Absolute slack added to the depth comparison of condition 3 (NDC units).
-_ZSLACK = 1e-12
+#: Absolute slack added to the depth comparison of condition 3 (NDC units,
+#: ``TOL.obscure_depth_slack``).
+_ZSLACK = TOL.obscure_depth_slack
 
 
 @njit(cache=True)
@@ -537,11 +540,17 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> Fra
     return fragments_from_ids(tris, ids, stats)
 
 
+METHOD = Method("area_subdivision", "visibility", area_subdivision,
+                "area subdivision (Warnock): split the view until each area is "
+                "simple (section 5.1, method 5)")
+
+
 def _refresh_caches():
     from renderlab._jit import refresh_module_caches
+    from renderlab import tolerances
     from renderlab.raster import rasterize, setup
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
 
 
 _refresh_caches()

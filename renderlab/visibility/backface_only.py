@@ -9,11 +9,14 @@ course says culling alone fails: a farther front face drawn later covers a neare
 
 from __future__ import annotations
 
+import dataclasses
+
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import rasterize
 from renderlab.raster.setup import prepare
+from renderlab.registry import Method
 
-__all__ = ["backface_only"]
+__all__ = ["backface_only", "METHOD"]
 
 
 def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
@@ -37,5 +40,9 @@ def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> Fragme
     """
     tris = prepare(geometry, camera, front_mask, samples)
     frags = rasterize(tris, depth_test=False)
-    frags.stats["method"] = "backface_only"
-    return frags
+    return dataclasses.replace(frags, stats={**frags.stats, "method": "backface_only"})
+
+
+METHOD = Method("backface_only", "visibility", backface_only,
+                "back-face detection alone, faces drawn in order, no depth test "
+                "(section 5.1, method 1)", needs=frozenset({"culling"}))

@@ -26,12 +26,21 @@ What renderlab does (Newell, Newell and Sancha's version of it):
       counts as separate: with the top-left rule no sample is covered by two triangles
       across a shared edge).
 
+   When test 4 or 5 holds only because ``S`` and ``S'`` lie in one plane, the two tie
+   wherever they overlap: the test then counts only if ``S`` comes from a later submitted
+   face (or the same one), so that of coincident faces the first submitted is painted last
+   and wins, the depth buffer's tie rule.
+
    If every test fails, ``S'`` is moved to the front of the list (a *reorder*) and the
    comparisons start again with it. A triangle that has to be moved a second time shows a
-   cycle (cyclic overlap, or interpenetration): with ``split=True`` one triangle is split
-   by the other's plane (the one that strictly crosses it; when neither plane crosses the
-   other, as in a cycle of three, by the line of an edge of the other in the image plane)
-   and the pieces are put back at the front of the list.
+   cycle (cyclic overlap, or interpenetration): the moved triangles form a chain at the
+   front of the list, each moved because the one before it may not precede it, closed by
+   the second move. With ``split=True`` one triangle of the closing pair is split by the
+   other's plane (the one that strictly crosses it; when neither plane crosses the other,
+   as in a cycle of three, by the line of an edge of the other in the image plane); if
+   neither can be split (their order is then settled), a pair further along the chain is.
+   The pieces are put back at the front of the list, ahead of the chain, which no longer
+   holds: every triangle counts as unmoved again, so only fresh moves detect a cycle.
 4. Paint: every triangle, in the final order, writes its index into every sample it covers
    with the depth buffer's own coverage rule (canonical edges, top-left ties, the helpers of
    :mod:`renderlab.raster.rasterize`), later ones overwriting earlier ones; then
@@ -51,10 +60,14 @@ split line or an original edge.
 ``split=False`` keeps the tests and reorders but never splits: a detected cycle is painted
 in the order it stands (counted as ``unresolved``), which shows the failure cases.
 
-Tolerances (module constants here): plane tests accept a corner within ``_PLANE_EPS``
+Tolerances (:data:`renderlab.tolerances.TOL`): plane tests accept a corner within ``plane_side``
 (relative to the magnitudes in the plane evaluation) of the plane, so triangles that share
 corners (every mesh) are still ordered by tests 4 and 5; a wrong call inside that tolerance
-only swaps surfaces whose depths at a sample agree to ~1e-10, a tie in practice.
+only swaps surfaces whose depths at a sample agree to ~1e-10, a tie in practice. Test 6
+accepts a corner within ``split_line`` (pixels) of the separating line, the tolerance below
+which an edge-line split cuts nothing off: the corners pieces of different splits share are
+computed separately and may differ by round-off, and such touching pieces would otherwise
+overlap by ~1e-14 pixel, a cycle that no split can break.
 """
 
 from __future__ import annotations
@@ -66,17 +79,18 @@ from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import edge_setup
 from renderlab.raster.setup import canonical_area2, sample_bbox
 from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
+from renderlab.registry import Method, MethodOptions
+from renderlab.tolerances import TOL
 
 __all__ = ["depth_sort"]
 
 #: Record layout of one triangle (float64 row): x0 y0 x1 y1 x2 y2 | z0 z1 z2 | invw0..2 |
 #: depth0..2 | bary (corner-major, 3 x 3).
 _Z, _W, _D, _B, _NC = 6, 9, 12, 15, 24
-#: Plane-side tolerance, relative to |z0| + |gx dx| + |gy dy| + 1 (NDC z is O(1)): far above
-#: the float64 round-off of the plane evaluation, far below any depth step that matters.
-_PLANE_EPS = 1e-10
-#: Image-plane line tolerance for the cycle-breaking split, in pixels.
-_LINE_EPS = 1e-9
+#: Plane-side tolerance (``TOL.plane_side``) and image-plane line tolerance of the
+#: cycle-breaking split (``TOL.split_line``, pixels); aliases: kernels read globals only.
+_PLANE_EPS = TOL.plane_side
+_LINE_EPS = TOL.split_line
 #: Counter slots filled by the sorting kernel.
 _C_CMP, _C_REORD, _C_SPLIT, _C_UNRES, _C_GUARD, _C_PIECES, _C_PASS = 0, 1, 2, 3, 4, 5, 6
 _NCOUNT = 12
@@ -117,7 +131,9 @@ def _plane_dist(T, D, t, x, y, z):
 
 @njit(cache=True)
 def _separated(T, a, b):
-    """True if an edge line of triangle ``a`` has all of ``b`` on its outer side (or on it)."""
+    """True if an edge line of triangle ``a`` has all of ``b`` on its outer side (or on it,
+    within the split-line tolerance: a corner that no edge-line split can cut off, such as
+    a corner shared by pieces made by different splits, does not make an overlap)."""
     for e in range(3):
         i, j, k = e, (e + 1) % 3, (e + 2) % 3
         ax, ay = T[a, 2 * i], T[a, 2 * i + 1]
@@ -126,10 +142,11 @@ def _separated(T, a, b):
         sa = dx * (T[a, 2 * k + 1] - ay) - dy * (T[a, 2 * k] - ax)
         if sa == 0.0:
             continue
+        tol = _LINE_EPS * (abs(dx) + abs(dy))
         out = True
         for v in range(3):
             sv = dx * (T[b, 2 * v + 1] - ay) - dy * (T[b, 2 * v] - ax)
-            if (sa > 0.0 and sv > 0.0) or (sa < 0.0 and sv < 0.0):
+            if (sa > 0.0 and sv > tol) or (sa < 0.0 and sv < -tol):
                 out = False
                 break
         if out:
@@ -138,29 +155,40 @@ def _separated(T, a, b):
 
 
 @njit(cache=True)
-def _compare(T, D, B, p, q):
-    """Which of the course's tests shows ``p`` may be painted before ``q`` (1..6); 0: none."""
+def _compare(T, D, B, face, p, q):
+    """Which of the course's tests shows ``p`` may be painted before ``q`` (1..6); 0: none.
+
+    Tests 4 and 5 passed only because one triangle lies in the other's plane (every corner
+    within the tolerance) mean a tie wherever the two overlap: the depth buffer keeps the
+    first submitted face there, so ``p`` goes first only if its face came later (or is the
+    same face: pieces of one face never overlap); otherwise only test 6 can pass.
+    """
     if D[q, 1] <= D[p, 0]:
         return 1
     if B[p, 3] < B[q, 2] or B[q, 3] < B[p, 2]:
         return 2
     if B[p, 1] < B[q, 0] or B[q, 1] < B[p, 0]:
         return 3
+    later = face[p] >= face[q]
     ok = True
+    on = True
     for k in range(3):
         d, eps = _plane_dist(T, D, q, T[p, 2 * k], T[p, 2 * k + 1], T[p, _Z + k])
         if d < -eps:
             ok = False
             break
-    if ok:
+        on = on and d <= eps
+    if ok and (later or not on):
         return 4
     ok = True
+    on = True
     for k in range(3):
         d, eps = _plane_dist(T, D, p, T[q, 2 * k], T[q, 2 * k + 1], T[q, _Z + k])
         if d > eps:
             ok = False
             break
-    if ok:
+        on = on and d >= -eps
+    if ok and (later or not on):
         return 5
     if _separated(T, p, q) or _separated(T, q, p):
         return 6
@@ -276,6 +304,36 @@ def _line_values(T, a, e, t, s, eps):
 
 
 @njit(cache=True)
+def _split_pair(T, D, face, p, q, n, s, eps):
+    """Split one of ``p``, ``q`` where ``p`` may not be painted before ``q`` (a link of a
+    cycle): ``q`` by the plane of ``p``, else ``p`` by the plane of ``q`` (the one that
+    strictly crosses); when neither plane crosses the other (as in a cycle of three), along
+    the line of an edge of the other in the image plane. Pieces go to rows ``n``, ...
+
+    Returns (number of pieces, the triangle split), or (0, -1) if neither can be split.
+    """
+    _plane_values(T, D, p, q, s, eps)
+    m = _split(T, face, q, s, eps, n)
+    if m > 0:
+        return m, q
+    _plane_values(T, D, q, p, s, eps)
+    m = _split(T, face, p, s, eps, n)
+    if m > 0:
+        return m, p
+    for e in range(3):
+        _line_values(T, q, e, p, s, eps)
+        m = _split(T, face, p, s, eps, n)
+        if m > 0:
+            return m, p
+    for e in range(3):
+        _line_values(T, p, e, q, s, eps)
+        m = _split(T, face, q, s, eps, n)
+        if m > 0:
+            return m, q
+    return 0, -1
+
+
+@njit(cache=True)
 def _paint_order(T0, face0, offsets, width, height, split, counters):
     """The painter's order: sort, compare, reorder, split.
 
@@ -315,6 +373,8 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
     valid = np.zeros(n0, np.bool_)
     for t in range(n0):
         valid[t] = _derive(T, D, B, t, oxmin, oxmax, oymin, oymax, width, height)
+    # (equal farthest depths keep the submission order: ties between coincident faces are
+    # settled by _compare, whatever the order)
     R = np.nonzero(valid)[0]
     R = R[np.argsort(-D[R, 1], kind="mergesort")]
     nR = R.shape[0]
@@ -323,7 +383,9 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
     no = 0
     pos = 0
     max_splits = 4 * n0 + 64
-    max_iter = 2 * (n0 + 3 * max_splits) + max_splits + 16
+    # every step paints a row, moves one (at most once between two splits) or splits
+    max_rows = n0 + 3 * max_splits
+    max_iter = (max_splits + 2) * max_rows + max_splits + 16
     s = np.empty(3)
     eps = np.empty(3)
     it = 0
@@ -356,7 +418,7 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
         top = ns - 1 if p_in_stack else ns
         for k in range(top):
             c = stack[k]
-            res = _compare(T, D, B, p, c)
+            res = _compare(T, D, B, face, p, c)
             counters[_C_CMP] += 1
             counters[_C_PASS + res - 1] += res > 0
             if res == 0:
@@ -373,7 +435,7 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                     # sorted by greatest depth: the rest are all entirely nearer (test 1)
                     counters[_C_PASS] += 1
                     break
-                res = _compare(T, D, B, p, c)
+                res = _compare(T, D, B, face, p, c)
                 counters[_C_PASS + res - 1] += res > 0
                 if res == 0:
                     q = c
@@ -393,7 +455,7 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
             ns += 1
             continue
         if not paint:
-            # q was moved before: a cycle
+            # q was moved before (since the last split): a cycle q <- ... <- p
             m = 0
             target = -1
             tk = -1
@@ -425,31 +487,20 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                     o2[:no] = order[:no]
                     order = o2
                     cap = cap2
-                # q by p's plane, else p by q's plane
-                _plane_values(T, D, p, q, s, eps)
-                m = _split(T, face, q, s, eps, n)
+                m, target = _split_pair(T, D, face, p, q, n, s, eps)
                 if m > 0:
-                    target, tk = q, qk
-                else:
-                    _plane_values(T, D, q, p, s, eps)
-                    m = _split(T, face, p, s, eps, n)
+                    tk = qk if target == q else (ns - 1 if p_in_stack else -1)
+                # Neither of p, q can be split (neither plane crosses the other and no edge
+                # line cuts either: the same corners on screen, such as pieces of two faces
+                # cut along their intersection line): their order is settled, q first, and
+                # the cycle is broken at another link of the chain q <- ... <- p of moved
+                # triangles (stack[k] may not be painted before stack[k + 1]).
+                k = qk
+                while m == 0 and k < ns - 1:
+                    m, target = _split_pair(T, D, face, stack[k], stack[k + 1], n, s, eps)
                     if m > 0:
-                        target, tk = p, (ns - 1 if p_in_stack else -1)
-                # a cycle without crossing planes: cut along an edge line in the image
-                for e in range(3):
-                    if m > 0:
-                        break
-                    _line_values(T, q, e, p, s, eps)
-                    m = _split(T, face, p, s, eps, n)
-                    if m > 0:
-                        target, tk = p, (ns - 1 if p_in_stack else -1)
-                for e in range(3):
-                    if m > 0:
-                        break
-                    _line_values(T, p, e, q, s, eps)
-                    m = _split(T, face, q, s, eps, n)
-                    if m > 0:
-                        target, tk = q, qk
+                        tk = k if target == stack[k] else k + 1
+                    k += 1
             if m == 0:
                 counters[_C_UNRES] += 1
                 paint = True
@@ -461,6 +512,13 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                     ns -= 1
                 else:
                     gone[target] = True
+                # The moved triangles left in the list were moved to precede one another
+                # up to the triangle just split; the pieces go on top of them untested, so
+                # those moves no longer form a chain of failed comparisons ending at the
+                # top, and moving one of them again would not show a cycle: they count as
+                # unmoved again (a real cycle is found again by fresh moves).
+                for k in range(ns):
+                    moved[stack[k]] = False
                 # far-side pieces on top
                 for k in range(m - 1, -1, -1):
                     if _derive(T, D, B, n + k, oxmin, oxmax, oymin, oymax, width, height):
@@ -614,11 +672,30 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
     return fragments_from_ids(pieces, ids, stats)
 
 
+class DepthSortOptions(MethodOptions):
+    """``render.depth_sort``."""
+
+    #: Split triangles to break cycles; false keeps the naive painter's failures.
+    split: bool = True
+
+
+def _note(options) -> str:
+    return "depth_sort: " + ("overlap tests, reordering and splitting" if options.split
+                             else "split: false (the naive painter's: cycles stay wrong)")
+
+
+METHOD = Method("depth_sort", "visibility", depth_sort,
+                "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
+                "reorder and split (section 5.1.5)",
+                options=DepthSortOptions, note=_note)
+
+
 def _refresh_caches():
     from renderlab._jit import refresh_module_caches
+    from renderlab import tolerances
     from renderlab.raster import rasterize, setup
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
 
 
 _refresh_caches()

@@ -73,6 +73,8 @@ from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import edge_setup
 from renderlab.raster.setup import canonical_area2, sample_bbox
 from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
+from renderlab.registry import Method
+from renderlab.tolerances import TOL
 
 __all__ = ["scanline", "polygon_table", "scan_convert"]
 
@@ -84,8 +86,8 @@ _ZX, _ZY, _ZR0 = 16, 17, 18             # -A/C, -B/C, z at (x=0, y=0)
 _GUARD = 19
 _NP = 20
 _EPS = np.finfo(np.float64).eps
-#: Safety factor on the rounding bounds of the depth comparison.
-_GUARD_FACTOR = 8.0
+#: Safety factor on the rounding bounds of the depth comparison (``TOL.depth_guard_factor``).
+_GUARD_FACTOR = TOL.depth_guard_factor
 
 
 @njit(cache=True)
@@ -580,11 +582,17 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuf
     return fragments_from_ids(tris, ids, stats)
 
 
+METHOD = Method("scanline", "visibility", scanline,
+                "scan-line: edge table, active edge list, in/out flags; depth only where "
+                "spans overlap (section 5.1.4)")
+
+
 def _refresh_caches():
     from renderlab._jit import refresh_module_caches
+    from renderlab import tolerances
     from renderlab.raster import rasterize, setup
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__))
+    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
 
 
 _refresh_caches()

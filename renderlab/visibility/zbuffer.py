@@ -10,11 +10,14 @@ round-off), see :mod:`renderlab.raster.rasterize`.
 
 from __future__ import annotations
 
+import dataclasses
+
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.rasterize import rasterize
 from renderlab.raster.setup import prepare
+from renderlab.registry import Method
 
-__all__ = ["zbuffer"]
+__all__ = ["zbuffer", "METHOD"]
 
 
 def zbuffer(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
@@ -39,5 +42,8 @@ def zbuffer(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuff
     """
     tris = prepare(geometry, camera, front_mask, samples)
     frags = rasterize(tris, depth_test=True)
-    frags.stats["method"] = "zbuffer"
-    return frags
+    return dataclasses.replace(frags, stats={**frags.stats, "method": "zbuffer"})
+
+
+METHOD = Method("zbuffer", "visibility", zbuffer,
+                "depth buffer: the nearest surface wins at every sample (section 5.1.2)")

@@ -25,6 +25,16 @@ def test_silhouette_mask_is_one_pixel_either_side():
     assert sil.sum() == 8 * 8 - 4 * 4  # the ring 2 pixels wide around the 6x6 square
 
 
+def test_silhouette_mask_between_objects_not_at_the_image_border():
+    ids = np.full((6, 8), -1, int)
+    ids[:, :3], ids[:, 3:5] = 0, 1  # columns: 0 0 0 1 1 -1 -1 -1, every row
+    assert silhouette_mask(ids)[0].tolist() == [0, 0, 1, 1, 1, 1, 0, 0]
+    assert silhouette_mask(ids, radius=2)[0].tolist() == [0, 1, 1, 1, 1, 1, 1, 0]
+    for radius in (1, 2):  # rows are alike: the top and bottom border are no edge either
+        sil = silhouette_mask(ids, radius)
+        assert (sil == sil[0]).all()
+
+
 def test_edge_shift_counts_only_near_silhouettes():
     a, b = _ids(), _ids()
     a[2:8, 9] = 0  # the square grew by one column: an edge error

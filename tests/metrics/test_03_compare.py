@@ -1,18 +1,13 @@
 """compare(): metrics.json, heatmap and side-by-side against a real (tiny) reference."""
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reference"))
-
-from _scenes import plane_scene  # noqa: E402
-
-from renderlab.reference.cache import load_reference, make_reference  # noqa: E402
-from renderlab.report.compare import compare  # noqa: E402
+from renderlab.reference.cache import load_reference, make_reference
+from renderlab.report.compare import compare
+from tests.helpers import plane_scene
 
 
 @pytest.fixture(scope="module")

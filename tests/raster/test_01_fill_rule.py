@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
-from _geom import make_geometry, pixel_ortho, point_in_triangles_count, raster_to_world
 from renderlab.raster.rasterize import coverage_counts
 from renderlab.raster.samples import sample_offsets
 from renderlab.raster.setup import prepare
+from tests.helpers import grid, mesh, pixel_ortho, point_in_triangles_count, raster_to_world
 
 W = H = 64
 
@@ -17,7 +17,7 @@ def _counts(points2d, tris, samples=1, flip=None):
     tris = np.asarray(tris)
     if flip is not None:
         tris = np.where(flip[:, None], tris[:, [0, 2, 1]], tris)
-    g = make_geometry(raster_to_world(points2d, W, H, -1.0), tris)
+    g = mesh(raster_to_world(points2d, W, H, -1.0), tris)
     return coverage_counts(prepare(g, pixel_ortho(W, H), None, samples))
 
 
@@ -25,21 +25,6 @@ def _sample_points(samples=1):
     off = sample_offsets(samples)
     jj, ii = np.meshgrid(np.arange(W), np.arange(H))
     return np.stack([jj[..., None] + off[:, 0], ii[..., None] + off[:, 1]], axis=-1)
-
-
-def _grid(x0, y0, x1, y1, n, alternate=True):
-    xs, ys = np.linspace(x0, x1, n + 1), np.linspace(y0, y1, n + 1)
-    pts = np.array([[x, y] for y in ys for x in xs])
-    tris = []
-    for r in range(n):
-        for c in range(n):
-            a, b = r * (n + 1) + c, r * (n + 1) + c + 1
-            d, e = a + n + 1, b + n + 1
-            if alternate and (r + c) % 2:
-                tris += [(a, b, e), (a, e, d)]
-            else:
-                tris += [(a, b, d), (b, e, d)]
-    return pts, np.array(tris)
 
 
 def _half_open_square(p, x0, y0, x1, y1):
@@ -50,7 +35,7 @@ def _half_open_square(p, x0, y0, x1, y1):
 @pytest.mark.parametrize("alternate", [False, True])
 def test_grid_on_pixel_centres_exactly_once(alternate):
     # every vertex and many edges (horizontal, vertical, 45 degree) pass through centres
-    pts, tris = _grid(8.5, 8.5, 40.5, 40.5, 8, alternate)
+    pts, tris = grid(8.5, 8.5, 40.5, 40.5, 8, alternate)
     cnt = _counts(pts, tris)[..., 0]
     expect = _half_open_square(_sample_points()[:, :, 0], 8.5, 8.5, 40.5, 40.5)
     assert cnt.max() == 1                              # no double coverage anywhere
@@ -108,7 +93,7 @@ def test_delaunay_off_centres(seed):
 @pytest.mark.parametrize("samples", [4, 16])
 def test_grid_exactly_once_with_subsamples(samples):
     # edges on the sub-sample lattice (quarter pixels) for 4 and 16 samples
-    pts, tris = _grid(8.25, 8.25, 40.25, 40.25, 16)
+    pts, tris = grid(8.25, 8.25, 40.25, 40.25, 16)
     cnt = _counts(pts, tris, samples)
     expect = _half_open_square(_sample_points(samples), 8.25, 8.25, 40.25, 40.25)
     assert cnt.max() == 1
@@ -120,21 +105,13 @@ def test_shared_edges_bitwise_consistent_when_projection_rounds(size):
     # a non-power-of-two image: projecting pixel-centre vertices rounds, so many samples
     # sit within round-off of an edge; only bitwise-opposite edge values of the two
     # triangles sharing each edge keep the coverage exactly once
-    from _geom import pixel_ortho as cam_for
-    cam = cam_for(size, size)
+    cam = pixel_ortho(size, size)
     n = 20
     lo, hi = 5.5, size - 4.5
-    xs = np.linspace(lo, hi, n + 1)
-    pts = np.array([[x, y] for y in xs for x in xs])
-    tris = []
-    for r in range(n):
-        for c in range(n):
-            a, b = r * (n + 1) + c, r * (n + 1) + c + 1
-            d, e = a + n + 1, b + n + 1
-            tris += [(a, b, e), (a, e, d)] if (r + c) % 2 else [(a, b, d), (b, e, d)]
+    pts, tris = grid(lo, lo, hi, hi, n)
     world = np.column_stack([pts[:, 0] - size / 2, size / 2 - pts[:, 1], np.full(len(pts), -1.0)])
     # cells of 2 (4) pixels: every diagonal passes within round-off of pixel centres
-    g = make_geometry(world, tris)
+    g = mesh(world, tris)
     t = prepare(g, cam, None, 1)
     cnt = coverage_counts(t)[..., 0]
     assert cnt.max() == 1
@@ -151,7 +128,7 @@ def test_shared_edges_bitwise_consistent_when_projection_rounds(size):
 @pytest.mark.parametrize("n, x0, y0", [(32, 8.5, 8.5), (40, 8.3, 8.6), (64, 8.5, 8.5)])
 def test_pixel_sized_triangles_exactly_once(n, x0, y0):
     # triangles of about one pixel or less (the rasterizer's 2 x 2 fast path)
-    pts, tris = _grid(x0, y0, x0 + 32, y0 + 32, n)
+    pts, tris = grid(x0, y0, x0 + 32, y0 + 32, n)
     cnt = _counts(pts, tris)[..., 0]
     expect = _half_open_square(_sample_points()[:, :, 0], x0, y0, x0 + 32, y0 + 32)
     assert cnt.max() == 1

@@ -4,12 +4,10 @@ eye, render exactly their visible part, compared with brute-force ray casting.""
 import numpy as np
 import pytest
 
-from _geom import look_at, make_geometry, raycast
 from renderlab.raster.rasterize import coverage_counts
 from renderlab.raster.setup import prepare
 from renderlab.visibility import METHODS
-
-EDGE = 1e-7   # samples this close to an edge (in barycentrics) or to the near plane may differ
+from tests.helpers import grid, look_at, mesh, raycast, tol
 
 
 def _camera(**kw):
@@ -24,19 +22,19 @@ def _check_against_raycast(g, cam, min_hits=50):
     got, want = fb.prim[..., 0], prim[..., 0]
     differ = got != want
     # a differing sample must be a tie: on an edge of the triangle, or on the near plane
-    near_edge = np.abs(margin[..., 0]) < EDGE
+    near_edge = np.abs(margin[..., 0]) < tol.edge
     assert np.all(near_edge[differ]), np.argwhere(differ & ~near_edge)[:10]
     assert differ.sum() <= 2
     both = (got >= 0) & ~differ
     assert both.sum() >= min_hits
-    np.testing.assert_allclose(fb.depth[..., 0][both], depth[..., 0][both], rtol=1e-6)
-    np.testing.assert_allclose(fb.bary[..., 0, :][both], bary[..., 0, :][both], atol=1e-6)
+    np.testing.assert_allclose(fb.depth[..., 0][both], depth[..., 0][both], rtol=tol.f32)
+    np.testing.assert_allclose(fb.bary[..., 0, :][both], bary[..., 0, :][both], atol=tol.f32)
     return fb
 
 
 def test_triangle_crossing_near_plane():
     # one vertex between the eye and the near plane (depth 0.5 < near = 1)
-    g = make_geometry([[-0.2, -0.1, -0.5], [3.0, -1.0, -6.0], [-2.0, 2.5, -8.0]], [[0, 1, 2]])
+    g = mesh([[-0.2, -0.1, -0.5], [3.0, -1.0, -6.0], [-2.0, 2.5, -8.0]], [[0, 1, 2]])
     fb = _check_against_raycast(g, _camera())
     assert fb.stats["clipped"] == 1 and fb.stats["rasterized"] >= 1
 
@@ -48,30 +46,30 @@ def test_vertices_behind_the_eye(behind):
     v = np.array([[-1.5, -1.0, -4.0], [2.0, -0.5, 3.0], [0.5, 1.5, -5.0]])
     if behind == 2:
         v = np.array([[-1.5, -1.0, -4.0], [2.0, -0.5, 3.0], [-0.5, 1.5, 2.0]])
-    g = make_geometry(v, [[0, 1, 2]])
+    g = mesh(v, [[0, 1, 2]])
     cam = _camera()
     fb = _check_against_raycast(g, cam)
     assert fb.stats["clipped"] == 1
 
 
 def test_triangle_crossing_far_plane():
-    g = make_geometry([[-8.0, -6.0, -12.0], [10.0, -8.0, -90.0], [-6.0, 9.0, -40.0]], [[0, 1, 2]])
+    g = mesh([[-8.0, -6.0, -12.0], [10.0, -8.0, -90.0], [-6.0, 9.0, -40.0]], [[0, 1, 2]])
     cam = _camera()
     fb = _check_against_raycast(g, cam, min_hits=300)
     assert fb.stats["clipped"] == 1
-    assert np.nanmax(np.where(fb.prim >= 0, fb.depth, np.nan)) <= cam.far * (1 + 1e-6)
+    assert np.nanmax(np.where(fb.prim >= 0, fb.depth, np.nan)) <= cam.far * (1 + tol.f32)
 
 
 def test_huge_triangle_guard_band():
     # far beyond the viewport on every side: clipped against the guard band, covers all
-    g = make_geometry([[-1e5, -1e5, -5.0], [1e5, -1e5, -5.0], [0.0, 1e5, -3.0]], [[0, 1, 2]])
+    g = mesh([[-1e5, -1e5, -5.0], [1e5, -1e5, -5.0], [0.0, 1e5, -3.0]], [[0, 1, 2]])
     cam = _camera()
     fb = _check_against_raycast(g, cam)
     assert np.all(fb.prim == 0)
 
 
 def test_entirely_outside_is_rejected_not_drawn():
-    g = make_geometry([[-1, -1, 2.0], [1, -1, 3.0], [0, 1, 2.5],          # behind the eye
+    g = mesh([[-1, -1, 2.0], [1, -1, 3.0], [0, 1, 2.5],          # behind the eye
                        [-1, -1, -90.0], [1, -1, -95.0], [0, 1, -99.0],    # beyond far
                        [30, -1, -5.0], [40, -1, -5.0], [35, 1, -5.0]],    # off to the right
                       [[0, 1, 2], [3, 4, 5], [6, 7, 8]])
@@ -81,16 +79,8 @@ def test_entirely_outside_is_rejected_not_drawn():
 
 
 def _floor(n=24, size=2.0, y=-0.2, z0=3.0, z1=-12.0):
-    xs = np.linspace(-size, size, n + 1)
-    zs = np.linspace(z0, z1, n + 1)
-    pts = np.array([[x, y + 0.05 * x, z] for z in zs for x in xs])
-    tris = []
-    for r in range(n):
-        for c in range(n):
-            a, b = r * (n + 1) + c, r * (n + 1) + c + 1
-            d, e = a + n + 1, b + n + 1
-            tris += [(a, b, e), (a, e, d)] if (r + c) % 2 else [(a, b, d), (b, e, d)]
-    return make_geometry(pts, tris)
+    xz, tris = grid(-size, z0, size, z1, n)
+    return mesh(np.column_stack([xz[:, 0], y + 0.05 * xz[:, 0], xz[:, 1]]), tris)
 
 
 def test_clipped_mesh_is_watertight():
@@ -115,7 +105,7 @@ def test_random_triangles_near_the_eye(seed):
     rng = np.random.default_rng(seed)
     v = rng.uniform([-4, -4, -12], [4, 4, 3], size=(24, 3))
     f = np.arange(24).reshape(8, 3)
-    g = make_geometry(v, f)
+    g = mesh(v, f)
     cam = _camera(width=48, height=40)
     fb = METHODS["zbuffer"](g, cam, None, 1)
     prim, depth, bary, margin = raycast(g, cam)
@@ -123,8 +113,8 @@ def test_random_triangles_near_the_eye(seed):
     differ = got != want
     # ties between triangles at equal depth are also allowed to differ
     d_other = np.where(got >= 0, fb.depth[..., 0], np.inf)
-    tie = np.isclose(d_other, depth[..., 0], rtol=1e-6)
-    assert np.all((np.abs(margin[..., 0]) < EDGE)[differ] | tie[differ])
+    tie = np.isclose(d_other, depth[..., 0], rtol=tol.f32)
+    assert np.all((np.abs(margin[..., 0]) < tol.edge)[differ] | tie[differ])
     ok = (got >= 0) & ~differ
-    np.testing.assert_allclose(fb.depth[..., 0][ok], depth[..., 0][ok], rtol=1e-6)
-    np.testing.assert_allclose(fb.bary[..., 0, :][ok], bary[..., 0, :][ok], atol=1e-6)
+    np.testing.assert_allclose(fb.depth[..., 0][ok], depth[..., 0][ok], rtol=tol.f32)
+    np.testing.assert_allclose(fb.bary[..., 0, :][ok], bary[..., 0, :][ok], atol=tol.f32)

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from _geom import make_geometry, pixel_ortho, point_in_triangles_count, raster_to_world
 from renderlab.raster.samples import sample_offsets
 from renderlab.visibility import METHODS
+from tests.helpers import mesh, pixel_ortho, point_in_triangles_count, raster_to_world, tol
 
 W = H = 32
 
 
 def _render(pts2d, tris, samples):
-    g = make_geometry(raster_to_world(pts2d, W, H, -1.0), tris)
+    g = mesh(raster_to_world(pts2d, W, H, -1.0), tris)
     return METHODS["zbuffer"](g, pixel_ortho(W, H), None, samples)
 
 
@@ -52,6 +52,6 @@ def test_depth_and_bary_per_sample():
     i, j, s = np.nonzero(hit)
     px, py = j + off[s, 0], i + off[s, 1]
     # orthographic, raster-aligned: b1 = (px - 2) / 28, b2 = (py - 2) / 28
-    np.testing.assert_allclose(fb.bary[hit][:, 0], (px - 2) / 28, atol=1e-6)
-    np.testing.assert_allclose(fb.bary[hit][:, 1], (py - 2) / 28, atol=1e-6)
+    np.testing.assert_allclose(fb.bary[hit][:, 0], (px - 2) / 28, atol=tol.f32)
+    np.testing.assert_allclose(fb.bary[hit][:, 1], (py - 2) / 28, atol=tol.f32)
     assert np.all(fb.depth[hit] == 11.0)

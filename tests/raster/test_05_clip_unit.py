@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from renderlab.raster.clip import MAX_POLY, NCOMP, clip_polygon, clip_triangle, outcode
+from tests.helpers import tol
 
 
 def _tri(clip_pts):
@@ -22,10 +23,10 @@ def test_near_plane_vertex_positions_and_barycentrics():
     n = clip_triangle(tri, 16, 256.0, out)
     assert n == 4
     poly = out[:n]
-    assert np.all(poly[:, 2] + poly[:, 3] >= -1e-12)            # all inside the near plane
+    assert np.all(poly[:, 2] + poly[:, 3] >= -tol.f64)            # all inside the near plane
     np.testing.assert_allclose(poly[:, 4:7].sum(axis=1), 1.0)   # barycentrics sum to 1
     # each new vertex is the barycentric combination of the original ones
-    np.testing.assert_allclose(poly[:, 4:7] @ tri[:, :4], poly[:, :4], atol=1e-12)
+    np.testing.assert_allclose(poly[:, 4:7] @ tri[:, :4], poly[:, :4], atol=tol.f64)
     assert sorted(int(i) for i in poly[:, 8]) == [-1, -1, 1, 2]
 
 

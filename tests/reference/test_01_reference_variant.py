@@ -8,7 +8,7 @@ import numpy as np
 from renderlab.reference.render import render_job
 from renderlab.reference.variant import VARIANTS, probe_llvm, resolve_variant
 
-from _scenes import plane_scene
+from tests.helpers import plane_scene
 
 
 def test_probe_is_recorded_and_cached():
@@ -44,7 +44,7 @@ def test_scalar_variant_matches_auto():
 
 def test_scalar_and_jit_map_shapes_to_the_same_objects():
     """shape_index is 1 + position in scene.shapes() in scalar, a registry id in JIT."""
-    from _scenes import make_geometry, make_scene
+    from tests.helpers import make_geometry, make_scene
 
     objs = [{"shape": {"type": "plane", "size": [6, 6]}, "material": "m"},
             {"shape": {"type": "torus"}, "material": "m",        # no exact form: the mesh

@@ -6,8 +6,7 @@ import pytest
 from renderlab.reference.render import render_job
 from renderlab.scene.camera import camera_from_config
 
-from _closed_form import plane_hits, textbook
-from _scenes import plane_scene
+from tests.helpers import plane_hits, plane_scene, textbook
 
 KD, KS, KA = (0.6, 0.5, 0.4), (0.5, 0.4, 0.3), (0.2, 0.3, 0.1)
 POINT = {"type": "point", "position": [0.5, 2.0, 0.3], "intensity": [3.0, 2.5, 2.0]}

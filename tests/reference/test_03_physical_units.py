@@ -8,8 +8,7 @@ from renderlab.errors import RenderlabError
 from renderlab.reference.render import render_job
 from renderlab.scene.camera import camera_from_config
 
-from _closed_form import plane_hits, textbook
-from _scenes import plane_scene
+from tests.helpers import plane_hits, plane_scene, textbook
 
 POINT = {"type": "point", "position": [0.5, 2.0, 0.3], "intensity": [3.0, 2.5, 2.0]}
 POINT4 = {"type": "point", "position": [-0.5, 1.0, 0.3], "intensity": [3.0, 2.5, 2.0],

@@ -11,8 +11,7 @@ from renderlab.reference.render import render_job
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.transform import rotation_matrix
 
-from _closed_form import pixel_rays, plane_hits
-from _scenes import make_geometry, make_scene, polygon_object, quad
+from tests.helpers import make_geometry, make_scene, pixel_rays, plane_hits, polygon_object, quad
 
 CAMERAS = {
     "persp_y_wide": ({"type": "perspective", "origin": [1.0, 2.0, 4.0], "target": [0, 0, 0],

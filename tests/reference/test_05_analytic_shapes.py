@@ -7,8 +7,7 @@ from renderlab.reference.render import render_job
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.transform import rotation_matrix
 
-from _closed_form import pixel_rays, plane_hits
-from _scenes import make_geometry, make_scene
+from tests.helpers import make_geometry, make_scene, pixel_rays, plane_hits
 
 CAM = {"type": "perspective", "origin": [0.5, 2.5, 5.0], "target": [0, 0.3, 0], "fov": 45}
 ROT_PLANE = {"axis": [1, 0, 0.5], "angle": 25}

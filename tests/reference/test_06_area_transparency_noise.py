@@ -6,8 +6,7 @@ import pytest
 from renderlab.reference.render import batch_plan, render_job
 from renderlab.scene.camera import camera_from_config
 
-from _closed_form import plane_hits, textbook
-from _scenes import make_geometry, make_scene, plane_scene, polygon_object, quad
+from tests.helpers import (make_geometry, make_scene, plane_hits, plane_scene, polygon_object, quad)
 
 KD = (0.6, 0.5, 0.4)
 AREA = {"type": "area", "center": [0.2, 1.2, 0.0], "u": [0.8, 0.0, 0.0], "v": [0.0, 0.0, 0.6],

@@ -8,7 +8,7 @@ import pytest
 import renderlab.reference.render as render_mod
 from renderlab.reference.cache import load_reference, make_reference, reference_hash
 
-from _scenes import make_geometry, make_scene, polygon_object, quad
+from tests.helpers import make_geometry, make_scene, polygon_object, quad
 
 LIGHT = {"type": "point", "position": [0.3, 2.0, 0.5], "intensity": [2, 2, 2]}
 CAM = {"type": "perspective", "origin": [0.3, 3.0, 2.0], "target": [0, 0, 0], "fov": 60}

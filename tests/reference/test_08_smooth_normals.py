@@ -7,8 +7,7 @@ import pytest
 from renderlab.reference.render import render_job
 from renderlab.scene.camera import camera_from_config
 
-from _closed_form import textbook
-from _scenes import make_geometry, make_scene, polygon_object
+from tests.helpers import make_geometry, make_scene, polygon_object, textbook
 
 V = np.array([[-1.5, -1.0, 0.0], [1.5, -1.2, 0.0], [0.0, 1.4, 0.0]])
 F = np.array([[0, 1, 2]])  # counter-clockwise seen from +z

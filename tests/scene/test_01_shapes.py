@@ -18,6 +18,7 @@ from renderlab.scene.normals import face_geometry, is_closed, merge_vertices, si
 from renderlab.scene.shapes import (SHAPE_BUILDERS, cone, cube, cylinder, icosphere, plane,
                                     polygon_problems, polygons, torus, uv_sphere)
 from renderlab.config.schema import SHAPE_TYPES
+from tests.helpers import tol
 
 
 def closed_merged(v, f):
@@ -62,7 +63,7 @@ def test_uv_sphere_counts(stacks, slices):
     assert len(v) == 2 + (stacks - 1) * (slices + 1)
     assert len(f) == 2 * slices * (stacks - 1)
     assert p.max() + 1 == slices * stacks and len(np.unique(p)) == slices * stacks
-    np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0, atol=tol.ulp)
     _, area2, degenerate = face_geometry(v, f)
     assert not degenerate.any() and area2.min() > 0          # no zero-area pole triangles
     # After merging, the seam column disappears: one vertex per distinct point.
@@ -96,7 +97,7 @@ def test_cube_plane_torus_counts():
     v, f, p = torus(2.0, 0.5, 10, 6)
     assert (len(v), len(f), p.max() + 1) == (60, 120, 60)
     rho = np.hypot(v[:, 0], v[:, 2])
-    np.testing.assert_allclose(np.hypot(rho - 2.0, v[:, 1]), 0.5, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(rho - 2.0, v[:, 1]), 0.5, atol=tol.ulp)
 
 
 # ----------------------------------------------------------------------------- canonical extent
@@ -105,7 +106,7 @@ def test_cylinder_cone_along_y_radius_one(build):
     v, f, p = build()
     assert v[:, 1].min() == -1.0 and v[:, 1].max() == 1.0
     rim = v[v[:, 1] == -1.0]
-    np.testing.assert_allclose(np.hypot(rim[:, 0], rim[:, 2]), 1.0, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(rim[:, 0], rim[:, 2]), 1.0, atol=tol.ulp)
 
 
 # ----------------------------------------------------------------------------- volumes
@@ -131,7 +132,7 @@ def test_uv_sphere_volume_closed_form(stacks, slices):
     profile = np.stack([np.sin(theta), np.cos(theta)], axis=1)
     profile[0, 0] = profile[-1, 0] = 0.0
     v, f, _ = uv_sphere(stacks, slices)
-    assert signed_volume(v, f) == pytest.approx(swept_volume(profile, slices), rel=1e-12)
+    assert signed_volume(v, f) == pytest.approx(swept_volume(profile, slices), rel=tol.f64)
     assert signed_volume(v, f) < 4 / 3 * math.pi
 
 
@@ -139,7 +140,7 @@ def test_uv_sphere_volume_closed_form(stacks, slices):
 def test_torus_volume_closed_form(R, r, n, m):
     expected = n * math.sin(2 * math.pi / n) * R * (m / 2) * r * r * math.sin(2 * math.pi / m)
     v, f, _ = torus(R, r, n, m)
-    assert signed_volume(v, f) == pytest.approx(expected, rel=1e-12)
+    assert signed_volume(v, f) == pytest.approx(expected, rel=tol.f64)
 
 
 def test_torus_volume_converges_to_pappus():
@@ -208,9 +209,9 @@ def test_cylinder_sides_radial_and_caps_axial():
     cross, area2, _ = face_geometry(v, f)
     n = cross / area2[:, None]
     side = p < 10
-    np.testing.assert_allclose(n[side, 1], 0.0, atol=1e-15)
-    np.testing.assert_allclose(n[p == 10], [[0, 1, 0]] * 8, atol=1e-15)
-    np.testing.assert_allclose(n[p == 11], [[0, -1, 0]] * 8, atol=1e-15)
+    np.testing.assert_allclose(n[side, 1], 0.0, atol=tol.ulp)
+    np.testing.assert_allclose(n[p == 10], [[0, 1, 0]] * 8, atol=tol.ulp)
+    np.testing.assert_allclose(n[p == 11], [[0, -1, 0]] * 8, atol=tol.ulp)
     assert (outward_dot(v, f[side], axis_point) > 0).all()
 
 
@@ -243,7 +244,7 @@ def test_polygons_hexagon_fan():
     v, f, p = polygons(verts, [list(range(6))])
     assert len(f) == 4 and set(p) == {0}
     _, area2, _ = face_geometry(v, f)
-    assert area2.sum() / 2 == pytest.approx(3 * math.sqrt(3) / 2, rel=1e-14)
+    assert area2.sum() / 2 == pytest.approx(3 * math.sqrt(3) / 2, rel=tol.f64_short)
 
 
 def test_polygon_problems_flags_nonplanar_and_nonconvex_only():

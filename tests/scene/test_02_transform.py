@@ -15,16 +15,15 @@ from renderlab.scene.shapes import cube, icosphere
 from renderlab.scene.transform import (flips_winding, normal_matrix, rotation_matrix,
                                        transform_matrix, transform_mesh, transform_normals,
                                        transform_points)
-
-from ._scenes import make_scene
+from tests.helpers import make_scene, tol
 
 
 def test_rotation_is_right_handed_degrees():
-    np.testing.assert_allclose(rotation_matrix([0, 0, 1], 90) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
-    np.testing.assert_allclose(rotation_matrix([1, 0, 0], 90) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
-    np.testing.assert_allclose(rotation_matrix([0, 1, 0], 90) @ [0, 0, 1], [1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(rotation_matrix([0, 0, 1], 90) @ [1, 0, 0], [0, 1, 0], atol=tol.ulp)
+    np.testing.assert_allclose(rotation_matrix([1, 0, 0], 90) @ [0, 1, 0], [0, 0, 1], atol=tol.ulp)
+    np.testing.assert_allclose(rotation_matrix([0, 1, 0], 90) @ [0, 0, 1], [1, 0, 0], atol=tol.ulp)
     # axis need not be unit; 120 degrees about (1,1,1) cycles the axes x -> y -> z
-    np.testing.assert_allclose(rotation_matrix([2, 2, 2], 120) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
+    np.testing.assert_allclose(rotation_matrix([2, 2, 2], 120) @ [1, 0, 0], [0, 1, 0], atol=tol.ulp)
 
 
 def test_transform_order_scale_rotate_translate_by_hand():
@@ -36,14 +35,14 @@ def test_transform_order_scale_rotate_translate_by_hand():
     # p = (1, 1, 1): scale -> (2, 3, 4); rot z 90: (x, y, z) -> (-y, x, z) = (-3, 2, 4);
     # rot x 90: (x, y, z) -> (x, -z, y) = (-3, -4, 2); translate -> (7, 16, 32).
     np.testing.assert_allclose(transform_points(m, np.array([[1.0, 1.0, 1.0]])), [[7, 16, 32]],
-                               atol=1e-12)
+                               atol=tol.f64)
     np.testing.assert_array_equal(m[3], [0, 0, 0, 1])
 
 
 def test_single_rotation_and_scalar_scale():
     t = Transform.model_validate({"scale": 2, "rotate": {"axis": [0, 1, 0], "angle": 180}})
     np.testing.assert_allclose(transform_points(transform_matrix(t), np.array([[1.0, 0, 0]])),
-                               [[-2, 0, 0]], atol=1e-12)
+                               [[-2, 0, 0]], atol=tol.f64)
 
 
 vec = st.tuples(*[st.floats(-3, 3, allow_nan=False)] * 3)
@@ -63,7 +62,7 @@ def test_inverse_transpose_normals_stay_perpendicular(s, axis, angle, t1, t2):
     tangents = np.array([t1, t2]) @ m[:3, :3].T
     assert np.linalg.norm(nw) == pytest.approx(1.0)
     np.testing.assert_allclose(tangents @ nw[0], 0.0,
-                               atol=1e-12 * np.linalg.norm(tangents, axis=1).max())
+                               atol=tol.f64 * np.linalg.norm(tangents, axis=1).max())
     # Same side: the new normal points where the transformed (t1 x t2) frame says it does,
     # i.e. it agrees with the right-hand rule on transformed tangents times det sign.
     side = np.dot(np.cross(tangents[0], tangents[1]), nw[0]) * np.sign(np.linalg.det(m[:3, :3]))
@@ -75,7 +74,7 @@ def test_normals_under_nonuniform_scale_by_hand():
     # (2, -1, 0) and (0, 0, 1): normal (1, 2, 0) / sqrt(5).
     m = np.diag([2.0, 1.0, 1.0, 1.0])
     np.testing.assert_allclose(transform_normals(m, np.array([[1.0, 1.0, 0.0]])),
-                               [[1 / math.sqrt(5), 2 / math.sqrt(5), 0]], atol=1e-15)
+                               [[1 / math.sqrt(5), 2 / math.sqrt(5), 0]], atol=tol.ulp)
     np.testing.assert_allclose(normal_matrix(m), np.diag([0.5, 1, 1]))
     assert transform_normals(m, np.zeros((1, 3))).tolist() == [[0.0, 0.0, 0.0]]
 
@@ -110,7 +109,7 @@ def test_world_face_normals_equal_inverse_transpose_of_object_normals():
     cross, area2, _ = face_geometry(v, f)
     expected = transform_normals(transform_matrix(Transform.model_validate(t)),
                                  cross / area2[:, None])
-    np.testing.assert_allclose(g.face_normals, expected, atol=1e-12)
+    np.testing.assert_allclose(g.face_normals, expected, atol=tol.f64)
     assert g.object_closed[0]
 
 

@@ -12,7 +12,7 @@ from renderlab.scene.normals import (degenerate_faces, face_normals, is_closed,
                                      split_by_polygon, vertex_normals)
 from renderlab.scene.shapes import cube, icosphere, plane, uv_sphere
 from renderlab.scene.transform import rotation_matrix
-from renderlab.tolerances import TOL
+from tests.helpers import tol
 
 
 # ----------------------------------------------------------------------------- face normals
@@ -56,7 +56,7 @@ def test_merge_groups_near_and_exact_duplicates_across_zero():
 
 
 def test_merge_is_transitive_and_relative_to_size():
-    eps = TOL.merge_vertices * math.sqrt(3) * 1e6            # diagonal of the box below
+    eps = tol.merge_vertices * math.sqrt(3) * 1e6            # diagonal of the box below
     v = np.array([[0, 0, 0], [1e6, 1e6, 1e6], [0.6 * eps, 0, 0], [1.2 * eps, 0, 0],
                   [3.0 * eps, 0, 0]])
     index, rep = merge_vertices(v)
@@ -84,7 +84,7 @@ def test_icosphere_smooth_normals_exact_where_symmetric(k, weighting):
     # Levels 0 and 1: every vertex has two mirror planes through its radius, so any
     # symmetric weighting gives exactly the radial direction.
     v, f, _ = icosphere(k)
-    np.testing.assert_allclose(vertex_normals(v, f, weighting), v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vertex_normals(v, f, weighting), v, rtol=0, atol=tol.f64)
 
 
 def test_icosphere_smooth_normals_converge_to_position():
@@ -94,7 +94,7 @@ def test_icosphere_smooth_normals_converge_to_position():
     for k in range(2, 7):
         v, f, _ = icosphere(k)
         n = vertex_normals(v, f, "angle")
-        np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-14)
+        np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=tol.f64_short)
         errors.append(np.linalg.norm(n - v, axis=1).max())
         edge = np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1).mean()
         assert errors[-1] < edge
@@ -113,8 +113,8 @@ def test_uv_sphere_seam_is_smooth_after_merging():
     # longitude j must be the normal at longitude 0 turned by j steps, seam included.
     for j in range(slices + 1):
         r = rotation_matrix([0, 1, 0], 360.0 * j / slices)
-        np.testing.assert_allclose(n[ring[:, j]], n[ring[:, 0]] @ r.T, atol=1e-12)
-    np.testing.assert_allclose(n[0], [0, 1, 0], atol=1e-15)
+        np.testing.assert_allclose(n[ring[:, j]], n[ring[:, 0]] @ r.T, atol=tol.f64)
+    np.testing.assert_allclose(n[0], [0, 1, 0], atol=tol.ulp)
     # Without merging, the seam vertices see only one side: the test above would fail.
     raw = vertex_normals(v, f)
     assert np.abs(raw[ring[:, 0]] - n[ring[:, 0]]).max() > 0.1
@@ -123,7 +123,7 @@ def test_uv_sphere_seam_is_smooth_after_merging():
 def test_cube_corner_angle_weighting_is_triangulation_independent():
     v, f, _ = cube()
     n_angle = vertex_normals(v, f, "angle")
-    np.testing.assert_allclose(n_angle, v / math.sqrt(3), atol=1e-15)
+    np.testing.assert_allclose(n_angle, v / math.sqrt(3), atol=tol.ulp)
     # Area weighting counts a square twice where both its triangles touch the corner.
     n_area = vertex_normals(v, f, "area")
     assert np.abs(n_area - v / math.sqrt(3)).max() > 0.05
@@ -229,8 +229,8 @@ def test_one_triangle_polygon_fast_paths_match_the_general_kernels():
     ids = np.arange(len(f))
     n_fast, c_fast = polygon_normals_centroids(v, f, ids, len(f))
     n_gen, c_gen = polygon_normals_centroids(v, f, ids[::-1].copy(), len(f))
-    np.testing.assert_allclose(n_fast, n_gen[::-1], atol=1e-15)
-    np.testing.assert_allclose(c_fast, c_gen[::-1], atol=1e-15)
+    np.testing.assert_allclose(n_fast, n_gen[::-1], atol=tol.ulp)
+    np.testing.assert_allclose(c_fast, c_gen[::-1], atol=tol.ulp)
     src, owner, nf = split_by_polygon(f, ids, len(v))
     src2, owner2, nf2 = split_by_polygon(f, ids[::-1].copy(), len(v))
     np.testing.assert_array_equal(src[nf], f)

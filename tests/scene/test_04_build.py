@@ -13,7 +13,7 @@ from renderlab.scene.build import build_geometry, build_geometry_report
 from renderlab.scene.geometry import Geometry
 from renderlab.scene.normals import signed_volume
 
-from ._scenes import make_scene
+from tests.helpers import make_scene, tol
 
 CUBE_VERTS = [[x, y, z] for z in (-1, 1) for y in (-1, 1) for x in (-1, 1)]
 CUBE_QUADS = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]]
@@ -36,20 +36,20 @@ def check_contract(g: Geometry):
     if nf:
         assert g.faces.min() >= 0 and g.faces.max() < nv
         np.testing.assert_array_equal(np.unique(g.face_polygon), np.arange(npoly))
-        np.testing.assert_allclose(np.linalg.norm(g.face_normals, axis=1), 1.0, atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(g.face_normals, axis=1), 1.0, atol=tol.f64)
         assert (np.diff(g.face_object) >= 0).all()
-    np.testing.assert_allclose(np.linalg.norm(g.normals, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(g.normals, axis=1), 1.0, atol=tol.f64)
     assert np.bincount(g.faces.ravel(), minlength=nv).min() > 0     # no unused vertices
 
 
 def test_multi_object_scene_fills_every_field():
-    scene = make_scene(
+    scene = make_scene([
         {"name": "ball", "shape": {"type": "sphere", "subdivisions": 1}, "material": "red",
          "smooth": True, "transform": {"translate": [0, 1, 0]}},
         {"shape": {"type": "cube"}, "material": "glass", "transform": {"translate": [3, 0, 0]}},
         {"name": "ground", "shape": {"type": "plane", "size": [10, 6]}, "material": "floor"},
         {"shape": {"type": "polygons", "vertices": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
-                   "faces": [[0, 1, 2, 3], [0, 2, 1]]}, "material": "red"},
+                   "faces": [[0, 1, 2, 3], [0, 2, 1]]}, "material": "red"}],
         materials={"floor": {"kd": 0.6}, "red": {"kd": [0.8, 0.1, 0.1]}, "glass": {"opacity": 0.4}},
     )
     g, warnings = build_geometry_report(scene)
@@ -72,9 +72,9 @@ def test_multi_object_scene_fills_every_field():
     np.testing.assert_array_equal(g.face_polygon[g.face_object == 3], [87, 87, 88])
     # Cube square centroids at the face centres, normals along the axes.
     cube_c = g.polygon_centroids[80:86] - [3, 0, 0]
-    np.testing.assert_allclose(np.abs(cube_c).sum(1), 1.0, atol=1e-15)
-    np.testing.assert_allclose(g.polygon_normals[80:86], cube_c, atol=1e-15)
-    np.testing.assert_allclose(g.polygon_centroids[86], [0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(np.abs(cube_c).sum(1), 1.0, atol=tol.ulp)
+    np.testing.assert_allclose(g.polygon_normals[80:86], cube_c, atol=tol.ulp)
+    np.testing.assert_allclose(g.polygon_centroids[86], [0, 0, 0], atol=tol.ulp)
     np.testing.assert_allclose(g.polygon_normals[86], [0, 1, 0])
     np.testing.assert_allclose(g.polygon_centroids[87], [0.5, 0.5, 0])
     np.testing.assert_allclose(g.polygon_normals[88], [0, 0, -1])
@@ -96,7 +96,7 @@ def test_smooth_objects_share_vertices_faceted_split_per_polygon():
                                np.repeat(g.polygon_normals[g.face_polygon][:, None], 3, 1))
     g = build_geometry(make_scene({"shape": {"type": "cube"}, "smooth": True}))
     assert len(g.vertices) == 8
-    np.testing.assert_allclose(g.normals, g.vertices / math.sqrt(3), atol=1e-15)
+    np.testing.assert_allclose(g.normals, g.vertices / math.sqrt(3), atol=tol.ulp)
 
 
 def test_smooth_uv_sphere_welds_the_seam():
@@ -116,7 +116,7 @@ def test_faceted_uv_sphere_quads_carry_one_normal():
     for q in quads:
         faces = np.flatnonzero(g.face_polygon == q)
         np.testing.assert_allclose(g.face_normals[faces[0]], g.face_normals[faces[1]],
-                                   atol=1e-14)                  # band quads are planar
+                                   atol=tol.f64_short)                  # band quads are planar
 
 
 def test_polygon_centroid_area_weighted():
@@ -125,7 +125,7 @@ def test_polygon_centroid_area_weighted():
     verts = [[0, 0, 0], [4, 0, 0], [3, 1, 0], [1, 1, 0]]
     g = build_geometry(make_scene({"shape": {"type": "polygons", "vertices": verts,
                                              "faces": [[0, 1, 2, 3]]}}))
-    np.testing.assert_allclose(g.polygon_centroids[0], [2.0, 4 / 9, 0.0], atol=1e-15)
+    np.testing.assert_allclose(g.polygon_centroids[0], [2.0, 4 / 9, 0.0], atol=tol.ulp)
 
 
 def test_degenerate_faces_and_coincident_vertices_are_dropped_and_counted():
@@ -149,10 +149,10 @@ def test_degenerate_faces_and_coincident_vertices_are_dropped_and_counted():
 
 @pytest.mark.parametrize("smooth", [False, True])
 def test_all_degenerate_object_keeps_a_valid_geometry(smooth):
-    g, warnings = build_geometry_report(make_scene(
+    g, warnings = build_geometry_report(make_scene([
         {"shape": {"type": "polygons", "vertices": [[0, 0, 0], [1, 0, 0], [2, 0, 0]],
                    "faces": [[0, 1, 2]]}, "smooth": smooth},
-        {"shape": {"type": "cube"}}))
+        {"shape": {"type": "cube"}}]))
     check_contract(g)
     assert g.degenerate_faces == 1 and g.n_faces == 12
     np.testing.assert_array_equal(g.object_closed, [False, True])
@@ -182,12 +182,12 @@ def test_polygons_cube_closed_and_with_a_face_removed_open():
 
 
 def test_open_primitives_and_mirrored_closed_ones():
-    g = build_geometry(make_scene(
+    g = build_geometry(make_scene([
         {"shape": {"type": "plane"}},
         {"shape": {"type": "cylinder", "caps": False}},
         {"shape": {"type": "cone"}, "transform": {"scale": [1, -1, 1]}},
         {"shape": {"type": "torus"}, "transform": {"scale": [-1, 2, 1]}},
-        {"shape": {"type": "uv_sphere"}, "smooth": True, "transform": {"scale": [1, 1, -3]}}))
+        {"shape": {"type": "uv_sphere"}, "smooth": True, "transform": {"scale": [1, 1, -3]}}]))
     check_contract(g)
     np.testing.assert_array_equal(g.object_closed, [False, False, True, True, True])
     for i in (2, 3, 4):
@@ -201,8 +201,8 @@ def test_transform_applied_to_positions_normals_and_centroids():
                                                  "rotate": {"axis": [1, 0, 0], "angle": 90},
                                                  "translate": [0, 0, -5]}}))
     # scale z 0.5 -> z in [-1, 1]; rotate +90 about x: (x, y, z) -> (x, -z, y): normal +y -> +z.
-    np.testing.assert_allclose(g.face_normals, [[0, 0, 1]] * 2, atol=1e-15)
-    np.testing.assert_allclose(g.polygon_centroids, [[0, 0, -5]], atol=1e-15)
+    np.testing.assert_allclose(g.face_normals, [[0, 0, 1]] * 2, atol=tol.ulp)
+    np.testing.assert_allclose(g.polygon_centroids, [[0, 0, -5]], atol=tol.ulp)
     np.testing.assert_allclose(np.sort(np.unique(g.vertices[:, 1].round(12))), [-1, 1])
 
 
@@ -210,7 +210,7 @@ def test_area_weighting_option_reaches_the_vertex_normals():
     obj = {"shape": {"type": "cube"}, "smooth": True}
     g_angle = build_geometry(make_scene(obj))
     g_area = build_geometry(make_scene(dict(obj, normal_weighting="area")))
-    np.testing.assert_allclose(g_angle.normals, g_angle.vertices / math.sqrt(3), atol=1e-15)
+    np.testing.assert_allclose(g_angle.normals, g_angle.vertices / math.sqrt(3), atol=tol.ulp)
     assert np.abs(g_area.normals - g_angle.normals).max() > 0.05
 
 
@@ -229,9 +229,9 @@ def test_mesh_files_load(tmp_path, suffix):
         assert len(np.unique(g.face_polygon)) == 6
         assert g.object_closed[0]
         assert signed_volume(g.vertices, g.faces) == pytest.approx(8.0)
-        np.testing.assert_allclose(g.vertices.mean(0), [0, 5, 0], atol=1e-12)
+        np.testing.assert_allclose(g.vertices.mean(0), [0, 5, 0], atol=tol.f64)
         if smooth:
-            np.testing.assert_allclose(np.abs(g.normals), 1 / math.sqrt(3), atol=1e-12)
+            np.testing.assert_allclose(np.abs(g.normals), 1 / math.sqrt(3), atol=tol.f64)
 
 
 def test_obj_with_split_vertices_is_smooth_and_closed(tmp_path):
@@ -278,8 +278,8 @@ def test_mesh_with_one_face_removed_is_open(tmp_path):
 
 
 def mesh_error(tmp_path, path, **extra):
-    scene = make_scene({"shape": {"type": "cube"}},
-                       {"name": "bunny", "shape": {"type": "mesh", "path": path}, **extra})
+    scene = make_scene([{"shape": {"type": "cube"}},
+                        {"name": "bunny", "shape": {"type": "mesh", "path": path}, **extra}])
     with pytest.raises(RenderlabError) as info:
         build_geometry(scene, base_dir=tmp_path)
     msg = str(info.value)
@@ -319,9 +319,9 @@ def test_bad_index_and_nan_mesh_files(tmp_path):
 
 
 def test_big_icosphere_scene_builds():
-    g = build_geometry(make_scene({"shape": {"type": "sphere", "subdivisions": 6},
-                                   "smooth": True},
-                                  {"shape": {"type": "sphere", "subdivisions": 6}}))
+    g = build_geometry(make_scene([{"shape": {"type": "sphere", "subdivisions": 6},
+                                    "smooth": True},
+                                   {"shape": {"type": "sphere", "subdivisions": 6}}]))
     check_contract(g)
     assert g.n_faces == 2 * 20 * 4 ** 6
     assert g.object_closed.all()

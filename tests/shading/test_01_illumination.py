@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from renderlab.shading.illumination import (
     BLOCK, illuminate, illuminate_points, illuminate_two_sided, integer_shininess,
     light_block, pack_lights, pack_materials, power, specular_code)
+from tests.helpers import tol
 
 
 def scalar(P, N, V, mats, lts, specular="phong", m=0, two_sided=False):
@@ -46,7 +47,7 @@ def test_light_straight_above_is_ambient_plus_kd_plus_ks_over_d2(kit, ev):
     lts = kit.lights(points=[((0, h, 0), (2.0, 3.0, 4.0))])
     got = ev((0, 0, 0), (0, 1, 0), (0, 1, 0), mats, lts)
     want = lts.ambient * mats.ka[0] + np.array([2.0, 3.0, 4.0]) / h**2 * (mats.kd[0] + mats.ks[0])
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=tol.f64)
 
 
 @pytest.mark.parametrize("ev", EVALUATORS, ids=IDS)
@@ -56,7 +57,7 @@ def test_general_attenuation(kit, ev):
     lts = kit.lights(points=[((0, 2, 0), (1.0, 1.0, 1.0), (1.0, 0.5, 0.25))])
     got = ev((0, 0, 0), (0, 1, 0), (0, 1, 0), mats, lts)
     want = lts.ambient * mats.ka[0] + (mats.kd[0] + mats.ks[0]) / 3.0
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=tol.f64)
 
 
 @pytest.mark.parametrize("ev", EVALUATORS, ids=IDS)
@@ -67,7 +68,7 @@ def test_light_behind_the_surface_adds_nothing(kit, ev, specular):
         lts = kit.lights(points=[((0.3, -1.0, 0.0), (9.0, 9.0, 9.0))],
                          dirs=[((0.0, 1.0, 0.2), (9.0, 9.0, 9.0))])  # travels upwards
         got = ev((0, 0, 0), (0, 1, 0), (0, 1, 0), mats, lts, specular=specular)
-        np.testing.assert_allclose(got, lts.ambient * mats.ka[0], rtol=1e-14)
+        np.testing.assert_allclose(got, lts.ambient * mats.ka[0], rtol=tol.f64_short)
 
 
 @pytest.mark.parametrize("ev", EVALUATORS, ids=IDS)
@@ -81,7 +82,7 @@ def test_shininess_zero_gives_spec_one_wherever_lit(kit, ev):
     assert R @ V < 0
     got = ev((0, 0, 0), (0, 1, 0), V, mats, lts)
     want = lts.ambient * mats.ka[0] + mats.kd[0] * L[1] + mats.ks[0] * 1.0
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=tol.f64)
 
 
 @pytest.mark.parametrize("ev", EVALUATORS, ids=IDS)
@@ -97,7 +98,7 @@ def test_one_sided_emitter_cosine(kit, ev):
         d2 = 5.0
         ndl = 2 / math.sqrt(5)
         want = lts.ambient * mats.ka[0] + cos * mats.kd[0] * ndl / d2
-        np.testing.assert_allclose(got, want, rtol=1e-12)
+        np.testing.assert_allclose(got, want, rtol=tol.f64)
 
 
 @pytest.mark.parametrize("ev", EVALUATORS, ids=IDS)
@@ -106,7 +107,7 @@ def test_light_at_the_point_contributes_nothing(kit, ev):
     lts = kit.lights(points=[((0.5, 0.0, 0.5), (1, 1, 1), (1, 0, 0))])
     got = ev((0.5, 0.0, 0.5), (0, 1, 0), (0, 1, 0), mats, lts)
     assert np.all(np.isfinite(got))
-    np.testing.assert_allclose(got, lts.ambient * mats.ka[0], rtol=1e-14)
+    np.testing.assert_allclose(got, lts.ambient * mats.ka[0], rtol=tol.f64_short)
 
 
 def test_two_sided_flips_the_normal_towards_the_viewer(kit):
@@ -116,8 +117,8 @@ def test_two_sided_flips_the_normal_towards_the_viewer(kit):
     up = scalar((0, 0, 0), (0, 1, 0), V, mats, lts)
     flipped = scalar((0, 0, 0), (0, -1, 0), V, mats, lts, two_sided=True)
     unflipped = scalar((0, 0, 0), (0, -1, 0), V, mats, lts)
-    np.testing.assert_allclose(flipped, up, rtol=1e-14)
-    np.testing.assert_allclose(unflipped, lts.ambient * mats.ka[0], rtol=1e-14)
+    np.testing.assert_allclose(flipped, up, rtol=tol.f64_short)
+    np.testing.assert_allclose(unflipped, lts.ambient * mats.ka[0], rtol=tol.f64_short)
     assert np.all(up > unflipped + 0.01)
 
 
@@ -125,7 +126,7 @@ def test_power():
     x = np.linspace(0.01, 1.0, 50)
     for n in (1.0, 2.0, 7.0, 32.0, 100.0, 2047.0, 0.5, 13.7, 3000.0):
         got = np.array([power(float(v), n) for v in x])
-        np.testing.assert_allclose(got, x ** n, rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(got, x ** n, rtol=tol.f64, atol=tol.tiny)
     assert power(0.0, 0.0) == 1.0
     assert power(-0.5, 0.0) == 1.0
     assert power(0.0, 3.0) == 0.0
@@ -173,7 +174,7 @@ def test_random_points_match_closed_form(kit, P, N, V, pts, drs, n, specular):
     want = kit.closed_form(P[None], N[None], V[None], mats, lts, blinn=specular == "blinn")[0]
     for ev in EVALUATORS:
         got = ev(P, N, V, mats, lts, specular=specular)
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(got, want, rtol=tol.f64_loose, atol=tol.f64)
 
 
 def test_many_points_several_blocks_mixed_materials(kit):
@@ -195,11 +196,10 @@ def test_many_points_several_blocks_mixed_materials(kit):
         got = illuminate_points(P, N, V, m, mats, lts, "phong")
         want = np.stack([kit.closed_form(P[i:i + 1], N[i:i + 1], V[i:i + 1], mats, lts,
                                          m=int(m[i]))[0] for i in range(n)])
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(got, want, rtol=tol.f64_loose, atol=tol.f64)
 
 
 def test_light_block_accumulates_unless_overwriting(kit):
-    pm = pack_materials(kit.materials())
     _, points, dirs = pack_lights(kit.lights(points=[((0, 2, 0), (1.0, 2.0, 3.0))]))
     cols = [np.array([x, x]) for x in (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)]
     acc = [np.array([10.0, 20.0]) for _ in range(6)]

@@ -6,9 +6,9 @@ import pytest
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.samples import sample_offsets
 from renderlab.shading import METHODS
+from tests.helpers import tol
 
 UP = np.array([0.0, 1.0, 0.0])
-TOL = 1e-5  # relative, at pixel centres; the buffer's barycentrics are float32
 
 
 def shade(method, frags, geom, cam, mats, lts, specular="phong", stats=None):
@@ -44,7 +44,7 @@ def test_phong_orthographic_matches_closed_form(kit, case, specular):
     got = shade("phong", frags, geom, cam, mats, lts, specular)
     P = kit.plane_hits(cam)[:, :, 0]
     want = kit.closed_form(P, UP, -cam.forward, mats, lts, blinn=specular == "blinn")
-    assert kit.rel_err(got, want) < TOL
+    assert kit.rel_err(got, want) < tol.shade
     assert np.ptp(want[..., 0]) > 0.05 or case == "directional"  # a real gradient
 
 
@@ -60,7 +60,7 @@ def test_phong_perspective_matches_closed_form(kit, specular):
     got = shade("phong", frags, geom, cam, mats, lts, specular)
     P = kit.plane_hits(cam)[:, :, 0]
     want = kit.closed_form(P, UP, kit.to_eye(cam, P), mats, lts, blinn=specular == "blinn")
-    assert kit.rel_err(got[cov], want[cov]) < TOL
+    assert kit.rel_err(got[cov], want[cov]) < tol.shade
     assert np.all(got[~cov] == 0.0)
 
 
@@ -94,7 +94,7 @@ def test_two_materials_side_by_side(kit, method, samples):
             b = frags.bary[sel].astype(np.float64)
             per_sample[sel] = np.stack([1 - b[:, 0] - b[:, 1], b[:, 0], b[:, 1]], -1) @ iv
     want = per_sample.mean(axis=2)
-    assert kit.rel_err(got, want) < TOL
+    assert kit.rel_err(got, want) < tol.shade
     assert {0, 1} <= set(np.unique(frags.prim))
 
 
@@ -111,9 +111,9 @@ def test_flat_is_one_value_the_closed_form_at_the_centroid(kit, camera):
     stats = {}
     got = shade("flat", frags, geom, cam, mats, lts, stats=stats)
     c = np.array([[0.1, 0.0, -0.05]])
-    np.testing.assert_allclose(geom.polygon_centroids[0], c[0], atol=1e-12)
+    np.testing.assert_allclose(geom.polygon_centroids[0], c[0], atol=tol.f64)
     want = kit.closed_form(c, UP, kit.to_eye(cam, c), mats, lts)[0]
-    assert kit.rel_err(got[cov], np.broadcast_to(want, got[cov].shape)) < 1e-6
+    assert kit.rel_err(got[cov], np.broadcast_to(want, got[cov].shape)) < tol.f32
     assert np.all(got[~cov] == 0.0)
     assert stats["polygons_lit"] == 1
 
@@ -136,7 +136,7 @@ def test_flat_lights_each_polygon_with_its_own_normal(kit):
         c = geom.polygon_centroids[p][None]
         want = kit.closed_form(c, geom.polygon_normals[p], -cam.forward, mats, lts)[0]
         assert sel.sum() > 10
-        assert kit.rel_err(got[sel], np.broadcast_to(want, got[sel].shape)) < 1e-6
+        assert kit.rel_err(got[sel], np.broadcast_to(want, got[sel].shape)) < tol.f32
 
 
 # --------------------------------------------------------------------------- Gouraud
@@ -163,7 +163,7 @@ def test_gouraud_interpolates_closed_form_vertex_intensities(kit, specular):
     b = frags.bary[..., 0, :].astype(np.float64)
     w = np.stack([1 - b[..., 0] - b[..., 1], b[..., 0], b[..., 1]], axis=-1)
     want = w @ iv
-    assert kit.rel_err(got[cov], want[cov]) < TOL
+    assert kit.rel_err(got[cov], want[cov]) < tol.shade
     assert stats["vertices_lit"] == 3
 
 
@@ -179,8 +179,8 @@ def test_gouraud_and_phong_agree_for_constant_normal_diffuse_directional(kit):
     L = -np.array([0.3, -1.0, 0.2]) / np.linalg.norm([0.3, -1.0, 0.2])
     want = lts.ambient * mats.ka[0] + np.array([0.8, 0.9, 1.0]) * mats.kd[0] * L[1]
     for img in (g, p, f):
-        assert kit.rel_err(img[cov], np.broadcast_to(want, img[cov].shape)) < 1e-6
-    np.testing.assert_allclose(g[cov], p[cov], rtol=1e-6)
+        assert kit.rel_err(img[cov], np.broadcast_to(want, img[cov].shape)) < tol.f32
+    np.testing.assert_allclose(g[cov], p[cov], rtol=tol.f32)
 
 
 def test_gouraud_and_phong_differ_under_a_point_light(kit):
@@ -192,7 +192,7 @@ def test_gouraud_and_phong_differ_under_a_point_light(kit):
     p = shade("phong", frags, geom, cam, mats, lts)
     P = kit.plane_hits(cam)[:, :, 0]
     want = kit.closed_form(P, UP, -cam.forward, mats, lts)
-    assert kit.rel_err(p, want) < TOL
+    assert kit.rel_err(p, want) < tol.shade
     assert np.max(np.abs(g - p)) > 0.1  # Gouraud misses the highlight inside the quad
     assert kit.rel_err(g, want) > 0.1
 
@@ -215,15 +215,15 @@ def test_plane_seen_from_below_is_lit_as_its_underside(kit, method, camera):
     if method == "phong":
         P = kit.plane_hits(cam)[:, :, 0]
         want = kit.closed_form(P, -UP, kit.to_eye(cam, P), mats, below)
-        assert kit.rel_err(got[cov], want[cov]) < TOL
+        assert kit.rel_err(got[cov], want[cov]) < tol.shade
     elif method == "flat":
         c = geom.polygon_centroids[:1]
         want = kit.closed_form(c, -UP, kit.to_eye(cam, c), mats, below)[0]
-        assert kit.rel_err(got[cov], np.broadcast_to(want, got[cov].shape)) < 1e-6
+        assert kit.rel_err(got[cov], np.broadcast_to(want, got[cov].shape)) < tol.f32
     assert np.all(got[cov] > lts_ambient(mats, below) + 0.1)
     dark = shade(method, frags, geom, cam, mats, above)
     np.testing.assert_allclose(dark[cov], np.broadcast_to(lts_ambient(mats, above),
-                                                          dark[cov].shape), rtol=1e-6)
+                                                          dark[cov].shape), rtol=tol.f32)
 
 
 def lts_ambient(mats, lts, m=0):
@@ -262,7 +262,7 @@ def test_folded_sheet_back_face_is_lit_on_its_visible_side(kit, method):
             n /= np.linalg.norm(n, axis=1, keepdims=True)
             want = kit.closed_form(w @ geom.vertices[tri], n, -cam.forward, mats, lts)
         assert sel.sum() > 20
-        assert kit.rel_err(got[sel], want) < TOL
+        assert kit.rel_err(got[sel], want) < tol.shade
         assert got[sel].max() > lts_ambient(mats, lts).max() + 0.1  # lit, not just ambient
     if method == "gouraud":
         assert stats["vertices_lit"] == 6  # the shared edge's two vertices, once per side
@@ -284,11 +284,11 @@ def test_coloured_lights_sum_per_channel(kit, method):
     if method == "phong":
         P = kit.plane_hits(cam)[:, :, 0]
         want = kit.closed_form(P, UP, kit.to_eye(cam, P), mats, both)
-        assert kit.rel_err(got[cov], want[cov]) < TOL
+        assert kit.rel_err(got[cov], want[cov]) < tol.shade
     parts = [shade(method, frags, geom, cam, mats, kit.lights(ambient=a, points=p, dirs=d))
              for a, p, d in [(amb, [], []), ((0, 0, 0), [red], []), ((0, 0, 0), [], [green]),
                              ((0, 0, 0), [blue], [])]]
-    np.testing.assert_allclose(got, sum(parts), rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(got, sum(parts), rtol=tol.shade, atol=tol.f32_ulp)
     for c, part in zip(range(3), parts[1:]):  # each light only in its own channel
         assert np.all(part[..., [k for k in range(3) if k != c]] == 0)
         assert part[..., c][cov].min() >= 0 and part[..., c][cov].max() > 0.05
@@ -318,12 +318,12 @@ def test_four_samples_average_with_partial_coverage(kit, method):
         per_sample = np.einsum("hwsk,hwskc->hwsc", w, iv[geom.faces[np.maximum(frags.prim, 0)]])
     want = (per_sample * hit[..., None]).sum(axis=2) / 4.0
     inside = cov > 0
-    assert kit.rel_err(got[inside], want[inside]) < TOL
+    assert kit.rel_err(got[inside], want[inside]) < tol.shade
     assert np.all(got[cov == 0] == 0.0)
     # a half-covered pixel is half as bright as its covered samples' mean
     i, j = np.argwhere(cov == 0.5)[0]
     mean_covered = per_sample[i, j][hit[i, j]].mean(axis=0)
-    np.testing.assert_allclose(got[i, j], 0.5 * mean_covered, rtol=TOL)
+    np.testing.assert_allclose(got[i, j], 0.5 * mean_covered, rtol=tol.shade)
 
 
 # --------------------------------------------------------------------------- robustness
@@ -348,7 +348,7 @@ def test_cancelling_vertex_normals_fall_back_to_the_face_normal(kit, method):
     if method == "phong":
         P = np.array([[0.0, 0.0, 1.0]])  # midpoint of the first edge
         want = kit.closed_form(P, UP, UP, mats, lts)[0]
-        assert kit.rel_err(got[0, 0], want) < 1e-6
+        assert kit.rel_err(got[0, 0], want) < tol.f32
 
 
 def test_gouraud_zero_vertex_normal_falls_back_to_the_face_normal(kit):
@@ -367,7 +367,7 @@ def test_gouraud_zero_vertex_normal_falls_back_to_the_face_normal(kit):
     iv = kit.closed_form(geom.vertices, n, -cam.forward, mats, lts)
     b = frags.bary[..., 0, :].astype(np.float64)
     want = np.stack([1 - b[..., 0] - b[..., 1], b[..., 0], b[..., 1]], axis=-1) @ iv
-    assert kit.rel_err(got[cov], want[cov]) < TOL
+    assert kit.rel_err(got[cov], want[cov]) < tol.shade
     assert stats["vertices_lit"] == 3
 
 

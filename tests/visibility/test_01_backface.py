@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from _vis_geom import look_at, make_geometry, pixel_ortho
 from renderlab.visibility.backface import classify, front_facing, view_dot_normal
+from tests.helpers import box, look_at, mesh, pixel_ortho, tol
 
 A, E, D, P = (np.array(p, float) for p in ([1, 0, 0], [0, 1, 0], [0, 0, 1], [5, 5, 5]))
 
@@ -31,29 +31,18 @@ def test_edge_on_and_zero_normal():
 
 
 def test_front_facing_face_AED_from_P_matches_course():
-    g = make_geometry([A, E, D], [[0, 1, 2]])        # renderlab CCW order = course's AED
+    g = mesh([A, E, D], [[0, 1, 2]])        # renderlab CCW order = course's AED
     cam = look_at(P, (0, 0, 0))
     vn = view_dot_normal(g, cam)
     # face_normals are unit: V.N = -14 / sqrt(3)
-    assert vn[0, 0] == pytest.approx(-14 / np.sqrt(3), rel=1e-12)
+    assert vn[0, 0] == pytest.approx(-14 / np.sqrt(3), rel=tol.f64)
     assert front_facing(g, cam).tolist() == [True]
-    g_rev = make_geometry([A, E, D], [[0, 2, 1]])    # same face wound the other way
+    g_rev = mesh([A, E, D], [[0, 2, 1]])    # same face wound the other way
     assert front_facing(g_rev, cam).tolist() == [False]
 
 
 def _cube():
-    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    f = []
-    for a, b, c, d in quads:
-        f += [(a, b, c), (a, c, d)]
-    f = np.array(f)
-    # orient outward
-    cen = v[f].mean(axis=1)
-    nrm = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    inward = np.einsum("ij,ij->i", nrm, cen) < 0
-    f[inward] = f[inward][:, [0, 2, 1]]
-    return make_geometry(v, f)
+    return mesh(*box((-1, -1, -1), (1, 1, 1)))       # faces wound outward
 
 
 def test_cube_front_faces_perspective_and_orthographic():
@@ -75,7 +64,7 @@ def test_cube_front_faces_perspective_and_orthographic():
 def test_perspective_vs_orthographic_differ_off_axis():
     # a face whose plane passes between the eye and the view direction: seen in
     # perspective (V from the eye to the vertex) but edge-on-to-back in orthographic
-    g = make_geometry([[0, 0, 0], [0, 1, 0], [0, 0, -1]], [[0, 1, 2]])   # normal -x
+    g = mesh([[0, 0, 0], [0, 1, 0], [0, 0, -1]], [[0, 1, 2]])   # normal -x
     n = g.face_normals[0]
     assert n.tolist() == [-1, 0, 0]
     persp = look_at((-1.0, 0.0, 5.0), (-1.0, 0.0, 0.0))   # looking down -z, eye left of it
@@ -85,13 +74,13 @@ def test_perspective_vs_orthographic_differ_off_axis():
 
 
 def test_pixel_ortho_uses_forward():
-    g = make_geometry([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])   # normal +z: facing
+    g = mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])   # normal +z: facing
     cam = pixel_ortho(8, 8)
     assert front_facing(g, cam).tolist() == [True]
-    g2 = make_geometry([[0, 0, 0], [0, 1, 0], [1, 0, 0]], [[0, 1, 2]])
+    g2 = mesh([[0, 0, 0], [0, 1, 0], [1, 0, 0]], [[0, 1, 2]])
     assert front_facing(g2, cam).tolist() == [False]
 
 
 def test_empty():
-    g = make_geometry(np.zeros((0, 3)), np.zeros((0, 3), int))
+    g = mesh(np.zeros((0, 3)), np.zeros((0, 3), int))
     assert front_facing(g, pixel_ortho(4, 4)).shape == (0,)

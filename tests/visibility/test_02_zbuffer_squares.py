@@ -3,21 +3,19 @@
 import numpy as np
 import pytest
 
-from _vis_geom import make_geometry, pixel_ortho, raster_to_world
 from renderlab.visibility import METHODS
+from tests.helpers import mesh, pixel_ortho, raster_square, raster_to_world, stack
 
 W = H = 64
 
 
 def _square(x0, y0, x1, y1, z):
     """Two CCW (seen from +z) triangles of the raster-space square [x0,x1] x [y0,y1]."""
-    v = raster_to_world([[x0, y1], [x1, y1], [x1, y0], [x0, y0]], W, H, z)
-    return v, np.array([[0, 1, 2], [0, 2, 3]])
+    return raster_square(x0, y0, x1, y1, z, W, H)
 
 
 def _scene(first, second):
-    (v1, f1), (v2, f2) = first, second
-    return make_geometry(np.vstack([v1, v2]), np.vstack([f1, f2 + 4]))
+    return mesh(*stack(first, second))
 
 
 def _ids(fb):
@@ -93,16 +91,16 @@ def test_front_mask_culls():
 
 def test_both_windings_are_rasterized():
     v, f = _square(8, 8, 40, 40, z=-5.0)
-    g = make_geometry(v, f[:, [0, 2, 1]])       # clockwise: a back face, but no mask
+    g = mesh(v, f[:, [0, 2, 1]])       # clockwise: a back face, but no mask
     fb = METHODS["zbuffer"](g, pixel_ortho(W, H), None, 1)
     assert (fb.prim >= 0).sum() == 32 * 32
 
 
 def test_empty_and_degenerate():
-    g = make_geometry(np.zeros((0, 3)), np.zeros((0, 3), int))
+    g = mesh(np.zeros((0, 3)), np.zeros((0, 3), int))
     fb = METHODS["zbuffer"](g, pixel_ortho(W, H), None, 1)
     assert fb.prim.shape == (H, W, 1) and np.all(fb.prim == -1) and np.all(np.isinf(fb.depth))
     # a zero-area triangle (collinear in screen space) covers nothing
     v = raster_to_world([[4.5, 4.5], [20.5, 20.5], [40.5, 40.5]], W, H, -1.0)
-    fb = METHODS["zbuffer"](make_geometry(v, [[0, 1, 2]]), pixel_ortho(W, H), None, 1)
+    fb = METHODS["zbuffer"](mesh(v, [[0, 1, 2]]), pixel_ortho(W, H), None, 1)
     assert np.all(fb.prim == -1) and fb.stats["empty"] == 1 and fb.stats["rasterized"] == 0

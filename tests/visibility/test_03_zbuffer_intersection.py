@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from _vis_geom import look_at, make_geometry, raycast
 from renderlab.visibility import METHODS
+from tests.helpers import interpenetrating_pair, look_at, mesh, raycast, tol
 
 
 def _plane(p):
@@ -14,9 +14,8 @@ def _plane(p):
 
 @pytest.mark.parametrize("kind", ["perspective", "orthographic"])
 def test_switch_at_intersection_line(kind):
-    t1 = np.array([[-2.0, -1.5, -1.0], [2.0, -1.2, 1.0], [0.1, 2.0, 0.2]])
-    t2 = np.array([[-2.0, 1.4, 0.8], [-1.6, -1.9, -0.5], [2.1, 0.3, -0.6]])
-    g = make_geometry(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]])
+    t1, t2 = interpenetrating_pair()
+    g = mesh(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]])
     cam = look_at((0.3, 0.2, 6.0), (0, 0, 0), fov=50, width=96, height=80,
                   kind=kind, ortho_height=5.0)
     fb = METHODS["zbuffer"](g, cam, None, 1)
@@ -25,7 +24,7 @@ def test_switch_at_intersection_line(kind):
     # the analytic answer per pixel centre: each triangle alone, nearer depth wins
     ref = []
     for k in range(2):
-        p, d, _, _ = raycast(make_geometry(g.vertices[3 * k:3 * k + 3], [[0, 1, 2]]), cam)
+        p, d, _, _ = raycast(mesh(g.vertices[3 * k:3 * k + 3], [[0, 1, 2]]), cam)
         ref.append(np.where(p[..., 0] >= 0, d[..., 0], np.inf))
     both = np.isfinite(ref[0]) & np.isfinite(ref[1])
     expect = np.where(ref[0] <= ref[1], 0, 1)
@@ -46,4 +45,4 @@ def test_switch_at_intersection_line(kind):
     # and the analytic depth of the winner is what the buffer holds
     win = np.where(prim == 0, ref[0], ref[1])
     ok = both & ~wrong
-    np.testing.assert_allclose(fb.depth[..., 0][ok], win[ok], rtol=1e-6)
+    np.testing.assert_allclose(fb.depth[..., 0][ok], win[ok], rtol=tol.f32)

@@ -3,30 +3,16 @@ overlap (a concave object, or objects behind each other); the depth buffer fixes
 
 import numpy as np
 
-from _vis_geom import look_at, make_geometry
 from renderlab.visibility import METHODS
 from renderlab.visibility.backface import front_facing
-
-
-def _box(lo, hi):
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    v = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                  for z in (lo[2], hi[2])])
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    f = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
-    cen = v[f].mean(axis=1) - (lo + hi) / 2
-    nrm = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    inward = np.einsum("ij,ij->i", nrm, cen) < 0
-    f[inward] = f[inward][:, [0, 2, 1]]
-    return v, f
+from tests.helpers import box, look_at, mesh, stack, tol
 
 
 def _scene():
     # a U-shaped (concave) closed object, made of three boxes glued... kept simple: the
     # near box first, then a far box that it partly hides
-    v1, f1 = _box((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
-    v2, f2 = _box((0.0, -0.5, -6.0), (3.0, 2.0, -3.0))
-    return make_geometry(np.vstack([v1, v2]), np.vstack([f1, f2 + 8])), len(f1)
+    near, far = box((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0)), box((0.0, -0.5, -6.0), (3.0, 2.0, -3.0))
+    return mesh(*stack(near, far)), len(near[1])
 
 
 def test_culling_alone_fails_on_overlap_zbuffer_does_not():
@@ -46,8 +32,7 @@ def test_culling_alone_fails_on_overlap_zbuffer_does_not():
 
 
 def test_backface_only_is_right_for_one_convex_object():
-    v, f = _box((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
-    g = make_geometry(v, f)
+    g = mesh(*box((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0)))
     cam = look_at((2.5, 1.8, 4.0), (0, 0, 0), fov=45, width=64, height=64)
     mask = front_facing(g, cam)
     assert mask.sum() == 6                           # three faces, two triangles each
@@ -55,4 +40,4 @@ def test_backface_only_is_right_for_one_convex_object():
     zb = METHODS["zbuffer"](g, cam, None, 1)
     assert np.array_equal(bo.prim, zb.prim)
     hit = zb.prim >= 0
-    np.testing.assert_allclose(bo.depth[hit], zb.depth[hit], rtol=1e-6)
+    np.testing.assert_allclose(bo.depth[hit], zb.depth[hit], rtol=tol.f32)

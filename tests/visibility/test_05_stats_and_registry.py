@@ -2,15 +2,15 @@
 
 import numpy as np
 
-from _vis_geom import look_at, make_geometry, pixel_ortho, raster_to_world
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.visibility import METHODS
+from tests.helpers import look_at, mesh, pixel_ortho, raster_to_world
 
 
 def test_registry_signature_and_types():
     assert {"zbuffer", "backface_only"} <= set(METHODS)
     v = raster_to_world([[2.5, 2.5], [12.5, 2.5], [2.5, 12.5]], 16, 16, -1.0)
-    g = make_geometry(v, [[0, 1, 2]])
+    g = mesh(v, [[0, 1, 2]])
     for name in ("zbuffer", "backface_only"):
         fb = METHODS[name](g, pixel_ortho(16, 16), None, 4)
         assert isinstance(fb, FragmentBuffer)
@@ -28,7 +28,7 @@ def test_counters():
                   [-1, -1, -0.1], [-0.5, -1, -5.0], [-1.5, 1, -5.0],
                   [-1, -1, 2.0], [1, -1, 2.0], [0, 1, 2.0],
                   [-1, -1, -4.0], [0, 0, -4.0], [1, 1, -4.0]])
-    g = make_geometry(v, np.arange(15).reshape(5, 3))
+    g = mesh(v, np.arange(15).reshape(5, 3))
     cam = look_at((0, 0, 0), (0, 0, -1), fov=60, width=40, height=40, near=0.5)
     mask = np.array([True, False, True, True, True])
     fb = METHODS["zbuffer"](g, cam, mask, 1)

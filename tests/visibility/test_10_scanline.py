@@ -1,22 +1,16 @@
 """The scan-line method: equal to the depth buffer on every sample, and its coherence counters."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _vis_geom import look_at, make_geometry, pixel_ortho, raster_to_world
-import renderlab
-from renderlab.scene.build import build_geometry
-from renderlab.scene.camera import camera_from_config
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.scanline import scanline
 from renderlab.visibility.zbuffer import zbuffer
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, interpenetrating_pair, look_at,
+                           mesh, pixel_ortho, raster_quad, raster_to_world, stack)
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 W, H = 96, 72
 
 
@@ -40,10 +34,7 @@ def _same(geometry, camera, front_mask=None, samples=1):
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
 def test_configs_equal_zbuffer(path):
     assert len(CONFIGS) >= 6
-    scene = renderlab.load_scene(path, [f"image.width={W}", f"image.height={H}",
-                                        "render.visibility=zbuffer"])
-    g = build_geometry(scene, path.parent)
-    cam = camera_from_config(scene.camera, W, H)
+    _, g, cam = config_view(path, W, H, "render.visibility=zbuffer")
     for mask in (None, front_facing(g, cam)):
         for samples in (1, 4):
             ref, fb = _same(g, cam, mask, samples)
@@ -54,22 +45,17 @@ def _random_triangles(seed, n):
     rng = np.random.default_rng(seed)
     c = rng.uniform([-2, -2, -6], [2, 2, 1.5], (n, 1, 3))   # some cross the near plane
     v = c + rng.normal(0, 1.2, (n, 3, 3))
-    return make_geometry(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
+    return mesh(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
 
 
 def _random_cubes(seed, n):
     rng = np.random.default_rng(seed)
-    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4),
-             (1, 5, 7, 3)]
-    tri = np.array([[q[0], q[1], q[2]] for q in quads] + [[q[0], q[2], q[3]] for q in quads])
-    vs, fs = [], []
-    for k in range(n):
+    cubes = []
+    for _ in range(n):
         q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        v = corners * rng.uniform(0.3, 1.2, 3) @ q.T + rng.uniform([-2, -2, -5], [2, 2, 0])
-        vs.append(v)
-        fs.append(tri + 8 * k)
-    return make_geometry(np.vstack(vs), np.vstack(fs))
+        size = rng.uniform(0.3, 1.2, 3)
+        cubes.append(cube(rng.uniform([-2, -2, -5], [2, 2, 0]), size, q, interleaved=False))
+    return mesh(*stack(*cubes))
 
 
 @settings(max_examples=25, deadline=None)
@@ -93,9 +79,8 @@ def test_random_cubes_equal_zbuffer(seed, n, cull, samples):
 
 def test_intersecting_triangles_and_rechecks():
     # two interpenetrating triangles: the visible one switches along the intersection line
-    t1 = np.array([[-2.0, -1.5, -1.0], [2.0, -1.2, 1.0], [0.1, 2.0, 0.2]])
-    t2 = np.array([[-2.0, 1.4, 0.8], [-1.6, -1.9, -0.5], [2.1, 0.3, -0.6]])
-    g = make_geometry(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]])
+    t1, t2 = interpenetrating_pair()
+    g = mesh(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]])
     cam = look_at((0.3, 0.2, 6.0), (0, 0, 0), fov=50, width=96, height=80)
     ref, fb = _same(g, cam, None, 4)
     assert set(np.unique(fb.prim)) == {-1, 0, 1}
@@ -106,17 +91,12 @@ def test_coincident_faces_tie_like_zbuffer():
     # the same triangle twice (an exact tie everywhere): the depth buffer keeps the first
     # drawn; the scan-line method's exact re-check breaks ties the same way
     v = raster_to_world([[5.3, 4.1], [40.7, 9.2], [12.2, 37.9]], 48, 48, -1.0)
-    g = make_geometry(np.vstack([v, v]), [[0, 1, 2], [3, 4, 5]])
+    g = mesh(np.vstack([v, v]), [[0, 1, 2], [3, 4, 5]])
     ref, fb = _same(g, pixel_ortho(48, 48), None, 1)
     assert set(np.unique(fb.prim)) == {-1, 0}
     n = int((fb.prim == 0).sum())
     assert fb.stats["depth_evaluations"] == 2 * n
     assert fb.stats["depth_rechecks"] == 2 * n
-
-
-def _quad(pts, z, w, h):
-    """Two triangles of the raster-space quad ``pts`` (4, 2) at world z."""
-    return raster_to_world(pts, w, h, z), np.array([[0, 1, 2], [0, 2, 3]])
 
 
 def _coverage(g, cam):
@@ -134,16 +114,16 @@ def test_two_surfaces_course_example():
     cam = pixel_ortho(w, h)
     # S1: a slanted quad ABCD on the left; S2: EFGH, right of S1 at the top and
     # overlapping it further down (the x-extent of S1 grows with y)
-    s1 = _quad([[10.3, 6.2], [40.2, 6.2], [60.7, 50.4], [10.3, 50.4]], 2.0, w, h)
-    s2 = _quad([[45.6, 3.1], [85.2, 3.1], [85.2, 58.3], [45.6, 58.3]], -3.0, w, h)
-    g1, g2 = make_geometry(*s1), make_geometry(*s2)
+    s1 = raster_quad([[10.3, 6.2], [40.2, 6.2], [60.7, 50.4], [10.3, 50.4]], 2.0, w, h)
+    s2 = raster_quad([[45.6, 3.1], [85.2, 3.1], [85.2, 58.3], [45.6, 58.3]], -3.0, w, h)
+    g1, g2 = mesh(*s1), mesh(*s2)
     c1, c2 = _coverage(g1, cam), _coverage(g2, cam)
     both = c1 & c2
     rows_both = np.flatnonzero(both.any(axis=1))
     rows_side = np.flatnonzero((c1.any(axis=1) & c2.any(axis=1)) & ~both.any(axis=1))
     assert len(rows_side) > 5 and len(rows_both) > 5    # scan lines of both kinds
 
-    g = make_geometry(np.vstack([s2[0], s1[0]]), np.vstack([s2[1], s1[1] + 4]))  # S2 first
+    g = mesh(*stack(s2, s1))                                      # S2 first
     ref, fb = _same(g, cam, None, 1)
     prim = fb.prim[..., 0]
     assert np.all(prim[both] // 2 == 1)                   # S1 (faces 2, 3) in front
@@ -158,9 +138,9 @@ def test_two_surfaces_course_example():
 
     # only the side-by-side scan lines: crop S1 to the upper rows -> no depth at all
     top = rows_side.max() + 0.2
-    s1t = _quad([[10.3, 6.2], [40.2, 6.2], [40.2 + 20.5 * (top - 6.2) / 44.2, top],
-                 [10.3, top]], 2.0, w, h)
-    gt = make_geometry(np.vstack([s2[0], s1t[0]]), np.vstack([s2[1], s1t[1] + 4]))
+    s1t = raster_quad([[10.3, 6.2], [40.2, 6.2], [40.2 + 20.5 * (top - 6.2) / 44.2, top],
+                       [10.3, top]], 2.0, w, h)
+    gt = mesh(*stack(s2, s1t))
     _, fbt = _same(gt, cam, None, 1)
     assert fbt.stats["depth_evaluations"] == 0
     assert fbt.stats["overlap_samples"] == 0
@@ -172,9 +152,9 @@ def test_two_surfaces_course_example():
 def test_two_surfaces_samples4_counts():
     w, h = 64, 48
     cam = pixel_ortho(w, h)
-    s1 = _quad([[8.3, 6.1], [40.3, 6.1], [40.3, 30.6], [8.3, 30.6]], 1.0, w, h)
-    s2 = _quad([[25.4, 15.2], [55.7, 15.2], [55.7, 40.9], [25.4, 40.9]], -1.0, w, h)
-    g = make_geometry(np.vstack([s1[0], s2[0]]), np.vstack([s1[1], s2[1] + 4]))
+    s1 = raster_quad([[8.3, 6.1], [40.3, 6.1], [40.3, 30.6], [8.3, 30.6]], 1.0, w, h)
+    s2 = raster_quad([[25.4, 15.2], [55.7, 15.2], [55.7, 40.9], [25.4, 40.9]], -1.0, w, h)
+    g = mesh(*stack(s1, s2))
     ref, fb = _same(g, cam, None, 4)
     # samples at (j + 0.25|0.75, i + 0.25|0.75): count the overlap analytically
     xs = np.add.outer(np.arange(w), [0.25, 0.75]).ravel()
@@ -192,18 +172,14 @@ def test_two_surfaces_samples4_counts():
 def test_coherence_saves_depth_on_separate_surfaces():
     # a grid of separate quads, mostly not overlapping: almost no depth evaluations
     w, h = 96, 64
-    vs, fs = [], []
-    k = 0
+    quads = []
     for r in range(4):
         for c in range(6):
             x0, y0 = 2.3 + 15.5 * c, 1.7 + 15.5 * r
             size = 14.0 if (r, c) != (1, 2) else 24.0   # one quad overlaps its neighbours
-            v, f = _quad([[x0, y0], [x0 + size, y0], [x0 + size, y0 + size],
-                          [x0, y0 + size]], -float(k % 5), w, h)
-            vs.append(v)
-            fs.append(f + 4 * k)
-            k += 1
-    g = make_geometry(np.vstack(vs), np.vstack(fs))
+            quads.append(raster_quad([[x0, y0], [x0 + size, y0], [x0 + size, y0 + size],
+                                      [x0, y0 + size]], -float(len(quads) % 5), w, h))
+    g = mesh(*stack(*quads))
     ref, fb = _same(g, pixel_ortho(w, h), None, 1)
     st_ = fb.stats
     assert st_["depth_evaluations"] > 0
@@ -211,18 +187,15 @@ def test_coherence_saves_depth_on_separate_surfaces():
     assert st_["spans"] > 0
 
     # and a culled sphere (no overlaps at all): every depth evaluation saved
-    scene = renderlab.load_scene(ROOT / "configs" / "spheres-shading.yaml",
-                                 ["image.width=64", "image.height=48"])
-    gs = build_geometry(scene, ROOT / "configs")
-    cam = camera_from_config(scene.camera, 64, 48)
+    _, gs, cam = config_view(ROOT / "configs" / "spheres-shading.yaml", 64, 48)
     _, fbs = _same(gs, cam, front_facing(gs, cam), 1)
     assert fbs.stats["depth_evaluations"] == 0
     assert fbs.stats["depth_evaluations_saved"] == fbs.stats["samples_covered"] > 0
 
 
 def test_empty_and_offscreen():
-    g = make_geometry(np.zeros((0, 3)), np.zeros((0, 3), np.int32))
+    g = mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int32))
     fb = scanline(g, pixel_ortho(16, 16), None, 4)
     assert np.all(fb.prim == -1) and fb.stats["spans"] == 0
     v = raster_to_world([[-40.0, -30.0], [-10.0, -35.0], [-20.0, -5.0]], 16, 16, 0.0)
-    _same(make_geometry(v, [[0, 1, 2]]), pixel_ortho(16, 16), None, 1)
+    _same(mesh(v, [[0, 1, 2]]), pixel_ortho(16, 16), None, 1)

@@ -1,25 +1,19 @@
 """Depth sorting (painter's algorithm): equal to the depth buffer, the course's failure cases
 (cyclic overlap, interpenetration) with and without splitting, split-piece attributes."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-import renderlab
-from _vis_geom import look_at, make_geometry
-from renderlab.config.loader import scene_dir
 from renderlab.raster.triangles import triangle_list
-from renderlab.scene.build import build_geometry
-from renderlab.scene.camera import camera_from_config
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.depth_sort import _records, _split, depth_sort
 from renderlab.visibility.zbuffer import zbuffer
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, interpenetrating_pair, look_at,
+                           mesh, stack, tol)
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = sorted((ROOT / "configs").glob("*.yaml")) + [ROOT / "configs/bench/sphere-20k.yaml"]
+CONFIGS = CONFIGS + [ROOT / "configs/bench/sphere-20k.yaml"]
 STAT_KEYS = ("comparisons", "reorders", "splits", "unresolved", "pieces", "passed_depth",
              "passed_x", "passed_y", "passed_behind", "passed_front", "passed_projection")
 
@@ -42,19 +36,17 @@ def _check_equal(g, cam, front_mask=None, samples=1, split=True):
 
 
 def _close_fragments(a, b, where):
-    """Depth and barycentrics of pieces agree with the unsplit face's within 1e-5 relative."""
-    np.testing.assert_allclose(a.depth[where], b.depth[where], rtol=1e-5)
-    np.testing.assert_allclose(a.bary[where], b.bary[where], rtol=1e-5, atol=1e-5)
+    """Depth and barycentrics of pieces agree with the unsplit face's (``tol.split_piece``)."""
+    np.testing.assert_allclose(a.depth[where], b.depth[where], rtol=tol.split_piece)
+    np.testing.assert_allclose(a.bary[where], b.bary[where], rtol=tol.split_piece,
+                               atol=tol.split_piece)
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
 @pytest.mark.parametrize("samples", [1, 4])
 def test_configs_equal_zbuffer(path, samples):
     w, h = 96, 72
-    scene = renderlab.load_scene(path, [f"image.width={w}", f"image.height={h}",
-                                        "render.visibility=zbuffer"])
-    g = build_geometry(scene, scene_dir(scene))
-    cam = camera_from_config(scene.camera, w, h)
+    _, g, cam = config_view(path, w, h, "render.visibility=zbuffer")
     a = _check_equal(g, cam, None, samples)
     assert a.stats["comparisons"] > 0 or len(g.faces) < 2
     _check_equal(g, cam, front_facing(g, cam), samples)
@@ -73,17 +65,8 @@ def _rotation(a, b, c):
 def _cubes(cells, sizes, angles):
     """Disjoint rotated cubes: centres on a 1.5-spaced grid, half-size <= 0.4 (bounding
     spheres of radius <= 0.7 never meet), so nothing interpenetrates."""
-    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4),
-             (1, 5, 7, 3)]
-    verts, faces = [], []
-    for k, (cell, s, ang) in enumerate(zip(cells, sizes, angles)):
-        centre = 1.5 * (np.array(cell, float) - 1.0)
-        verts.append(centre + s * c @ _rotation(*ang).T)
-        for q in quads:
-            o = 8 * k
-            faces += [(o + q[0], o + q[1], o + q[2]), (o + q[0], o + q[2], o + q[3])]
-    return make_geometry(np.vstack(verts), faces)
+    return mesh(*stack(*[cube(1.5 * (np.array(cell, float) - 1.0), s, _rotation(*ang))
+                         for cell, s, ang in zip(cells, sizes, angles)]))
 
 
 _cell = st.tuples(st.integers(0, 2), st.integers(0, 2), st.integers(0, 1))
@@ -118,13 +101,13 @@ def test_random_parallel_triangles_no_split_needed(tris, depths):
     n = len(tris)
     z = depths.draw(st.lists(st.integers(-30, 10), min_size=n, max_size=n, unique=True))
     v = np.array([[p[0], p[1], zk * 0.1] for t, zk in zip(tris, z) for p in t])
-    g = make_geometry(v, np.arange(3 * n).reshape(n, 3))
+    g = mesh(v, np.arange(3 * n).reshape(n, 3))
     cam = look_at((0.2, -0.1, 6.0), (0, 0, 0), fov=50, width=64, height=64)
     _check_equal(g, cam, None, 1, split=False)
     _check_equal(g, cam, None, 1, split=True)
 
 
-def _near_ties_only(a, b, rel=1e-6, max_count=3):
+def _near_ties_only(a, b, rel=tol.f32, max_count=3):
     """Samples where the methods disagree must be near-ties of the two winners' depths
     (within round-off of an intersection line, where a split line and the depth
     comparison round differently); there may only be a few of them."""
@@ -138,10 +121,17 @@ def _near_ties_only(a, b, rel=1e-6, max_count=3):
 @settings(max_examples=25, deadline=None)
 @given(pts=st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)),
                     min_size=6, max_size=27), samples=st.sampled_from([1, 4]))
+# found by hypothesis: a false cycle after a split (moved flags kept across it) painted a
+# piece of face 1 before face 0, behind it (also in test_14_depth_sort_regressions)
+@example(pts=[(0.5, 0.0, -1.5), (-0.5, 1.0, 0.0), (0.0, 0.375, 0.0), (1.0, 0.0, 0.0),
+              (0.0, 2.0, -1.0), (-1.0, 0.0, 1.0), (0.0, 0.0, -1.25), (0.0, 2.0, 0.0),
+              (-1.0, 0.0, -1.0)], samples=1)
+# coincident faces: the first submitted wins, as in the depth buffer
+@example(pts=[(0.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)] * 2, samples=1)
 def test_random_interpenetrating_triangles_split_equals_zbuffer(pts, samples):
     n = len(pts) // 3
     v = np.array(pts[:3 * n], float)
-    g = make_geometry(v, np.arange(3 * n).reshape(n, 3))
+    g = mesh(v, np.arange(3 * n).reshape(n, 3))
     cam = look_at((0.3, 0.4, 7.0), (0, 0, 0), fov=50, width=64, height=48)
     a = depth_sort(g, cam, None, samples, split=True)
     b = zbuffer(g, cam, None, samples)
@@ -153,9 +143,8 @@ def test_random_interpenetrating_triangles_split_equals_zbuffer(pts, samples):
 # ---------------------------------------------------------------- the course's failure cases
 
 def _interpenetrating():
-    t1 = np.array([[-2.0, -1.5, -1.0], [2.0, -1.2, 1.0], [0.1, 2.0, 0.2]])
-    t2 = np.array([[-2.0, 1.4, 0.8], [-1.6, -1.9, -0.5], [2.1, 0.3, -0.6]])
-    return make_geometry(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]]), t1, t2
+    t1, t2 = interpenetrating_pair()
+    return mesh(np.vstack([t1, t2]), [[0, 1, 2], [3, 4, 5]]), t1, t2
 
 
 @pytest.mark.parametrize("kind", ["perspective", "orthographic"])
@@ -204,7 +193,7 @@ def _pinwheel():
         start, end = a - 0.6 * (b - a) * 0.5, b + 0.6 * (b - a) * 0.5
         verts += [(*(start + 0.35 * nrm), 0.0), (*(start - 0.35 * nrm), 0.0),
                   (*(end + 0.2 * nrm), 1.0)]
-    return make_geometry(np.array(verts), np.arange(9).reshape(3, 3))
+    return mesh(np.array(verts), np.arange(9).reshape(3, 3))
 
 
 @pytest.mark.parametrize("samples", [1, 4])
@@ -227,7 +216,7 @@ def test_split_piece_corners_are_perspective_correct():
     # split one triangle by a screen line; every new corner's barycentrics in the original
     # face give a world point that projects to the corner and has the corner's depth
     v = np.array([[-1.0, -0.8, -3.0], [1.2, -0.5, 1.5], [0.1, 1.0, -0.5]])
-    g = make_geometry(v, [[0, 1, 2]])
+    g = mesh(v, [[0, 1, 2]])
     cam = look_at((0.2, 0.1, 5.0), (0, 0, 0), fov=60, width=80, height=60)
     tris = triangle_list(g, cam)
     T = np.zeros((8, 24))
@@ -235,7 +224,7 @@ def test_split_piece_corners_are_perspective_correct():
     face = np.zeros(8, np.int32)
     x = T[0, [0, 2, 4]]
     s = x - 0.5 * (x.min() + x.max())          # a vertical line through the middle
-    m = _split(T, face, 0, s, np.full(3, 1e-9), 1)
+    m = _split(T, face, 0, s, np.full(3, tol.split_line), 1)
     assert m == 3
     naive_off = 0.0
     xy0 = T[0, :6].reshape(3, 2)
@@ -245,8 +234,8 @@ def test_split_piece_corners_are_perspective_correct():
             assert bary.sum() == pytest.approx(1.0)
             world = bary @ v
             r = cam.to_raster(world[None])[0]
-            np.testing.assert_allclose(r[:2], T[t, 2 * k:2 * k + 2], atol=1e-9)
-            np.testing.assert_allclose(T[t, 12 + k], r[2], rtol=1e-12)   # view depth
+            np.testing.assert_allclose(r[:2], T[t, 2 * k:2 * k + 2], atol=tol.f64_loose)
+            np.testing.assert_allclose(T[t, 12 + k], r[2], rtol=tol.f64)   # view depth
             # screen-space barycentrics of the corner: what a screen-linear split would store
             sb = np.linalg.solve(np.vstack([xy0.T, np.ones(3)]),
                                  np.array([*T[t, 2 * k:2 * k + 2], 1.0]))

@@ -1,18 +1,11 @@
 """Area subdivision (Warnock): equal to the depth buffer, stop conditions, the classifier."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import renderlab
-from _vis_geom import look_at, make_geometry, pixel_ortho, raster_to_world
-from renderlab.config.loader import scene_dir
 from renderlab.raster.samples import sample_offsets
-from renderlab.scene.build import build_geometry
-from renderlab.scene.camera import camera_from_config
 from renderlab.visibility.area_subdivision import (
     STOP_CONDITIONS,
     area_subdivision,
@@ -20,9 +13,8 @@ from renderlab.visibility.area_subdivision import (
 )
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
-
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, look_at, mesh, pixel_ortho,
+                           raster_square, raster_to_world, stack)
 
 
 def _check_equal(g, cam, front_mask=None, samples=1):
@@ -46,10 +38,7 @@ def _check_equal(g, cam, front_mask=None, samples=1):
 @pytest.mark.parametrize("samples", [1, 4])
 def test_configs_equal_zbuffer(path, samples):
     w, h = 96, 72
-    scene = renderlab.load_scene(path, [f"image.width={w}", f"image.height={h}",
-                                        "render.visibility=zbuffer"])
-    g = build_geometry(scene, scene_dir(scene))
-    cam = camera_from_config(scene.camera, w, h)
+    _, g, cam = config_view(path, w, h, "render.visibility=zbuffer")
     _check_equal(g, cam, None, samples)
     _check_equal(g, cam, front_facing(g, cam), samples)
 
@@ -57,22 +46,16 @@ def test_configs_equal_zbuffer(path, samples):
 def test_pipeline_zbuffer_agrees():
     # the depth buffer through the whole pipeline is the same truth as calling it directly
     path = ROOT / "configs" / "depth-buffer-s1-s2.yaml"
-    scene = renderlab.load_scene(path, ["image.width=64", "image.height=48"])
-    g = build_geometry(scene, scene_dir(scene))
-    cam = camera_from_config(scene.camera, 64, 48)
+    _, g, cam = config_view(path, 64, 48)
     a = _check_equal(g, cam)
     assert (a.prim >= 0).any() and (a.prim < 0).any()
 
 
 def _cube(center, size, angles):
-    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4),
-             (1, 5, 7, 3)]
-    f = [[q[0], q[1], q[2]] for q in quads] + [[q[0], q[2], q[3]] for q in quads]
     ax, ay = angles
     rx = np.array([[1, 0, 0], [0, np.cos(ax), -np.sin(ax)], [0, np.sin(ax), np.cos(ax)]])
     ry = np.array([[np.cos(ay), 0, np.sin(ay)], [0, 1, 0], [-np.sin(ay), 0, np.cos(ay)]])
-    return (c * size) @ (rx @ ry).T + center, np.array(f)
+    return cube(center, size, rx @ ry, interleaved=False)
 
 
 @settings(max_examples=25, deadline=None)
@@ -82,7 +65,7 @@ def test_random_triangles_equal_zbuffer(tris, samples):
     v = np.array(tris, float).reshape(-1, 3)
     v[:, 2] -= 2.0                    # mostly in front of the eye at z = 4, some behind
     f = np.arange(len(v)).reshape(-1, 3)
-    g = make_geometry(v, f)
+    g = mesh(v, f)
     cam = look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), width=40, height=32, near=0.5)
     _check_equal(g, cam, None, samples)
 
@@ -93,32 +76,21 @@ def test_random_triangles_equal_zbuffer(tris, samples):
                 min_size=1, max_size=5),
        st.booleans())
 def test_random_cubes_equal_zbuffer(cubes, cull):
-    vs, fs = [], []
-    for cx, cy, cz, s, ax, ay in cubes:
-        v, f = _cube(np.array([cx, cy, cz]), s, (ax, ay))
-        fs.append(f + 8 * len(vs))
-        vs.append(v)
-    g = make_geometry(np.vstack(vs), np.vstack(fs))
+    g = mesh(*stack(*[_cube(np.array([cx, cy, cz]), s, (ax, ay))
+                      for cx, cy, cz, s, ax, ay in cubes]))
     cam = look_at((0.3, 0.5, 5.0), (0.0, 0.0, 0.0), width=48, height=40, near=0.5)
     _check_equal(g, cam, front_facing(g, cam) if cull else None, 1)
-
-
-def _square(x0, y0, x1, y1, z, w, h):
-    v = raster_to_world([[x0, y1], [x1, y1], [x1, y0], [x0, y0]], w, h, z)
-    return v, np.array([[0, 1, 2], [0, 2, 3]])
 
 
 def test_samples4_equal_on_overlapping_squares():
     w, h = 64, 64
     rng = np.random.default_rng(7)
-    vs, fs = [], []
+    squares = []
     for k in range(12):
         x0, y0 = rng.uniform(-8, 50, 2)
         x1, y1 = x0 + rng.uniform(5, 40), y0 + rng.uniform(5, 40)
-        v, f = _square(x0, y0, x1, y1, -1.0 - 0.37 * k, w, h)
-        fs.append(f + 4 * k)
-        vs.append(v)
-    g = make_geometry(np.vstack(vs), np.vstack(fs))
+        squares.append(raster_square(x0, y0, x1, y1, -1.0 - 0.37 * k, w, h))
+    g = mesh(*stack(*squares))
     for s in (1, 4, 16):
         a = _check_equal(g, pixel_ortho(w, h), None, s)
         assert a.stats["areas_by_stop_condition"]["surrounding_obscures"] > 0
@@ -134,37 +106,37 @@ def test_big_front_quad_stops_early():
         p = c + rng.uniform(-3, 3, (3, 2))
         vs.append(raster_to_world(p, w, h, rng.uniform(-9.0, -2.0)))
         fs.append(np.arange(3) + 3 * k)
-    v, f = _square(-4, -4, w + 4, h + 4, 0.0, w, h)
+    v, f = raster_square(-4, -4, w + 4, h + 4, 0.0, w, h)
     fs.append(f + 3 * 300)
     vs.append(v)
-    g = make_geometry(np.vstack(vs), np.vstack(fs))
+    g = mesh(np.vstack(vs), np.vstack(fs))
     a = _check_equal(g, pixel_ortho(w, h))
     assert set(np.unique(a.prim)) == {300, 301}           # only the quad is visible
     by = a.stats["areas_by_stop_condition"]
     assert by["surrounding_obscures"] > 0
     assert a.stats["areas_visited"] < w * h / 8
     # without the quad, the small triangles need many more areas
-    g2 = make_geometry(np.vstack(vs[:-1]), np.vstack(fs[:-1]))
+    g2 = mesh(np.vstack(vs[:-1]), np.vstack(fs[:-1]))
     b = _check_equal(g2, pixel_ortho(w, h))
     assert b.stats["areas_visited"] > 2 * a.stats["areas_visited"]
 
 
 def test_empty_scene_one_area():
-    g = make_geometry(np.zeros((0, 3)), np.zeros((0, 3)))
+    g = mesh(np.zeros((0, 3)), np.zeros((0, 3)))
     a = area_subdivision(g, pixel_ortho(64, 48))
     assert a.stats["areas_visited"] == 1
     assert a.stats["areas_by_stop_condition"]["all_outside"] == 1
     assert np.all(a.prim == -1) and np.all(np.isinf(a.depth))
     # a triangle entirely off screen is outside the whole viewport too
     v = raster_to_world([[100, 100], [120, 100], [100, 120]], 64, 48, 0.0)
-    a = area_subdivision(make_geometry(v, [[0, 1, 2]]), pixel_ortho(64, 48))
+    a = area_subdivision(mesh(v, [[0, 1, 2]]), pixel_ortho(64, 48))
     assert a.stats["areas_visited"] == 1 and np.all(a.prim == -1)
 
 
 def test_single_surface_condition():
     w, h = 64, 64
-    v, f = _square(10.3, 12.7, 33.2, 30.1, -1.0, w, h)
-    a = _check_equal(make_geometry(v[:3], f[:1]), pixel_ortho(w, h))   # one triangle
+    v, f = raster_square(10.3, 12.7, 33.2, 30.1, -1.0, w, h)
+    a = _check_equal(mesh(v[:3], f[:1]), pixel_ortho(w, h))   # one triangle
     by = a.stats["areas_by_stop_condition"]
     assert by["single_surface"] == 1 and a.stats["areas_visited"] == 1
     assert (a.prim == 0).sum() > 100
@@ -217,7 +189,7 @@ def test_classifier_agrees_with_rasterizer(corners, area, samples):
     xy[np.abs(xy) < 1e-6] = 0.0
     i0, i1 = sorted(area[:2])
     j0, j1 = sorted(area[2:])
-    g = make_geometry(raster_to_world(xy, w, h, -1.0), [[0, 1, 2]])
+    g = mesh(raster_to_world(xy, w, h, -1.0), [[0, 1, 2]])
     cov = zbuffer(g, pixel_ortho(w, h), None, samples).prim[..., :] >= 0   # (H, W, S)
     rel = classify_triangle(xy, (i0, i1, j0, j1), sample_offsets(samples), w, h)
     inner = cov[i0:i1 + 1, j0:j1 + 1]

@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import dataclasses
-import glob
 from pathlib import Path
 
 import numpy as np
@@ -20,22 +19,20 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import renderlab
-from renderlab.config.loader import scene_dir, scene_from_dict
+from renderlab.config.loader import scene_from_dict
 from renderlab.raster.samples import sample_offsets
 from renderlab.scene.build import build_geometry
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.lights import light_table, material_table
 from renderlab.shading import METHODS as SHADING
-from renderlab.shading.abuffer_resolve import composite
-from renderlab.visibility.abuffer import ABufferLists, abuffer
+from renderlab.shading.composite import composite
+from renderlab.raster.fragment_lists import FragmentLists
+from renderlab.visibility.abuffer import abuffer
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, look_at, mesh, pixel_ortho,
+                           raster_to_world, stack, tol)
 
-from _vis_geom import look_at, make_geometry, pixel_ortho, raster_to_world
-
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = sorted(glob.glob(str(ROOT / "configs" / "*.yaml")))
 W, H = 96, 72
 HYP = settings(max_examples=25, deadline=None,
                suppress_health_check=[HealthCheck.too_slow])
@@ -55,15 +52,12 @@ def assert_same_as_zbuffer(geometry, camera, front_mask=None, samples=1):
 # --------------------------------------------------------------------------- opaque = zbuffer
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: Path(p).stem)
 def test_configs_identical_to_zbuffer(path):
-    scene = renderlab.load_scene(path, [f"image.width={W}", f"image.height={H}",
-                                        "render.visibility=zbuffer"])
-    geometry = build_geometry(scene, scene_dir(scene))
-    camera = camera_from_config(scene.camera, W, H)
+    _, geometry, camera = config_view(path, W, H, "render.visibility=zbuffer")
     for mask in (None, front_facing(geometry, camera)):
         for s in (1, 4):
             a = assert_same_as_zbuffer(geometry, camera, mask, s)
-            lists = a.layers
-            assert isinstance(lists, ABufferLists)
+            lists = a.lists
+            assert isinstance(lists, FragmentLists)
             # opaque lists are pruned to what some sample sees
             assert lists.n_fragments <= a.stats["fragments_built"]
             assert lists.n_fragments >= len(np.unique(a.prim[a.prim >= 0]))
@@ -85,32 +79,23 @@ def random_triangles(draw):
 @given(random_triangles(), st.sampled_from([1, 4]))
 def test_random_triangles_identical_to_zbuffer(tris, samples):
     v, f = tris
-    geometry = make_geometry(v, f)
+    geometry = mesh(v, f)
     camera = look_at((0.0, 0.0, 3.0), (0.0, 0.0, 0.0), width=48, height=40, near=0.5)
     assert_same_as_zbuffer(geometry, camera, None, samples)
-
-
-def _cube(centre, size, rot):
-    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
-    q = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4],
-                  [1, 5, 7, 3]])
-    f = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
-    return c * size @ rot.T + centre, f
 
 
 @HYP
 @given(st.integers(1, 6), st.integers(0, 2**31 - 1), st.sampled_from([1, 4]))
 def test_random_cubes_identical_to_zbuffer(n, seed, samples):
     rng = np.random.default_rng(seed)
-    vs, fs = [], []
-    for k in range(n):
+    cubes = []
+    for _ in range(n):
         a, b = rng.uniform(0, 2 * np.pi, 2)
         ra = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
         rb = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
-        v, f = _cube(rng.uniform(-1.5, 1.5, 3), rng.uniform(0.2, 0.8), ra @ rb)
-        fs.append(f + 8 * k)
-        vs.append(v)
-    geometry = make_geometry(np.concatenate(vs), np.concatenate(fs))
+        cubes.append(cube(rng.uniform(-1.5, 1.5, 3), rng.uniform(0.2, 0.8), ra @ rb,
+                          interleaved=False))
+    geometry = mesh(*stack(*cubes))
     camera = look_at((0.3, 0.4, 5.0), (0.0, 0.0, 0.0), width=48, height=40)
     assert_same_as_zbuffer(geometry, camera, None, samples)
     assert_same_as_zbuffer(geometry, camera, front_facing(geometry, camera), samples)
@@ -157,7 +142,7 @@ def test_edge_coverage_is_area_fraction(samples, grid, seed):
     if (q - p)[0] * (r - p)[1] - (q - p)[1] * (r - p)[0] < 0:
         r = c - 80 * nrm
     corners = raster_to_world(np.array([p, q, r]), w, h)
-    geometry = make_geometry(corners, [[0, 1, 2]])
+    geometry = mesh(corners, [[0, 1, 2]])
     fb = abuffer(geometry, pixel_ortho(w, h), None, samples)
     off = sample_offsets(samples)
     jj, ii = np.meshgrid(np.arange(w), np.arange(h))
@@ -167,7 +152,7 @@ def test_edge_coverage_is_area_fraction(samples, grid, seed):
     assert np.abs(ev).min() > 1e-6  # no sample on the edge: the count below is exact
     # masks: exactly the samples on the inside of the line (the triangle is huge)
     np.testing.assert_array_equal(fb.prim >= 0, ev > 0)
-    lists = fb.layers
+    lists = fb.lists
     cnt = np.zeros(h * w, np.int64)
     for k in range(h * w):
         for m in lists.frag_mask[lists.pixel_start[k]:lists.pixel_start[k + 1]]:
@@ -178,7 +163,7 @@ def test_edge_coverage_is_area_fraction(samples, grid, seed):
     nx, ny = grid
     exact = np.array([[_square_area_inside(j, i, p, q) for j in range(w)] for i in range(h)])
     err = np.abs(fb.coverage - exact)
-    assert err.max() <= (nx + ny - 1) / (2 * samples) + 1e-9
+    assert err.max() <= (nx + ny - 1) / (2 * samples) + tol.f64_loose
     crossed = (exact > 0) & (exact < 1)
     assert crossed.sum() > 20
     # away from the edge, coverage is exactly 0 or 1
@@ -232,8 +217,8 @@ BIG = (-2.5, 2.5, -2.0, 2.0)  # covers the whole 3 x 4 (ortho height 3, 32 x 24)
 def test_half_transparent_red_over_blue(shading):
     scene = _layered_scene([(RED, 0.5, 1.0, BIG), (BLUE, 1.0, 0.0, BIG)])
     fb, rgb, alpha, st_, _ = _render(scene, shading=shading)
-    np.testing.assert_allclose(rgb, np.broadcast_to([0.5, 0.0, 0.5], rgb.shape), atol=1e-6)
-    np.testing.assert_allclose(alpha, 1.0, atol=1e-7)
+    np.testing.assert_allclose(rgb, np.broadcast_to([0.5, 0.0, 0.5], rgb.shape), atol=tol.f32)
+    np.testing.assert_allclose(alpha, 1.0, atol=tol.f32_ulp)
     assert st_["composite_layers"] == 2
     # the lists hold both quads, one triangle of each per pixel centre
     assert fb.stats["max_list_length"] == 2
@@ -247,10 +232,10 @@ def test_two_transparent_layers_and_partial_cover():
     fb, rgb, alpha, st_, _ = _render(scene)
     left = np.array([0.5, 0.5 * 0.25, 0.5 * 0.75])
     right = np.array([0.5, 0.5 * 0.25, 0.0])
-    np.testing.assert_allclose(rgb[:, :16], np.broadcast_to(left, (24, 16, 3)), atol=1e-6)
-    np.testing.assert_allclose(rgb[:, 16:], np.broadcast_to(right, (24, 16, 3)), atol=1e-6)
-    np.testing.assert_allclose(alpha[:, :16], 1.0, atol=1e-7)
-    np.testing.assert_allclose(alpha[:, 16:], 1.0 - 0.5 * 0.75, atol=1e-7)
+    np.testing.assert_allclose(rgb[:, :16], np.broadcast_to(left, (24, 16, 3)), atol=tol.f32)
+    np.testing.assert_allclose(rgb[:, 16:], np.broadcast_to(right, (24, 16, 3)), atol=tol.f32)
+    np.testing.assert_allclose(alpha[:, :16], 1.0, atol=tol.f32_ulp)
+    np.testing.assert_allclose(alpha[:, 16:], 1.0 - 0.5 * 0.75, atol=tol.f32_ulp)
     # the composite of the FragmentBuffer's front layer alone is the red quad
     assert np.all(fb.prim >= 0)
     assert st_["composite_layers"] == 3
@@ -263,9 +248,9 @@ def test_transparent_edge_antialiased():
     fb, rgb, alpha, st_, _ = _render(scene, samples=4)
     # the red edge at x = 0.0625 world = raster column 16 + 0.0625 * 8 = 16.5 (1 px = 1/8)
     np.testing.assert_allclose(rgb[:, 16], np.broadcast_to([0.25, 0, 0.75], (24, 3)),
-                               atol=1e-6)
-    np.testing.assert_allclose(rgb[:, 15], np.broadcast_to([0.5, 0, 0.5], (24, 3)), atol=1e-6)
-    np.testing.assert_allclose(rgb[:, 17], np.broadcast_to([0, 0, 1.0], (24, 3)), atol=1e-6)
+                               atol=tol.f32)
+    np.testing.assert_allclose(rgb[:, 15], np.broadcast_to([0.5, 0, 0.5], (24, 3)), atol=tol.f32)
+    np.testing.assert_allclose(rgb[:, 17], np.broadcast_to([0, 0, 1.0], (24, 3)), atol=tol.f32)
 
 
 def _reversed(geometry):
@@ -298,10 +283,7 @@ def test_order_independent(samples):
 
 @pytest.mark.parametrize("shading", ["flat", "phong"])
 def test_opaque_composite_equals_zbuffer_shading(shading):
-    scene = renderlab.load_scene(ROOT / "configs" / "spheres-shading.yaml",
-                                 [f"image.width={W}", f"image.height={H}"])
-    geometry = build_geometry(scene, scene_dir(scene))
-    camera = camera_from_config(scene.camera, W, H)
+    scene, geometry, camera = config_view(ROOT / "configs" / "spheres-shading.yaml", W, H)
     mats = material_table(scene.materials, geometry.material_names)
     lights = light_table(scene.lights)
     fb = abuffer(geometry, camera, None, 1)
@@ -339,7 +321,7 @@ def test_stats_depth_complexity():
     fb, rgb, alpha, st_, _ = _render(scene)
     assert fb.stats["fragments"] == 5 * 32 * 24
     assert st_["composite_layers"] == 5
-    np.testing.assert_allclose(alpha, 1 - 0.5 ** 5, atol=1e-7)
+    np.testing.assert_allclose(alpha, 1 - 0.5 ** 5, atol=tol.f32_ulp)
 
 
 def test_matches_mitsuba_textbook_reference():
@@ -363,6 +345,6 @@ def test_matches_mitsuba_textbook_reference():
     _, rgb, alpha, st_, _ = _render(scene, shading="phong", geometry=geometry)
     assert st_["composite_layers"] == 3
     arrays, _ = render_job(scene, geometry, kind="textbook", spp=1, pixel_centres=True)
-    np.testing.assert_allclose(rgb, arrays["rgb"], atol=1e-5)
-    np.testing.assert_allclose(alpha, arrays["alpha"], atol=1e-6)
+    np.testing.assert_allclose(rgb, arrays["rgb"], atol=tol.f32_arith)
+    np.testing.assert_allclose(alpha, arrays["alpha"], atol=tol.f32)
     assert np.unique(np.round(alpha, 4)).size == 3  # 0.5, 0.625, 1: all cases present

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quads_to_triangles", "grid_quads", "fan", "empty_mesh"]
+__all__ = ["quads_to_triangles", "grid_quads", "fan"]
 
 
 def quads_to_triangles(quads: np.ndarray, first_polygon: int = 0):
@@ -75,7 +75,3 @@ def fan(ring: np.ndarray) -> np.ndarray:
     t = np.arange(1, len(ring) - 1)
     return np.stack([np.full(len(t), ring[0]), ring[t], ring[t + 1]], axis=1)
 
-
-def empty_mesh():
-    """(vertices (0, 3) float64, faces (0, 3) int64, face_polygon (0,) int64)."""
-    return (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64))

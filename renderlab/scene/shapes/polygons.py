@@ -116,6 +116,6 @@ def polygon_problems(vertices, faces):
     reflex = cr < -TOL.polygon_convexity * scale
     turning = np.bincount(owner, np.arctan2(cr, dt), p)
     wrong = np.bincount(owner, reflex, p) > 0
-    wound_twice = turning > 2.0 * np.pi * (1.0 + TOL.polygon_convexity) + 1e-9
+    wound_twice = turning > 2.0 * np.pi * (1.0 + TOL.polygon_convexity) + TOL.winding_slack
     nonconvex = flat_enough & (wrong | wound_twice)
     return nonplanar, nonconvex

@@ -1,19 +1,26 @@
-"""The ``renderlab reference`` and ``renderlab compare`` commands."""
+"""The ``renderlab reference`` and ``renderlab compare`` commands.
+
+They sit above everything they drive: the pipeline renders, ``reference`` makes or finds
+the Mitsuba ground truth, ``report.compare`` scores and writes the files; here is only
+what the command line adds (folder names, the ``expect`` gate, what is printed).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["reference_command", "compare_command", "check_expectations"]
+import renderlab
+from renderlab.reference import make_reference, reference_hash
+from renderlab.report.compare import compare
+from renderlab.scene.build import build_geometry
+
+__all__ = ["reference_command", "compare_command", "check_expectations",
+           "reference_folder_name"]
 
 
-def _scene_and_geometry(scene_path, overrides):
-    import renderlab
-    from renderlab.config.loader import scene_dir
-    from renderlab.scene.build import build_geometry
-
+def _scene_and_geometry(scene_path, overrides=()):
     scene = renderlab.load_scene(scene_path, overrides)
-    return scene, build_geometry(scene, scene_dir(scene))
+    return scene, build_geometry(scene, scene.base_dir)
 
 
 def _describe(res) -> str:
@@ -25,26 +32,41 @@ def _describe(res) -> str:
             f"variant {m.get('variant')}, {float((m.get('seconds') or {}).get('make_reference', 0)):.1f} s -> {res.path}/")
 
 
+def reference_folder_name(name: str, digest: str, as_written: str) -> str:
+    """The reference folder of a scene variant: ``name`` when its reference hash
+    ``digest`` is that of the scene as written (``as_written``), else ``name-<hash10>``,
+    so a variant never overwrites the reference of the scene as written."""
+    return name if digest == as_written else f"{name}-{digest[:10]}"
+
+
 def _folder_name(scene, geometry, overrides):
     """The scene's name; with overrides that change the reference, name + short hash, so a
     variant never overwrites the reference of the scene as written (e.g. a committed one)."""
-    import renderlab
-    from renderlab.config.loader import scene_dir, scene_source
-    from renderlab.reference import reference_hash
-    from renderlab.scene.build import build_geometry
-
     if not overrides:
         return scene.name
-    plain = renderlab.load_scene(scene_source(scene))
-    if reference_hash(plain, build_geometry(plain, scene_dir(plain))) == \
-            reference_hash(scene, geometry):
-        return scene.name
-    return f"{scene.name}-{reference_hash(scene, geometry)[:10]}"
+    digest = reference_hash(scene, geometry)
+    return reference_folder_name(scene.name, digest,
+                                 reference_hash(*_scene_and_geometry(scene.source)))
 
 
 def reference_command(scene_path, overrides, root, force) -> int:
-    from renderlab.reference import make_reference
+    """Make (or find cached) the reference of one scene and say which.
 
+    Parameters
+    ----------
+    scene_path : str or Path
+    overrides : list of str
+        ``dotted.key=value``.
+    root : str or Path
+        The reference cache folder.
+    force : bool
+        Render even when the cached reference is current.
+
+    Returns
+    -------
+    int
+        Exit code (0).
+    """
     scene, geometry = _scene_and_geometry(scene_path, overrides)
     name = _folder_name(scene, geometry, overrides)
     print(_describe(make_reference(scene, geometry, root, name=name, force=force)))
@@ -93,10 +115,23 @@ def _table(scene, metrics: dict) -> None:
 
 
 def compare_command(scene_path, overrides, out, root) -> int:
-    import renderlab
-    from renderlab.reference import make_reference
-    from renderlab.report.compare import compare
+    """Render a scene, compare it with its reference, print the table, check ``expect``.
 
+    Parameters
+    ----------
+    scene_path : str or Path
+    overrides : list of str
+        ``dotted.key=value``.
+    out : str or Path or None
+        Report folder (default ``out/<name>/compare``).
+    root : str or Path
+        The reference cache folder (the reference is rendered there when missing or stale).
+
+    Returns
+    -------
+    int
+        Exit code: 1 when an ``expect`` gate fails, else 0.
+    """
     scene = renderlab.load_scene(scene_path, overrides)
     result = renderlab.render(scene)
     ref = make_reference(scene, result.geometry, root,

@@ -25,59 +25,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from renderlab.raster.fragment_lists import FragmentLists, sample_order
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.triangles import fragments_from_ids
-from renderlab.visibility.abuffer import ABufferLists, sample_z
 
 __all__ = ["composite", "layer_ids"]
 
 
-@njit(cache=True, inline="always")
-def _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s, px, py, zs, ts):
-    """Fragments of pixel ``p`` covering sample ``s``, sorted by (z at the sample, tri).
-
-    Writes them into ``zs``/``ts`` and returns how many."""
-    n = 0
-    for k in range(pixel_start[p], pixel_start[p + 1]):
-        if (frag_mask[k] >> np.uint64(s)) & np.uint64(1):
-            t = frag_tri[k]
-            z = sample_z(coef, t, px, py)
-            if not (z == z):
-                continue  # the depth buffer never takes a NaN depth
-            q = n - 1
-            while q >= 0 and (zs[q] > z or (zs[q] == z and ts[q] > t)):
-                zs[q + 1] = zs[q]
-                ts[q + 1] = ts[q]
-                q -= 1
-            zs[q + 1] = z
-            ts[q + 1] = t
-            n += 1
-    return n
-
-
 @njit(cache=True, parallel=True)
-def _count_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width,
-                  height, maxlen, nl):
-    S = offsets.shape[0]
-    for i in prange(height):
-        zs = np.empty(maxlen + 1)
-        ts = np.empty(maxlen + 1, np.int64)
-        for j in range(width):
-            p = i * width + j
-            for s in range(S):
-                n = _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s,
-                                  j + offsets[s, 0], i + offsets[s, 1], zs, ts)
-                c = 0
-                for k in range(n):
-                    c += 1
-                    if tri_alpha[ts[k]] >= 1.0:
-                        break
-                nl[i, j, s] = c
+def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width, height,
+                 maxlen, nl, ids, weight):
+    """Walk every sample's fragments front to back, up to and including the first opaque.
 
-
-@njit(cache=True, parallel=True)
-def _fill_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width, height,
-                 maxlen, ids, weight):
+    With an empty ``ids`` (L = 0) only count them into ``nl`` (H, W, S); else write each
+    walked fragment's triangle into ``ids`` (L, H, W, S) and its weight ``T_k * a_k`` into
+    ``weight``, padding with -1 and 0 past the last.
+    """
     S = offsets.shape[0]
     L = ids.shape[0]
     for i in prange(height):
@@ -86,19 +49,22 @@ def _fill_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, wid
         for j in range(width):
             p = i * width + j
             for s in range(S):
-                n = _sample_order(pixel_start, frag_tri, frag_mask, coef, p, s,
-                                  j + offsets[s, 0], i + offsets[s, 1], zs, ts)
+                n = sample_order(pixel_start, frag_tri, frag_mask, coef, p, s,
+                                 j + offsets[s, 0], i + offsets[s, 1], zs, ts)
                 trans = 1.0
                 k = 0
-                while k < n and k < L:
+                while k < n and (L == 0 or k < L):
                     t = ts[k]
                     a = tri_alpha[t]
-                    ids[k, i, j, s] = t
-                    weight[k, i, j, s] = trans * a
+                    if L:
+                        ids[k, i, j, s] = t
+                        weight[k, i, j, s] = trans * a
                     k += 1
                     if a >= 1.0:
                         break
                     trans *= 1.0 - a
+                if L == 0:
+                    nl[i, j, s] = k
                 while k < L:
                     ids[k, i, j, s] = -1
                     weight[k, i, j, s] = 0.0
@@ -130,15 +96,15 @@ def _accumulate(col, weight, rgb, alpha):
             alpha[i, j] = a * inv
 
 
-def _lists_of(fragments) -> ABufferLists:
-    lists = fragments.layers
-    if not isinstance(lists, ABufferLists):
-        raise ValueError("composite needs the A-buffer's fragment lists "
-                         "(FragmentBuffer.layers from renderlab.visibility.abuffer)")
+def _lists_of(fragments) -> FragmentLists:
+    lists = fragments.lists
+    if not isinstance(lists, FragmentLists):
+        raise ValueError("composite needs per-pixel fragment lists (FragmentBuffer.lists, "
+                         "from a method that produces them: the A-buffer)")
     return lists
 
 
-def _face_alpha(lists: ABufferLists, geometry, materials) -> np.ndarray:
+def _face_alpha(lists: FragmentLists, geometry, materials) -> np.ndarray:
     """(nf,) float64 opacity of every face, checked against what the lists were built with."""
     alpha = np.clip(np.asarray(materials.opacity, np.float64)[
         np.asarray(geometry.face_material, np.int64)], 0.0, 1.0)
@@ -156,7 +122,7 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     Parameters
     ----------
     fragments : FragmentBuffer
-        From :func:`renderlab.visibility.abuffer.abuffer` (``layers`` = the lists).
+        With ``lists`` (from :func:`renderlab.visibility.abuffer.abuffer`).
     tri_alpha : (m,) float64
         Opacity of every screen triangle (``TriangleList`` order), in [0, 1].
 
@@ -172,16 +138,16 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     offsets = np.ascontiguousarray(lists.tris.offsets, np.float64)
     maxlen = int(np.diff(lists.pixel_start).max()) if h * w else 0
     tri_alpha = np.ascontiguousarray(tri_alpha, np.float64)
+    args = (lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef, tri_alpha,
+            offsets, w, h, maxlen)
     nl = np.zeros((h, w, S), np.int32)
-    if maxlen:
-        _count_layers(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef,
-                      tri_alpha, offsets, w, h, maxlen, nl)
+    if maxlen:  # first pass: how many layers
+        _walk_layers(*args, nl, np.empty((0, 1, 1, 1), np.int32), np.empty((0, 1, 1, 1)))
     L = int(nl.max()) if nl.size else 0
     ids = np.empty((L, h, w, S), np.int32)
     weight = np.empty((L, h, w, S), np.float64)
     if L:
-        _fill_layers(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef,
-                     tri_alpha, offsets, w, h, maxlen, ids, weight)
+        _walk_layers(*args, nl, ids, weight)
     return ids, weight
 
 
@@ -201,8 +167,8 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     lights : LightTable
     specular : {"phong", "blinn"}
     shade_method : str or callable
-        A name in :data:`renderlab.shading.METHODS` ("flat", "gouraud", "phong") or a
-        function with that signature.
+        A shading method's name in :data:`renderlab.registry.SHADING` or a function with
+        a shading method's signature.
     stats : dict, optional
         Filled with ``composite_layers`` (L, the most fragments any sample walks),
         ``samples_composited`` (walked (fragment, sample) pairs) and the shading method's
@@ -215,9 +181,9 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     alpha : (H, W) float32
         Accumulated coverage times opacity, averaged over the samples.
     """
-    from renderlab.shading import METHODS
+    from renderlab.registry import SHADING
 
-    shade = METHODS[shade_method] if isinstance(shade_method, str) else shade_method
+    shade = SHADING[shade_method] if isinstance(shade_method, str) else shade_method
     lists = _lists_of(fragments)
     face_alpha = _face_alpha(lists, geometry, materials)
     tris = lists.tris
@@ -248,3 +214,13 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
         stats["composite_layers"] = int(L)
         stats["samples_composited"] = int(np.count_nonzero(ids >= 0))
     return rgb, alpha
+
+
+def _refresh_caches():
+    from renderlab._jit import refresh_module_caches
+    from renderlab.raster import fragment_lists
+
+    refresh_module_caches(globals(), (fragment_lists.__file__,))
+
+
+_refresh_caches()

@@ -1,25 +1,22 @@
-"""Benchmark: geometry stage timings (prints figures; not a test, nothing asserted).
+"""Geometry stage timings (prints figures; not a test, nothing asserted).
 
-Run: ``.venv/bin/python tests/scene/bench_geometry.py [--repeat 5]``. Reports the best and
-median wall time, and the best CPU time, of the primitive builder alone and of
-``build_geometry`` (smooth and faceted) for icospheres of levels 5 and 8, and of merging
-an STL-like triangle soup (every triangle with its own three vertices).
+Reports the best and median wall time, and the best CPU time, of the primitive builder
+alone and of ``build_geometry`` (smooth and faceted) for icospheres of levels 5 and 8, and
+of merging an STL-like triangle soup (every triangle with its own three vertices).
+
+    python -m benchmarks.geometry_time [--repeat 5]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-
-from renderlab.config.schema import Scene  # noqa: E402
-from renderlab.scene.build import build_geometry  # noqa: E402
-from renderlab.scene.normals import merge_vertices  # noqa: E402
-from renderlab.scene.shapes import icosphere  # noqa: E402
+from renderlab.scene.build import build_geometry
+from renderlab.scene.normals import merge_vertices
+from renderlab.scene.shapes import icosphere
+from tests.helpers import make_scene
 
 
 def timed(fn, repeat):
@@ -33,15 +30,6 @@ def timed(fn, repeat):
     return min(wall), statistics.median(wall), min(cpu)
 
 
-def scene(level, smooth):
-    return Scene.model_validate({
-        "image": {"width": 64, "height": 64},
-        "camera": {"type": "perspective", "origin": [0, 0, 5], "target": [0, 0, 0]},
-        "materials": {"m": {}},
-        "objects": [{"shape": {"type": "sphere", "subdivisions": level}, "material": "m",
-                     "smooth": smooth}]})
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -52,7 +40,8 @@ def main():
         best, med, cpu = timed(lambda: icosphere(level), args.repeat)
         print(f"{f'icosphere({level}) builder':44s} {n:9d} {best:8.3f} {med:9.3f} {cpu:7.3f}")
         for smooth in (True, False):
-            s = scene(level, smooth)
+            s = make_scene({"shape": {"type": "sphere", "subdivisions": level},
+                            "smooth": smooth})
             best, med, cpu = timed(lambda: build_geometry(s), args.repeat)
             label = f"build_geometry level {level} {'smooth' if smooth else 'faceted'}"
             print(f"{label:44s} {n:9d} {best:8.3f} {med:9.3f} {cpu:7.3f}")

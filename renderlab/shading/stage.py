@@ -1,0 +1,81 @@
+"""The shading stage: every visibility method's FragmentBuffer to linear RGB.
+
+One path for all of them. Each object is shaded by its own method (``objects[i].shading``
+overrides ``render.shading``); where the buffer carries per-pixel fragment lists (the
+A-buffer), the lists are walked front to back and composited
+(:func:`renderlab.shading.composite.composite`), the same per-object shading lighting
+every layer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from renderlab.raster.fragments import FragmentBuffer
+from renderlab.registry import SHADING
+from renderlab.shading.composite import composite
+
+__all__ = ["shade"]
+
+
+def _shade_by_object(fragments, geometry, camera, materials, lights, specular, face_method,
+                     methods, stats):
+    """Each method shades only the fragments of its own objects; the results add up."""
+    if len(methods) == 1:
+        return SHADING[methods[0]](fragments, geometry, camera, materials, lights, specular,
+                                   stats=stats)
+    rgb = np.zeros(fragments.prim.shape[:2] + (3,), np.float32)
+    for method in methods:
+        mine = fragments.prim >= 0
+        mine[mine] = face_method[fragments.prim[mine]] == method
+        part = FragmentBuffer(prim=np.where(mine, fragments.prim, -1).astype(np.int32),
+                              depth=fragments.depth, bary=fragments.bary,
+                              offsets=fragments.offsets)
+        counters: dict = {}
+        rgb += SHADING[method](part, geometry, camera, materials, lights, specular,
+                               stats=counters)
+        stats[method] = counters
+    return rgb
+
+
+def shade(fragments, geometry, camera, materials, lights, specular, object_methods,
+          stats=None):
+    """Shade the visible fragments, compositing fragment lists where there are any.
+
+    Parameters
+    ----------
+    fragments : FragmentBuffer
+        From any visibility method; ``lists`` set by one that produces fragment lists.
+    geometry : Geometry
+    camera : CameraModel
+    materials : MaterialTable
+    lights : LightTable
+    specular : {"phong", "blinn"}
+    object_methods : sequence of str
+        (n_objects,) the shading method of each object (``Geometry.object_names`` order).
+    stats : dict, optional
+        Receives the methods' counters (under each method's name when objects use several)
+        and, for fragment lists, ``composite_layers`` and ``samples_composited``.
+
+    Returns
+    -------
+    rgb : (H, W, 3) float32
+        Linear RGB averaged over the samples, uncovered samples adding 0 (premultiplied).
+    alpha : (H, W) float32 or None
+        Opacity-weighted coverage from compositing fragment lists; None without lists
+        (the coverage of ``fragments`` is then the alpha).
+    """
+    stats = {} if stats is None else stats
+    object_methods = np.asarray(list(object_methods))
+    face_method = object_methods[np.asarray(geometry.face_object, np.int64)]
+    methods = tuple(sorted(set(object_methods.tolist())))
+
+    def shade_buffer(frags, geometry, camera, materials, lights, specular, *, stats):
+        return _shade_by_object(frags, geometry, camera, materials, lights, specular,
+                                face_method, methods, stats)
+
+    if fragments.lists is None:
+        return shade_buffer(fragments, geometry, camera, materials, lights, specular,
+                            stats=stats), None
+    return composite(fragments, geometry, camera, materials, lights, specular, shade_buffer,
+                     stats=stats)
