@@ -1,4 +1,4 @@
-"""Command-line overrides (``render.shading=gouraud``) and navigation of the scene schema.
+"""Command-line overrides (``render.shading=gouraud``): parsing, checking and applying them.
 
 An override is a dotted path into the scene's raw data and a value written as YAML flow
 (``image.width=320``, ``objects[0].material=red``, ``objects.0.material=red``,
@@ -6,135 +6,31 @@ An override is a dotted path into the scene's raw data and a value written as YA
 validation, so type checking stays the schema's; only the path is checked here, against
 the schema, so that a typo is an error naming the override instead of a silent no-op.
 
-The schema helpers (:func:`schema_child`, :func:`field_names`, ...) walk the pydantic
-annotations of :class:`~renderlab.config.schema.Scene`; the loader uses them to turn
-pydantic error locations into field paths and to suggest the key a typo meant.
+The schema helpers (:func:`schema_child`, :func:`field_names`, ...) live in
+``renderlab.config._schema_walk`` and are re-exported here.
 """
 
 from __future__ import annotations
 
-import difflib
 import re
-import types
-from typing import Annotated, Any, Iterable, Literal, Union, get_args, get_origin
+from typing import Any, Iterable
 
-from pydantic import BaseModel, Tag
-
+from renderlab.config._messages import path_text, show_value
+from renderlab.config._schema_walk import (
+    container_kind,
+    field_names,
+    is_model,
+    member_tags,
+    schema_child,
+    suggest,
+    union_members,
+    unwrap,
+)
+from renderlab.config._yaml import parse_value
 from renderlab.config.schema import Scene
 from renderlab.errors import SceneError
 
 __all__ = ["apply_overrides", "parse_override", "field_names", "schema_child", "suggest"]
-
-
-# --------------------------------------------------------------------------- schema walking
-def unwrap(tp):
-    """Strip ``Annotated`` and single-member ``Optional`` wrappers."""
-    while True:
-        if get_origin(tp) is Annotated:
-            tp = get_args(tp)[0]
-            continue
-        members = union_members(tp)
-        if members is not None and len(members) == 1:
-            tp = members[0]
-            continue
-        return tp
-
-
-def union_members(tp) -> list | None:
-    """The non-``None`` members of a union type, or None when `tp` is not a union."""
-    while get_origin(tp) is Annotated:
-        tp = get_args(tp)[0]
-    if get_origin(tp) in (Union, types.UnionType):
-        return [m for m in get_args(tp) if m is not type(None)]
-    return None
-
-
-def is_model(tp) -> bool:
-    """True when `tp` (unwrapped) is a pydantic model class."""
-    tp = unwrap(tp)
-    return isinstance(tp, type) and issubclass(tp, BaseModel)
-
-
-def member_tags(member) -> list[str]:
-    """The tags that select `member` of a tagged union (``Tag`` or its ``type`` literal)."""
-    tags = []
-    if get_origin(member) is Annotated:
-        tags += [m.tag for m in get_args(member)[1:] if isinstance(m, Tag)]
-    tp = unwrap(member)
-    if is_model(tp) and "type" in tp.model_fields:
-        ann = unwrap(tp.model_fields["type"].annotation)
-        if get_origin(ann) is Literal:
-            tags += [str(a) for a in get_args(ann)]
-    if isinstance(tp, type):
-        tags.append(tp.__name__)
-    return tags
-
-
-def union_tags(tp) -> list[str]:
-    """The ``type`` values a discriminated union accepts, in schema order."""
-    out = []
-    for m in union_members(tp) or []:
-        tp_m = unwrap(m)
-        if is_model(tp_m) and "type" in tp_m.model_fields:
-            out += [t for t in dict.fromkeys(member_tags(m)[:-1]) if t not in out]
-    return out
-
-
-def pick_member(tp, tag):
-    """The member of union `tp` that `tag` (a pydantic location segment) names, or None."""
-    for m in union_members(tp) or []:
-        if str(tag) in member_tags(m):
-            return m
-    return None
-
-
-def field_names(tp) -> list[str]:
-    """Field names of model `tp` (all members' for a union); empty for non-models."""
-    members = union_members(tp)
-    if members is not None and len(members) > 1:
-        return list(dict.fromkeys(n for m in members for n in field_names(m)))
-    tp = unwrap(tp)
-    return list(tp.model_fields) if is_model(tp) else []
-
-
-def schema_child(tp, seg):
-    """The schema type of ``value[seg]`` where `value` has type `tp` (None: unknown / any)."""
-    tp = unwrap(tp)
-    if tp is None or tp is Any:
-        return None
-    if is_model(tp):
-        field = tp.model_fields.get(seg) if isinstance(seg, str) else None
-        return field.annotation if field is not None else None
-    origin, args = get_origin(tp), get_args(tp)
-    if origin in (list, set, frozenset) and args:
-        return args[0]
-    if origin is tuple and args:
-        if len(args) == 2 and args[1] is Ellipsis:
-            return args[0]
-        return args[seg] if isinstance(seg, int) and -len(args) <= seg < len(args) else None
-    if origin is dict and len(args) == 2:
-        return args[1]
-    return None
-
-
-def container_kind(tp) -> str | None:
-    """``'mapping'`` / ``'list'`` for the schema type `tp`, None for scalars or unknown."""
-    members = union_members(tp)
-    if members is not None and len(members) > 1:
-        kinds = {container_kind(m) for m in members}
-        return kinds.pop() if len(kinds) == 1 else None
-    tp = unwrap(tp)
-    if is_model(tp) or get_origin(tp) is dict or tp is dict:
-        return "mapping"
-    if get_origin(tp) in (list, tuple, set, frozenset) or tp in (list, tuple):
-        return "list"
-    return None
-
-
-def suggest(word, choices: Iterable[str]) -> str:
-    """``" (did you mean 'x'?)"`` for the closest of `choices`, or ``""``."""
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # --------------------------------------------------------------------------- overrides
@@ -168,17 +64,10 @@ def parse_override(text: str) -> tuple[list, Any]:
     ValueError
         With a one-line reason, when the text is not ``path=value`` or the value is not YAML.
     """
-    from renderlab.config.loader import parse_value  # the loader's YAML rules (no cycle)
-
     path, eq, value = str(text).partition("=")
     if not eq:
         raise ValueError("expected dotted.key=value")
     return _tokens(path.strip()), parse_value(value.strip())
-
-
-def _show(value) -> str:
-    from renderlab.config.loader import show_value
-    return show_value(value)
 
 
 def _step_key(tp, node, tok):
@@ -199,8 +88,8 @@ def _step_key(tp, node, tok):
         raise ValueError(f"unknown key {tok!r}{suggest(tok, names)}")
     base = unwrap(tp)
     if is_model(base):
-        if not isinstance(tok, str) or tok not in base.model_fields:
-            raise ValueError(f"unknown key {str(tok)!r}{suggest(tok, base.model_fields)}")
+        if not isinstance(tok, str) or tok not in field_names(base):
+            raise ValueError(f"unknown key {str(tok)!r}{suggest(tok, field_names(base))}")
         return schema_child(base, tok), tok
     kind = container_kind(base)
     if kind == "mapping":
@@ -222,7 +111,7 @@ def _apply_one(data: dict, tokens: list, value) -> list[tuple]:
         last = k == len(tokens) - 1
         if isinstance(node, list) != isinstance(key, int):
             kind = "a list" if isinstance(node, list) else "a mapping"
-            raise ValueError(f"{_path_text(path)} is {kind} here: {_show(node)}")
+            raise ValueError(f"{_path_text(path)} is {kind} here: {show_value(node)}")
         if isinstance(node, list):
             if not -len(node) <= key < len(node):
                 n = len(node)
@@ -233,7 +122,7 @@ def _apply_one(data: dict, tokens: list, value) -> list[tuple]:
         elif isinstance(node, dict):
             child = node.get(key)
         else:
-            raise ValueError(f"{_path_text(path)} is {_show(node)}, not a mapping or a list")
+            raise ValueError(f"{_path_text(path)} is {show_value(node)}, not a mapping or a list")
         path.append(key)
         if last:
             node[key] = value
@@ -248,14 +137,13 @@ def _apply_one(data: dict, tokens: list, value) -> list[tuple]:
             child = {}
             touched.append(tuple(path))
         else:
-            raise ValueError(f"{_path_text(path)} is {_show(child)}, not a mapping or a list")
+            raise ValueError(f"{_path_text(path)} is {show_value(child)}, not a mapping or a list")
         node[key] = child
         node = child
     return touched
 
 
 def _path_text(path) -> str:
-    from renderlab.config.loader import path_text
     return path_text(path) or "the scene"
 
 
@@ -270,7 +158,7 @@ def apply_with_origins(data: dict, overrides: Iterable) -> tuple[dict, dict, lis
         if isinstance(item, str):
             text = item
         else:
-            text = f"{item[0]}={item[1] if isinstance(item[1], str) else _show(item[1])}"
+            text = f"{item[0]}={item[1] if isinstance(item[1], str) else show_value(item[1])}"
         try:
             if isinstance(item, str):
                 tokens, value = parse_override(item)

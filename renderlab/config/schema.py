@@ -22,11 +22,16 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
-    PrivateAttr,
+    PlainValidator,
     Tag,
+    ValidationError,
     field_validator,
     model_validator,
 )
+from pydantic_core import PydanticCustomError
+
+from renderlab.registry import SHADING, VISIBILITY
+from renderlab.tolerances import TOL
 
 __all__ = [
     "Scene", "Image", "PerspectiveCamera", "OrthographicCamera", "Material", "Transform",
@@ -64,15 +69,34 @@ UnitColor = Annotated[
 ]
 
 
+def _sci(x: float) -> str:
+    """A limit for messages: 1e+09 -> ``1e9``, 1e-12 -> ``1e-12``."""
+    mantissa, exp = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exp)}"
+
+
 def _nonzero(v: tuple[float, float, float], what: str) -> tuple[float, float, float]:
-    if math.sqrt(sum(c * c for c in v)) < 1e-12:
+    if math.sqrt(sum(c * c for c in v)) < TOL.zero_vector:
         raise ValueError(f"{what} must be a non-zero vector")
     return v
 
 
-Visibility = Literal["backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
-                     "abuffer"]
-Shading = Literal["flat", "gouraud", "phong", "fast_phong"]
+def _method_name(registry):
+    """A validator accepting the names in a stage's registry (planned ones included), with
+    pydantic's own ``literal_error`` so a wrong name reads like any other wrong choice."""
+    def check(value):
+        names = registry.names(planned=True)
+        if isinstance(value, str) and value in names:
+            return value
+        quoted = [f"{n!r}" for n in names] or ["a registered method"]
+        expected = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + f" or {quoted[-1]}"
+        raise PydanticCustomError("literal_error", "Input should be {expected}",
+                                  {"expected": expected})
+    return PlainValidator(check, json_schema_input_type=str)
+
+
+Visibility = Annotated[str, _method_name(VISIBILITY)]
+Shading = Annotated[str, _method_name(SHADING)]
 
 
 # --------------------------------------------------------------------------- image
@@ -94,12 +118,29 @@ class Image(_Model):
 
 
 # --------------------------------------------------------------------------- camera
+def _fit_value(value):
+    """``camera.fit``: true / false, or a non-empty list of object names."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (list, tuple)) and value and \
+            all(isinstance(v, str) and v for v in value):
+        return tuple(value)
+    raise PydanticCustomError("fit_type", "Input should be true, false or a non-empty list "
+                              "of object names")
+
+
 class _CameraBase(_Model):
     origin: Vec3
     target: Vec3
     up: Vec3 = (0.0, 1.0, 0.0)
     near: float = Field(0.1, gt=0, allow_inf_nan=False)
     far: float = Field(100.0, gt=0, allow_inf_nan=False)
+    fit: Annotated[Union[bool, tuple[str, ...]], PlainValidator(
+        _fit_value, json_schema_input_type=Union[bool, list[str]])] = Field(False, description=(
+            "frame the objects' bounding sphere (all, or the listed names) once geometry "
+            "exists: target its centre, origin along the same direction at the distance "
+            "that fits it, fov kept (orthographic: height set); near / far widened when "
+            "not given"))
 
     @model_validator(mode="after")
     def _check(self):
@@ -107,18 +148,25 @@ class _CameraBase(_Model):
         d = [t - o for t, o in zip(self.target, self.origin)]
         u = self.up
         dn, un = math.sqrt(sum(c * c for c in d)), math.sqrt(sum(c * c for c in u))
-        if dn < 1e-12:
+        if dn < TOL.zero_vector:
             bad.append("target: camera target equals its origin: there is no view direction")
-        if un < 1e-12:
+        if un < TOL.zero_vector:
             bad.append("up: camera up must be a non-zero vector")
-        if dn >= 1e-12 and un >= 1e-12:
+        if dn >= TOL.zero_vector and un >= TOL.zero_vector:
             cross = (d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2],
                      d[0] * u[1] - d[1] * u[0])
-            if math.sqrt(sum(c * c for c in cross)) <= 1e-9 * dn * un:
+            if math.sqrt(sum(c * c for c in cross)) <= TOL.parallel_up * dn * un:
                 bad.append(f"up: camera up {list(u)} is parallel to the view direction "
                            f"(target - origin = {d}); choose an up vector that is not")
         if self.far <= self.near:
             bad.append(f"far: camera far ({self.far}) must be greater than near ({self.near})")
+        elif getattr(self, "type", None) == "perspective" and \
+                self.far > TOL.max_far_near * self.near:
+            bad.append(f"near: far / near = {self.far / self.near:.3g} is more than "
+                       f"{_sci(TOL.max_far_near)}, beyond what the depth test resolves "
+                       f"(~1.1e-16 * far / near "
+                       f"relative at the far plane, past float32's 1.2e-7): raise near to at "
+                       f"least {self.far / TOL.max_far_near:.3g} or lower far")
         if bad:
             raise ValueError("\n".join(bad))
         return self
@@ -275,8 +323,12 @@ class Transform(_Model):
     @field_validator("scale")
     @classmethod
     def _scale(cls, v):
-        if any(abs(c) < 1e-12 for c in v):
+        if any(c == 0 for c in v):
             raise ValueError("scale components must be non-zero (a zero scale flattens the object)")
+        if any(abs(c) < TOL.zero_scale for c in v):
+            raise ValueError(f"scale components must be at least {_sci(TOL.zero_scale)} in "
+                             f"magnitude (a smaller scale is zero to the renderer: the normal "
+                             f"transform divides by it)")
         return v
 
     @property
@@ -332,13 +384,19 @@ class AreaLight(_Model):
     u: Vec3
     v: Vec3
     radiance: Color
-    samples: int = Field(16, ge=1, le=65536)
+    samples: int = Field(16, ge=1, le=65536, description=(
+        "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
+        "closest to square (sqrt(N) x sqrt(N) for a square light and a square N)"))
 
     @model_validator(mode="after")
     def _area(self):
         u, v = self.u, self.v
         n = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
-        _nonzero(n, "u x v (the area light's edges are parallel or zero)")
+        if math.sqrt(sum(c * c for c in n)) < TOL.zero_vector:
+            which = "u" if math.sqrt(sum(c * c for c in u)) < TOL.zero_vector else "v"
+            raise ValueError(
+                f"{which}: the area light has zero area: u {list(u)} and v {list(v)} are "
+                f"parallel or zero (|u x v| = 0); give two edges that span a rectangle")
         return self
 
 
@@ -361,19 +419,59 @@ class DepthCue(_Model):
         return self
 
 
-class DepthSortOptions(_Model):
-    split: bool = True
+def _method_options_models() -> dict:
+    """{name: options model} of every registered method that has one (all stages)."""
+    models = dict(VISIBILITY.options_models())
+    models.update(SHADING.options_models())
+    return models
 
 
 class RenderSettings(_Model):
+    """``render:``; besides the fields below, ``render.<method>`` holds the options of a
+    registered method that has an options model (``render.depth_sort.split``), validated
+    by that model and defaulted when absent."""
+
+    model_config = ConfigDict(extra="allow")
+
     visibility: Visibility = "zbuffer"
     backface_culling: Literal["auto", "on", "off"] = "auto"
     shading: Shading = "phong"
     specular: Literal["phong", "blinn"] = "phong"
     samples: int = Field(1, ge=1, le=64)
     depth_cue: Optional[DepthCue] = None
-    depth_sort: DepthSortOptions = Field(default_factory=DepthSortOptions)
     shadows: bool = False
+
+    @classmethod
+    def extra_fields(cls) -> dict:
+        """The option blocks the registries add: {name: options model} (schema walkers)."""
+        return _method_options_models()
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _method_options(cls, data, handler):
+        # Options blocks are validated by their methods' own models, and every problem,
+        # theirs and the fixed fields', is reported at once with its full location.
+        if not isinstance(data, dict):
+            return handler(data)
+        models = _method_options_models()
+        fixed = {k: v for k, v in data.items() if k in cls.model_fields}
+        errors = [{"type": "extra_forbidden", "loc": (k,), "input": v}
+                  for k, v in data.items() if k not in cls.model_fields and k not in models]
+        settings = None
+        try:
+            settings = handler(fixed)
+        except ValidationError as exc:
+            errors += _init_errors(exc)
+        options = {}
+        for name, model in models.items():
+            try:
+                options[name] = model.model_validate(data.get(name, {}))
+            except ValidationError as exc:
+                errors += _init_errors(exc, (name,))
+        if errors:
+            raise ValidationError.from_exception_data(cls.__name__, errors)
+        settings.__pydantic_extra__.update(options)
+        return settings
 
     @field_validator("samples")
     @classmethod
@@ -390,6 +488,20 @@ class RenderSettings(_Model):
             raise ValueError("the course's local illumination model has no shadows; "
                              "use reference.kind: physical to see them")
         return v
+
+
+def _init_errors(exc: ValidationError, prefix: tuple = ()) -> list:
+    """``exc``'s errors as ``from_exception_data`` input, their locations under ``prefix``."""
+    out = []
+    for e in exc.errors(include_url=False):
+        kind = e["type"]
+        if kind in ("value_error", "assertion_error"):
+            kind = PydanticCustomError(kind, "{error}", {"error": str(e["ctx"]["error"])})
+        err = {"type": kind, "loc": prefix + tuple(e["loc"]), "input": e["input"]}
+        if "ctx" in e and not isinstance(kind, PydanticCustomError):
+            err["ctx"] = e["ctx"]
+        out.append(err)
+    return out
 
 
 class Output(_Model):
@@ -424,12 +536,27 @@ class Scene(_Model):
     expect: Optional[Expect] = None
     sweep: Optional[dict[str, list]] = None
 
-    #: The file this was loaded from (``config.loader.scene_source``); None if built in Python.
-    _source: Optional[Path] = PrivateAttr(default=None)
+    #: The file this was loaded from (absolute), set by the loader; None if built in Python.
+    #: Not a scene-file key, and left out of dumps: run.json and the reference cache's hash
+    #: describe the scene, not where it was read.
+    source: Optional[Path] = Field(None, exclude=True, repr=False)
+
+    @property
+    def base_dir(self) -> Path:
+        """The folder relative paths (meshes) resolve against: the file's, else the cwd."""
+        return self.source.parent if self.source is not None else Path.cwd()
 
     @model_validator(mode="after")
     def _references(self):
         bad = _reference_problems(self.materials, [(o.material, o.name) for o in self.objects])
+        if isinstance(self.camera.fit, tuple):
+            names = [o.name for o in self.objects if o.name]
+            for name in self.camera.fit:
+                if name not in names:
+                    close = difflib.get_close_matches(name, names, n=1)
+                    hint = f" (did you mean {close[0]!r}?)" if close else ""
+                    bad.append(f"camera.fit: unknown object {name!r}{hint}; named objects "
+                               f"are: {', '.join(names) or 'none (give objects a name)'}")
         if bad:
             raise ValueError("\n".join(bad))
         return self

@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CameraModel", "camera_from_config"]
+from renderlab.errors import RenderlabError
+
+__all__ = ["CameraModel", "camera_from_config", "bounding_sphere", "fit_camera",
+           "fit_to_geometry", "FIT_MARGIN"]
+
+#: ``camera.fit`` frames the bounding sphere with this much room: the sphere's radius
+#: times FIT_MARGIN fills the narrower half field of view.
+FIT_MARGIN = 1.1
 
 
 @dataclass(frozen=True)
@@ -126,12 +133,101 @@ def _normalize(v) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def camera_from_config(cam, width: int, height: int) -> CameraModel:
-    """Build a :class:`CameraModel` from a validated ``scene.camera`` and the image size."""
+def bounding_sphere(points) -> tuple[np.ndarray, float]:
+    """A sphere around ``points`` ((n, 3)): the centre of their bounding box, and the
+    largest distance from it (not the minimal sphere, but deterministic and within
+    sqrt(3) of it); radius 1 for a single point, so a camera can still frame it."""
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    if not len(p):
+        raise RenderlabError("camera.fit: there is nothing to frame (no vertices)")
+    centre = (p.min(axis=0) + p.max(axis=0)) / 2.0
+    radius = float(np.sqrt(((p - centre) ** 2).sum(axis=1).max()))
+    return centre, (radius if radius > 0 else 1.0)
+
+
+def fit_camera(cam, centre, radius: float, width: int, height: int,
+               margin: float = FIT_MARGIN):
+    """``cam`` (a validated ``scene.camera``) moved to frame a sphere.
+
+    The view direction (origin -> target) and the field of view are kept; the target
+    becomes ``centre`` and the origin moves along the same direction to the distance
+    ``radius * margin / sin(a)``, ``a`` the narrower half field of view (the image's
+    aspect decides which), so the sphere fits both ways. An orthographic camera keeps
+    its distance rule (``2 radius margin`` from the centre) and gets the ``height`` that
+    fits. ``near`` and ``far`` not given in the scene become half the distance to the
+    sphere and twice the distance past it.
+
+    Returns
+    -------
+    the camera model's type (a copy; ``fit`` is kept, so fitting again is the same)
+    """
+    c = np.asarray(centre, np.float64)
+    d = _normalize(np.subtract(cam.target, cam.origin))
+    r = float(radius) * margin
+    aspect = width / height
+    if cam.type == "perspective":
+        t = math.tan(math.radians(cam.fov) / 2.0)
+        tx, ty = (t, t / aspect) if cam.fov_axis == "x" else (t * aspect, t)
+        distance = r / math.sin(math.atan(min(tx, ty)))
+        update = {}
+    else:
+        distance = 2.0 * r
+        update = {"height": 2.0 * r * max(1.0, 1.0 / aspect)}
+    origin = c - d * distance
+    fields = cam.model_fields_set
+    if "near" not in fields:
+        update["near"] = float((distance - r) * 0.5)
+    if "far" not in fields:
+        update["far"] = float(max((distance + r) * 2.0, update.get("near", cam.near) * 2.0))
+    update.update(origin=tuple(float(x) for x in origin), target=tuple(float(x) for x in c))
+    return cam.model_copy(update=update)
+
+
+def fit_to_geometry(cam, geometry, width: int, height: int):
+    """``cam`` fitted (:func:`fit_camera`) to the bounding sphere of the objects
+    ``cam.fit`` names (``True``: all of them), or ``cam`` itself when ``fit`` is off.
+
+    Returns
+    -------
+    camera : the camera model's type
+    sphere : (centre (3,) ndarray, radius float) or None
+    """
+    fit = getattr(cam, "fit", False)
+    if not fit:
+        return cam, None
+    faces = np.asarray(geometry.faces)
+    if fit is not True:
+        names = list(geometry.object_names)
+        ids = [names.index(n) for n in fit if n in names]
+        faces = faces[np.isin(np.asarray(geometry.face_object), ids)]
+    if not len(faces):
+        what = "the objects" if fit is True else f"{', '.join(fit)}"
+        raise RenderlabError(f"camera.fit: {what} have no triangles to frame; list objects "
+                             f"that are visible, or set camera.fit: false")
+    centre, radius = bounding_sphere(np.asarray(geometry.vertices)[np.unique(faces)])
+    return fit_camera(cam, centre, radius, width, height), (centre, radius)
+
+
+def camera_from_config(cam, width: int, height: int, geometry=None) -> CameraModel:
+    """Build a :class:`CameraModel` from a validated ``scene.camera`` and the image size.
+
+    ``geometry`` (the scene's :class:`~renderlab.scene.geometry.Geometry`) is needed when
+    ``cam.fit`` is set: the camera is then fitted to it first (:func:`fit_to_geometry`).
+    """
+    if getattr(cam, "fit", False):
+        if geometry is None:
+            raise RenderlabError("camera.fit: the camera is fitted to the geometry; build it "
+                                 "first and pass camera_from_config(cam, w, h, geometry)")
+        cam = fit_to_geometry(cam, geometry, width, height)[0]
     eye = np.asarray(cam.origin, np.float64)
-    forward = _normalize(np.subtract(cam.target, cam.origin))
-    right = _normalize(np.cross(forward, cam.up))
-    up = np.cross(right, forward)
+    with np.errstate(all="ignore"):
+        forward = _normalize(np.subtract(cam.target, cam.origin))
+        right = _normalize(np.cross(forward, cam.up))
+        up = np.cross(right, forward)
+    # the loader bounds every coordinate; only a Scene built around it can fail here
+    if not (np.isfinite(forward).all() and np.isfinite(right).all()):
+        raise RenderlabError("camera: origin, target and up give no finite view frame (is a "
+                             "coordinate beyond the scene format's +-1e15?)")
     aspect = width / height
     if cam.type == "perspective":
         t = math.tan(math.radians(cam.fov) / 2.0)

@@ -134,6 +134,17 @@ def test_source_survives_model_copy(write, minimal):
     assert scene_source(scene.model_copy(update={"name": "x"})) == scene_source(scene)
 
 
+def test_source_is_a_public_field_but_not_a_scene_key(write, minimal, problems):
+    path = write(minimal)
+    scene = load_scene(path, ["image.width=5"])
+    assert scene.source == path.absolute() and scene.base_dir == path.parent.absolute()
+    assert "source" not in scene.model_dump() and "source" not in repr(scene)  # run.json, hashes
+    bad = write("source: /elsewhere.yaml\n" + minimal, "bad.yaml")
+    assert problems(load_scene, bad) == [f"{bad}:1:1: unknown key 'source'"]
+    assert problems(load_scene, path, ["source=/elsewhere.yaml"]) == [
+        f"{path}: override 'source=/elsewhere.yaml': unknown key 'source'"]
+
+
 def test_doc_example_every_key_parses(tmp_path, write):
     scene = load_scene(write(_with_mesh(tmp_path, _as_perspective(DOC_EXAMPLE))))
     assert scene.name == "spheres-phong"
