@@ -1,11 +1,13 @@
 """The reference cache: ``references/<name>/`` keyed by a content hash.
 
 The hash covers everything that changes the reference image: the geometry's arrays
-(bytes), materials, lights, objects (shapes and transforms: ``analytic`` reads them),
-camera, image size and background, the specular model, ``scene.reference`` (kind, spp,
-variant, max_depth), :data:`CONVENTIONS_VERSION` and the mitsuba / drjit versions. It
-leaves out what only renderlab's own render reads (visibility method, shading method,
-samples, depth cueing, outputs).
+(bytes), materials, lights (not an area light's ``samples``: the reference integrates the
+rectangle), objects (shapes and transforms: ``analytic`` reads them), camera, image size
+and background, the specular model, ``scene.reference`` (kind, spp, variant, max_depth),
+``render.depth_cue`` when it is set (the reference applies the same
+blend to its own depth; an unset cue adds nothing, so older hashes stay valid),
+:data:`CONVENTIONS_VERSION` and the mitsuba / drjit versions. It leaves out what only
+renderlab's own render reads (visibility method, shading method, samples, outputs).
 
 A reference folder holds ``reference.exr`` (linear RGBA, composited over the background),
 ``aov.exr`` (pixel-centre ``Z`` = depth along the camera's forward axis, ``P.*`` position,
@@ -99,6 +101,15 @@ def _dump(model):
     return model.model_dump(mode="json") if hasattr(model, "model_dump") else model
 
 
+def _light(light) -> dict:
+    """A light as the reference sees it: an area light's ``samples`` (renderlab's number of
+    sub-lights) is left out, since the reference integrates the rectangle itself."""
+    d = _dump(light)
+    if d.get("type") == "area":
+        d.pop("samples", None)
+    return d
+
+
 def _hash_inputs(scene) -> dict:
     from renderlab.reference.variant import versions
 
@@ -110,11 +121,17 @@ def _hash_inputs(scene) -> dict:
         objects.append(d)
     image = _dump(scene.image)
     image.pop("max_side", None)
-    return {"conventions": CONVENTIONS_VERSION, "versions": versions(), "image": image,
-            "camera": _dump(scene.camera),
-            "materials": {k: _dump(v) for k, v in sorted(scene.materials.items())},
-            "objects": objects, "lights": [_dump(x) for x in scene.lights],
-            "specular": scene.render.specular, "reference": _dump(scene.reference)}
+    camera = _dump(scene.camera)
+    if not camera.get("fit"):  # unset: scenes written before camera.fit keep their hash
+        camera.pop("fit", None)
+    inputs = {"conventions": CONVENTIONS_VERSION, "versions": versions(), "image": image,
+              "camera": camera,
+              "materials": {k: _dump(v) for k, v in sorted(scene.materials.items())},
+              "objects": objects, "lights": [_light(x) for x in scene.lights],
+              "specular": scene.render.specular, "reference": _dump(scene.reference)}
+    if scene.render.depth_cue is not None:  # only when set: unset scenes keep their hash
+        inputs["depth_cue"] = _dump(scene.render.depth_cue)
+    return inputs
 
 
 _GEOMETRY_ARRAYS = ("vertices", "normals", "faces", "face_object", "face_material",
@@ -243,6 +260,7 @@ def _make_locked(scene, geometry, path: Path, digest: str, force: bool, timeout)
             "ambient": "omitted (path tracing computes indirect light)"
             if scene.reference.kind == "physical" else "Ia * Ka at the first hit",
             "conventions": CONVENTIONS_VERSION, "versions": versions(),
+            **({"depth_cue": info["depth_cue"]} if "depth_cue" in info else {}),
             "seconds": {**info["seconds"], "make_reference": time.perf_counter() - t0},
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     atomic_write_bytes(path / "meta.json", json.dumps(meta, indent=2).encode())

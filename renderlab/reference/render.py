@@ -9,6 +9,11 @@ A job renders ``batches`` independent stratified images (seeds 0..B-1) and avera
 the spread of the batch means gives the per-pixel standard error. The background is
 composited with the box-filtered coverage: ``rgb + (1 - alpha) * background``. The AOV
 pass casts one un-jittered ray through each pixel centre.
+
+With ``render.depth_cue`` set, the composited image (and its standard error) goes through
+the same :func:`renderlab.color.depth_cue.apply_depth_cue` as renderlab's own render, with
+the reference's own depth: the textbook z = (position - eye) . forward at the pixel centre
+(:func:`cue_depth`), so the AOV pass always runs then.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ import numpy as np
 
 from renderlab.errors import RenderlabError
 
-__all__ = ["ReferenceJob", "render_job", "batch_plan", "run_job"]
+__all__ = ["ReferenceJob", "render_job", "batch_plan", "run_job", "cue_depth"]
 
 #: Seconds one worker may run before it is stopped.
 WORKER_TIMEOUT = 3600
@@ -75,6 +80,21 @@ def batch_plan(spp: int) -> tuple[int, int]:
     return 1, root * root
 
 
+def cue_depth(depth, alpha) -> np.ndarray:
+    """The depth the reference's depth cue reads: the pixel-centre depth, and where the
+    centre ray misses but part of the pixel is covered (an edge pixel, alpha > 0), the
+    nearest finite depth of its 3 x 3 neighbours: renderlab cues such a pixel by its
+    nearest covered sample, and its surface part must not take the background's factor."""
+    d = np.asarray(depth, np.float64)
+    fill = ~np.isfinite(d) & (np.asarray(alpha) > 0)
+    if not fill.any():
+        return d
+    pad = np.pad(d, 1, constant_values=np.inf)
+    h, w = d.shape
+    near = np.min([pad[i:i + h, j:j + w] for i in range(3) for j in range(3)], axis=0)
+    return np.where(fill, near, d)
+
+
 # --------------------------------------------------------------------------- the child
 def _aov_pass(mi, job, camera) -> dict:
     """Position, depth (along forward), normals and object id at the pixel centres."""
@@ -120,7 +140,8 @@ def _render_child(job: ReferenceJob) -> dict:
 
     t_import = time.perf_counter() - t0
     scene = job.scene
-    camera = camera_from_config(scene.camera, scene.image.width, scene.image.height)
+    camera = camera_from_config(scene.camera, scene.image.width, scene.image.height,
+                                job.geometry)  # camera.fit frames the same geometry
     batches, per = (1, 1) if job.pixel_centres else batch_plan(job.spp)
     d, parts = scene_dict(mi, scene, job.geometry, camera, kind=job.kind, spp=per,
                           pixel_centres=job.pixel_centres)
@@ -148,14 +169,25 @@ def _render_child(job: ReferenceJob) -> dict:
             "spp": batches * per, "pixel_centres": job.pixel_centres,
             "analytic_objects": parts["analytic"], "mesh_objects": parts["mesh"],
             "seconds": {"import": t_import, "load": t_load, "render": t_render}}
-    if job.aovs:
+    cue = scene.render.depth_cue
+    aov = None
+    if job.aovs or cue is not None:
         t1 = time.perf_counter()
         aov = _aov_pass(mi, job, camera)
         aov["terminator"] = terminator_mask(aov["position"], aov["normal"], aov["geo_normal"],
                                             camera, job.scene.lights, aov["object_id"] >= 0)
+        info["seconds"]["aov"] = time.perf_counter() - t1
+    if cue is not None:  # the same blend as renderlab's depth_cue stage, on our own depth
+        from renderlab.color.depth_cue import apply_depth_cue, depth_cue_factor
+
+        d = cue_depth(aov["depth"], out["alpha"])
+        out["rgb"] = apply_depth_cue(out["rgb"], d, bg, cue)
+        out["stderr"] = (out["stderr"] * np.abs(depth_cue_factor(d, cue))[..., None]
+                         ).astype(np.float32)
+        info["depth_cue"] = cue.model_dump(mode="json")
+    if job.aovs:
         out.update({k: (v.astype(np.float32) if v.dtype.kind == "f" else v)
                     for k, v in aov.items()})
-        info["seconds"]["aov"] = time.perf_counter() - t1
     info["seconds"]["total"] = time.perf_counter() - t0
     return out, info
 

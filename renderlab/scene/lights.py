@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LightTable", "MaterialTable", "light_table", "material_table"]
+__all__ = ["LightTable", "MaterialTable", "light_table", "material_table", "area_grid",
+           "area_sub_lights"]
 
 
 @dataclass(frozen=True)
@@ -67,8 +69,62 @@ class MaterialTable:
     names: tuple
 
 
+def area_grid(u, v, samples: int) -> tuple[int, int]:
+    """The sub-light grid (nu, nv) of an area light: nu * nv == samples exactly.
+
+    Among the factor pairs of ``samples`` the one whose cells are closest to square
+    (``|u|/nu`` against ``|v|/nv``, compared on a log scale) wins; ties go to more cells
+    along u. A square light with a perfect-square N gets sqrt(N) x sqrt(N); a long thin
+    (tube) light puts its cells along its length; a prime N is an N x 1 strip.
+    """
+    n = int(samples)
+    if n < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    lu, lv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    best, best_cost = (n, 1), math.inf
+    for nu in range(n, 0, -1):  # descending: a tie keeps the larger nu
+        if n % nu:
+            continue
+        nv = n // nu
+        cost = abs(math.log((lu / nu) / (lv / nv)))
+        if cost < best_cost - 1e-12:
+            best, best_cost = (nu, nv), cost
+    return best
+
+
+def area_sub_lights(center, u, v, radiance, samples: int):
+    """The course's distributed source as N one-sided point sub-lights.
+
+    The rectangle ``center +- u/2 +- v/2`` (area A = |u x v|) is cut into the
+    :func:`area_grid` of N = ``samples`` equal cells; each cell centre holds a point light
+    of intensity ``L * A / N`` with inverse-square attenuation and the emitter normal
+    n = (u x v) / |u x v|, so the shading kernels scale it by cos(theta_light) =
+    max(0, n . (x - p) / |x - p|): the sub-light emits only to the side u x v points to.
+    Summed over the cells this is the midpoint rule for
+    ``E(x) = integral of L cos(theta_light) cos(theta) / d^2 dA``.
+
+    Returns
+    -------
+    position : (N, 3) float64
+    intensity : (N, 3) float64
+    normal : (N, 3) float64
+    """
+    c, u, v = (np.asarray(a, np.float64) for a in (center, u, v))
+    normal = np.cross(u, v)
+    area = float(np.linalg.norm(normal))
+    nu, nv = area_grid(u, v, samples)
+    a = (np.arange(nu) + 0.5) / nu - 0.5
+    b = (np.arange(nv) + 0.5) / nv - 0.5
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    position = c + aa.reshape(-1, 1) * u + bb.reshape(-1, 1) * v
+    n = nu * nv
+    intensity = np.tile(np.asarray(radiance, np.float64) * (area / n), (n, 1))
+    return position, intensity, np.tile(normal / area, (n, 1))
+
+
 def light_table(lights) -> LightTable:
-    """Flatten validated ``scene.lights``. Area lights are expanded by their own issue."""
+    """Flatten validated ``scene.lights``; an area light becomes its N sub-lights
+    (:func:`area_sub_lights`), appended to the point lights in scene order."""
     ambient = np.zeros(3)
     pp, pi, pa, pn, dd, di = [], [], [], [], [], []
     for light in lights:
@@ -83,7 +139,14 @@ def light_table(lights) -> LightTable:
             d = np.asarray(light.direction, np.float64)
             dd.append(d / np.linalg.norm(d))
             di.append(light.intensity)
-        else:  # the plan stops area lights before shading until their issue lands
+        elif light.type == "area":
+            pos, inten, normal = area_sub_lights(light.center, light.u, light.v,
+                                                 light.radiance, light.samples)
+            pp.extend(pos)
+            pi.extend(inten)
+            pa.extend([(0.0, 0.0, 1.0)] * len(pos))
+            pn.extend(normal)
+        else:
             raise ValueError(f"light type {light.type!r} cannot be flattened here")
 
     def arr(rows):
