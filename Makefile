@@ -9,7 +9,7 @@ CONFIGS := $(wildcard configs/*.yaml)
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | \
-	  awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+	  awk -F':.*## ' '{printf "  make %-17s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml requirements.lock
 	python3 -m venv $(VENV)
@@ -25,6 +25,9 @@ venv: $(STAMP) ## create .venv with pinned dependencies and renderlab installed 
 render: $(STAMP) ## render every scene in configs/ into out/<name>/
 	$(VENV)/bin/renderlab render $(CONFIGS)
 
+experiments: $(STAMP) ## run every sweep in configs/experiments/ into out/<name>/<point-id>/
+	@for f in configs/experiments/*.yaml; do $(VENV)/bin/renderlab sweep $$f || exit 1; done
+
 validate: $(STAMP) ## validate every scene in configs/
 	$(VENV)/bin/renderlab validate $(CONFIGS)
 
@@ -37,10 +40,22 @@ bench: $(STAMP) ## print frame times (1024x1024, Phong, 20k and 1M triangle sphe
 bench-methods: $(STAMP) ## time all six visible-surface methods against the depth buffer
 	$(PY) -m benchmarks.visibility_methods
 
+bench-fast-phong: $(STAMP) ## fast Phong vs Phong: time and error by subdivision level (bench/fast_phong.json)
+	$(PY) -m benchmarks.fast_phong
+
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
+
+fuzz: $(STAMP) ## fuzz validate + render with thousands of valid and mutated scenes (FUZZ_EXAMPLES=3000)
+	$(PY) -m tests.test_09_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)
+
+report: $(STAMP) ## run configs/*.yaml and configs/experiments/*.yaml, write reports/index.html, results.json, results.csv
+	$(VENV)/bin/renderlab report configs/ configs/experiments/ --out reports
+
+check: $(STAMP) ## run configs/ and exit 1 when any expect: gate fails (reports/check/)
+	$(VENV)/bin/renderlab report configs --check --out reports/check --no-mitsuba-curve
 
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render validate test bench bench-methods references clean
+.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references fuzz report check clean

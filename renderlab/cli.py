@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
+import time
 from pathlib import Path
 
 from renderlab.errors import RenderlabError
@@ -13,10 +15,90 @@ __all__ = ["main"]
 _EPILOG = """examples:
   renderlab render configs/spheres-shading.yaml
   renderlab render configs/spheres-shading.yaml render.shading=gouraud image.width=320 --out out/try
+  renderlab render configs/meshes/house.obj
   renderlab validate configs/*.yaml
   renderlab reference configs/spheres-shading.yaml
   renderlab compare configs/spheres-shading.yaml
+  renderlab sweep configs/coloured-lights.yaml render.shading=flat,gouraud render.visibility=all
+  renderlab batch configs/ image.width=160 --jobs 2
+  renderlab report configs/ --out reports/ --check
+  renderlab color rgb 0 0 255
+
+Options and overrides may come in any order: renderlab render SCENE --out DIR key=value.
 """
+
+#: Each subcommand's examples (its --help epilog).
+_EXAMPLES = {
+    "render": """examples:
+  renderlab render configs/spheres-shading.yaml
+  renderlab render configs/spheres-shading.yaml render.shading=gouraud image.width=320 --out out/try
+  renderlab render --out out/try configs/spheres-shading.yaml render.samples=4   (any order)
+  renderlab render configs/*.yaml image.width=160 image.height=120
+  renderlab render configs/meshes/house.obj                 a mesh file: its default scene
+  renderlab render configs/meshes/house.obj --print-scene > house.yaml   start a scene file
+""",
+    "validate": """examples:
+  renderlab validate configs/*.yaml
+  renderlab validate configs/coloured-lights.yaml render.visibility=abuffer   with overrides
+  renderlab validate configs/experiments/visibility-methods.yaml   every point of a sweep
+""",
+    "reference": """examples:
+  renderlab reference configs/spheres-shading.yaml
+  renderlab reference configs/spheres-shading.yaml reference.spp=64 --root /tmp/refs
+  renderlab reference --root /tmp/refs configs/spheres-shading.yaml reference.spp=64   (any order)
+  renderlab reference --force configs/spheres-shading.yaml      re-render even when current
+""",
+    "compare": """examples:
+  renderlab compare configs/spheres-shading.yaml
+  renderlab compare configs/coloured-lights.yaml render.shading=gouraud --out out/cmp
+  renderlab compare --out out/cmp configs/coloured-lights.yaml render.shading=gouraud   (any order)
+""",
+    "sweep": """examples:
+  renderlab sweep configs/experiments/visibility-methods.yaml        the scene's sweep: block
+  renderlab sweep configs/coloured-lights.yaml render.shading=flat,gouraud,phong \\
+      render.visibility=zbuffer,scanline                      3 x 2 = 6 points
+  renderlab sweep configs/coloured-lights.yaml render.visibility=all image.width=160 --out out/vis
+  renderlab sweep --out out/vis configs/coloured-lights.yaml render.visibility=all   (any order)
+  renderlab sweep configs/coloured-lights.yaml render.shading=all --compare   score each point
+  renderlab sweep configs/coloured-lights.yaml render.samples=1,4,16 --dry-run  list the points
+
+A choice is path=v1,v2,... (values split at commas outside brackets); 'all' is every method
+of render.visibility, render.shading or objects[i].shading (or every choice of a fixed set,
+render.specular=all). A single value on another path is a plain override for every point.
+Each point renders into OUT/<point-id>/ (e.g. shading=gouraud,visibility=scanline) with
+its run.json; OUT/sweep.json lists the points, methods, times and errors. Points that
+differ only in methods, samples, lights or camera share one geometry build, and those
+that differ only in renderlab's choices one reference.
+""",
+    "report": """examples:
+  renderlab report configs/ configs/experiments/ --out reports/     index.html, results.json/csv
+  renderlab report configs/ --check --out reports/check        exit 1 if an expect: gate fails
+  renderlab report configs/ --baseline old/results.json         mark regressions
+  renderlab report --check configs/ image.width=160                         (any order)
+""",
+    "batch": """examples:
+  renderlab batch configs/                                   every scene of a folder
+  renderlab batch configs/experiments/visibility-methods.yaml configs/spheres-shading.yaml
+  renderlab batch configs/ image.width=160 image.height=120 --jobs 2 --out out/batch
+  renderlab batch --jobs 2 configs/ image.width=160                        (any order)
+  renderlab batch configs/ --executor dask --jobs 2           a dask LocalCluster
+  renderlab batch configs/ --executor dask --scheduler tcp://host:8786   a running scheduler
+
+Each job (a scene, or one point of a sweep) renders into OUT/<name>/ (a sweep point into
+OUT/<name>/<point-id>/), makes its reference when missing (--root) and compares; job.json,
+written last, records its inputs. A job whose inputs are unchanged and whose outputs are
+complete is skipped. A failing job prints its error and the others finish; exit 1 if any
+failed. With --jobs above 1 each worker runs numba on one thread (NUMBA_NUM_THREADS=1).
+""",
+}
+
+
+def _methods_help() -> str:
+    """The methods of every stage, from the registries (what a scene may name)."""
+    from renderlab.registry import SHADING, VISIBILITY
+
+    return (f"render.visibility methods:\n{VISIBILITY.help_text()}\n"
+            f"render.shading methods (also objects[i].shading):\n{SHADING.help_text()}\n")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -26,72 +108,211 @@ def _parser() -> argparse.ArgumentParser:
                     "shading methods, and measure them against Mitsuba 3.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    raw = argparse.RawDescriptionHelpFormatter
     r = sub.add_parser("render", help="render scenes to PNG / EXR and run.json",
+                       formatter_class=raw,
+                       epilog=_methods_help() + "\n" + _EXAMPLES["render"],
                        description="Render each SCENE into DIR (default out/<name>/): "
                                    "image.png (sRGB), image.exr (linear RGB + Z) and run.json. "
                                    "Arguments containing '=' are overrides applied to every "
-                                   "scene. A failing scene is reported; the others still render.")
-    r.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
-                   help="scene files, and overrides such as render.shading=gouraud")
+                                   "scene. A failing scene is reported; the others still render. "
+                                   "A mesh file (OBJ, PLY, STL, glTF) is a scene too: the "
+                                   "mesh framed, with a key light and ambient. Options and "
+                                   "overrides may come in any order.")
+    r.add_argument("targets", nargs="+", metavar="SCENE.yaml | MESH | dotted.key=value",
+                   help="scene files or mesh files, and overrides such as "
+                        "render.shading=gouraud")
     r.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: out/<scene name>; with several scenes, "
                         "DIR/<scene name>)")
+    r.add_argument("--print-scene", action="store_true",
+                   help="print the scene (a mesh's default scene, overrides applied) as YAML "
+                        "and exit without rendering")
 
     v = sub.add_parser("validate", help="check scene files; explain every error",
-                       description="Validate each scene file; print every problem as "
+                       formatter_class=raw, epilog=_EXAMPLES["validate"],
+                       description="Validate each scene file (with the overrides given, "
+                                   "and every point of a sweep); print every problem as "
                                    "file:line:col: field: message. Exit 1 if any.")
-    v.add_argument("scenes", type=Path, nargs="+", help="scene YAML files")
+    v.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
+                   help="scene files, and overrides applied to each")
 
     ref = sub.add_parser("reference", help="render the Mitsuba ground truth for a scene",
+                         formatter_class=raw, epilog=_EXAMPLES["reference"],
                          description="Render the scene's Mitsuba reference into "
                                      "references/<name>/ unless an up-to-date one is there.")
-    ref.add_argument("scene", type=Path)
-    ref.add_argument("overrides", nargs="*", metavar="dotted.key=value")
+    ref.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
+                     help="one scene file, and overrides")
     ref.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                      help="reference cache folder (default: references)")
     ref.add_argument("--force", action="store_true", help="re-render even when cached")
 
     c = sub.add_parser("compare", help="render, load or make the reference, print metrics",
+                       formatter_class=raw, epilog=_EXAMPLES["compare"],
                        description="Render SCENE with renderlab, compare it with its Mitsuba "
                                    "reference; write metrics.json, error heatmap and "
                                    "side-by-side PNGs into DIR (default out/<name>/compare).")
-    c.add_argument("scene", type=Path)
-    c.add_argument("overrides", nargs="*", metavar="dotted.key=value")
+    c.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
+                   help="one scene file, and overrides")
     c.add_argument("--out", type=Path, default=None, metavar="DIR")
     c.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                    help="reference cache folder (default: references)")
+
+    sw = sub.add_parser("sweep", help="render every point of a sweep (cross product of choices)",
+                        formatter_class=raw, epilog=_EXAMPLES["sweep"],
+                        description="Render every point of SCENE's sweep: block, with the "
+                                    "choices given (path=v1,v2,... adds or replaces an axis). "
+                                    "A failing point is reported in one line; the others "
+                                    "still render; exit 1 if any failed.")
+    sw.add_argument("targets", nargs="+", metavar="SCENE.yaml | path=v1,v2,... | key=value",
+                    help="one scene file, sweep choices and overrides")
+    sw.add_argument("--out", type=Path, default=None, metavar="DIR",
+                    help="sweep folder (default: out/<scene name>): DIR/<point-id>/ per "
+                         "point and DIR/sweep.json")
+    sw.add_argument("--compare", action="store_true",
+                    help="score each point against its Mitsuba reference (made once per "
+                         "reference shared by points; see --root)")
+    sw.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
+                    help="reference cache folder (default: references)")
+    sw.add_argument("--dry-run", action="store_true",
+                    help="list the points and what they share; render nothing")
+
+    b = sub.add_parser("batch", help="render, reference and compare many scenes and sweeps "
+                                     "as independent jobs, in parallel",
+                       formatter_class=raw, epilog=_EXAMPLES["batch"],
+                       description="Run every job of the scenes, folders of scenes (their "
+                                   "*.yaml) and sweeps given: render, reference when "
+                                   "missing, compare. Arguments with '=' apply to every "
+                                   "scene (path=v1,v2 makes a sweep axis). Unchanged jobs "
+                                   "are skipped; a failing job is reported, the others "
+                                   "finish; exit 1 if any failed.")
+    b.add_argument("targets", nargs="+", metavar="SCENE.yaml | FOLDER | key=value",
+                   help="scene files, folders of scenes, sweeps, and overrides / choices")
+    b.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes (default 1)")
+    b.add_argument("--executor", choices=["local", "dask"], default="local",
+                   help="local: worker processes here; dask: dask.distributed (default local)")
+    b.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (tcp://host:8786); default a LocalCluster")
+    b.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="batch folder (default: out): DIR/<name>/ per scene")
+    b.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
+                   help="reference cache folder (default: references)")
+
+    rp = sub.add_parser("report", help="run scenes and sweeps, write the accuracy report "
+                                       "(index.html, results.json, results.csv)",
+                        formatter_class=raw, epilog=_EXAMPLES["report"],
+                        description="Run the scenes, folders and sweeps given as a batch "
+                                    "(into DIR/runs/; current jobs are skipped), then write "
+                                    "DIR/index.html (self-contained), results.json and "
+                                    "results.csv. Arguments with '=' apply to every scene.")
+    rp.add_argument("targets", nargs="+", metavar="SCENE.yaml | FOLDER | key=value",
+                    help="scene files, folders of scenes, sweeps, and overrides")
+    rp.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR",
+                    help="report folder (default: reports)")
+    rp.add_argument("--check", action="store_true",
+                    help="exit 1 when any expect: gate fails (or a job fails)")
+    rp.add_argument("--baseline", type=Path, default=None, metavar="RESULTS.json",
+                    help="an earlier results.json: mark metrics worse beyond noise and "
+                         "times more than 20%% slower")
+    rp.add_argument("--jobs", type=int, default=1, metavar="N",
+                    help="worker processes (default 1)")
+    rp.add_argument("--no-mitsuba-curve", action="store_true",
+                    help="skip Mitsuba's 1-256 spp time-error curve on sweep plots")
+    rp.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
+                    help="reference cache folder (default: references)")
+
+    col = sub.add_parser(
+        "color", help="convert one colour between RGB, CMY and CMYK (the chapter's models)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Convert one sRGB-encoded (display) colour with colour-science:\n"
+                    "RGB <-> CMY <-> CMYK (colour.RGB_to_CMY, CMY_to_CMYK and back).\n"
+                    "Give every value on one scale: 0-1, or 0-255 (a value > 1 means 0-255,\n"
+                    "and then all must be whole numbers); a value ending in % is a\n"
+                    "percentage. RGB may be one hex colour (#ff8000, ff8000, #f80).\n"
+                    "Prints RGB (0-255, 0-1, hex), CMY and CMYK (percent and 0-1).",
+        epilog="examples:\n"
+               "  renderlab color rgb 0 0 255              the chapter's pure blue: C = M = 100 %\n"
+               "  renderlab color rgb 0 0 1                the same, on the 0-1 scale\n"
+               "  renderlab color cmyk 0.2 0 1 0           back to RGB\n"
+               "  renderlab color cmyk 20% 0 100% 0        the same, in percent\n"
+               "  renderlab color rgb '#ff8000' --to cmyk  hex (quote it: # starts a shell "
+               "comment)\n")
+    col.add_argument("model", choices=["rgb", "cmy", "cmyk"], help="the model of VALUES")
+    col.add_argument("values", nargs="*", metavar="VALUE",
+                     help="3 values (rgb, cmy), 4 (cmyk), or one hex colour (rgb)")
+    col.add_argument("--to", choices=["rgb", "cmy", "cmyk"], default=None,
+                     help="print only this model")
     return p
+
+
+#: A dotted scene path written without '=' (``image.width``), not a file name (``a.yaml``).
+_KEY_LIKE = re.compile(r"(?![^.]*\.ya?ml$)[A-Za-z_]\w*(?:\.\w+|\[-?\d+\])+")
+
+
+def _is(test) -> bool:
+    """A path test that is False, not an error, for names the system refuses (too long)."""
+    try:
+        return test()
+    except (OSError, ValueError):
+        return False
 
 
 def _split_targets(targets):
     """Scene files and overrides: an argument is an override when it has '=' and is not an
     existing file (so a folder named ``a=b`` still works)."""
     def is_override(t):
-        return "=" in t and not Path(t).is_file()
+        return "=" in t and not _is(Path(t).is_file)
 
     scenes = [Path(t) for t in targets if not is_override(t)]
     overrides = [t for t in targets if is_override(t)]
     return scenes, overrides
 
 
-def _render_one(path: Path, overrides, out: Path | None, many: bool) -> None:
+def _render_one(path: Path, overrides, out: Path | None, many: bool,
+                claimed: dict | None = None) -> None:
+    """Render one scene file into ``out`` (with ``many``, or without ``out``, into a folder
+    named after the scene inside it). ``claimed`` maps the output folders already used in
+    this run to their scene files: a second scene aiming at one is refused, naming both."""
+    import os
+
     import renderlab
-    from renderlab.io.outputs import write_outputs
+    from renderlab.io.outputs import output_folder_name, write_error_message, write_outputs
 
     scene = renderlab.load_scene(path, overrides)
-    result = renderlab.render(scene)
-    if out is None:
-        out = Path("out") / scene.name
-    elif many:
-        out = out / scene.name
+    if out is None or many:  # the name becomes one folder inside out/ (or --out), never above
+        out = (Path("out") if out is None else out) / output_folder_name(
+            scene.name or path.stem, fallback=path.stem)
+    if claimed is not None:
+        key = os.path.normcase(os.path.abspath(out))
+        first = claimed.get(key)
+        if first is not None:
+            same = os.path.samefile(first, path) if first.exists() and path.exists() else False
+            raise RenderlabError(
+                f"{out}/: {path} is given twice; each scene file is rendered once" if same else
+                f"{out}/: output folder already used by {first} in this run (both scenes are "
+                f"named {scene.name!r}); give one a distinct name: in its file (or name=...), "
+                f"or render them with separate --out folders")
+        claimed[key] = path
+    try:
+        result = renderlab.render(scene)
+    except MemoryError as exc:  # past the plan's estimate (renderlab.plan.check_memory)
+        what = str(exc).split(" for an array")[0] or "out of memory"
+        raise RenderlabError(
+            f"image.width x image.height x render.samples: out of memory during the render "
+            f"({what}; {scene.image.width}x{scene.image.height}, {scene.render.samples} "
+            f"sample(s)); nothing was written: lower render.samples or the image size") from None
     for warning in result.stats.get("warnings", []):
         print(f"renderlab: warning: {scene.name}: {warning}", file=sys.stderr)
+    t0 = time.perf_counter()
     try:
         written = write_outputs(result, out)
-    except OSError as exc:
-        raise RenderlabError(f"cannot write into {out}/ ({exc.strerror or exc}); "
-                             f"choose another --out folder") from exc
-    total = sum(result.timings.values())
+    except OSError as exc:  # write_outputs reports its own; this is a last resort
+        raise RenderlabError(write_error_message(out, exc)) from None
+    except MemoryError:     # write_outputs has removed its temporaries
+        raise RenderlabError(f"cannot write into {out}/: out of memory while encoding the "
+                             f"images; nothing was written: lower the image size") from None
+    total = sum(result.timings.values()) + time.perf_counter() - t0
     print(f"{scene.name}: {scene.image.width}x{scene.image.height}, "
           f"{result.plan.visibility} + {'/'.join(result.plan.shading_methods)}, "
           f"{result.stats['faces']} triangles, {total * 1e3:.1f} ms incl. writing -> {out}/ "
@@ -99,13 +320,23 @@ def _render_one(path: Path, overrides, out: Path | None, many: bool) -> None:
 
 
 def _cmd_render(args) -> int:
+    from renderlab.scene.shapes.meshfile import MESH_SUFFIXES
+
     scenes, overrides = _split_targets(args.targets)
     if not scenes:
         raise RenderlabError("no scene file given (arguments with '=' are overrides)")
+    unknown = [p for p in scenes if not _is(p.exists)]
+    if unknown:  # a typo'd override or a missing file: render nothing rather than half
+        raise RenderlabError("\n".join(
+            f"{p}: no such scene file; overrides are key=value"
+            + (f" (did you mean {p}=VALUE?)" if _KEY_LIKE.fullmatch(str(p))
+               and p.suffix.lower() not in MESH_SUFFIXES else "")
+            for p in unknown))
     failed = []
+    claimed: dict = {}  # output folder -> the scene file rendered into it in this run
     for path in scenes:
         try:
-            _render_one(path, overrides, args.out, len(scenes) > 1)
+            _render_one(path, overrides, args.out, len(scenes) > 1, claimed)
         except RenderlabError as exc:
             failed.append(path)
             for line in str(exc).splitlines():
@@ -119,39 +350,271 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from renderlab.config.loader import load_scene, validate_files
-    from renderlab.plan import make_plan
+    from renderlab.config.loader import load_scene
+    from renderlab.errors import SceneError
+    from renderlab.sweep import check_sweep
 
-    problems = validate_files(args.scenes)
-    if not problems:  # the schema is fine: also ask the plan (unavailable or unsupported)
-        for path in args.scenes:
+    scenes, overrides = _split_targets(args.targets)
+    if not scenes:
+        raise RenderlabError("no scene file given (arguments with '=' are overrides)")
+    problems = []
+    for path in scenes:
+        try:
+            load_scene(path, overrides)
+        except SceneError as exc:
+            problems += exc.problems
+    if not problems:  # the schema is fine: also ask the plan (of every point of a sweep)
+        for path in scenes:
             try:
-                make_plan(load_scene(path))
+                problems += check_sweep(path, overrides)
             except RenderlabError as exc:
                 problems.append(f"{path}: {exc}")
     for line in problems:
         print(line, file=sys.stderr)
     if not problems:
-        print(f"{len(args.scenes)} scene file(s) valid")
+        print(f"{len(scenes)} scene file(s) valid")
     return 1 if problems else 0
 
 
-def _cmd_reference(args) -> int:
-    from renderlab.reference.commands import reference_command
+def _one_scene(targets, command: str):
+    """The one scene file and the overrides of ``reference`` / ``compare`` / ``sweep``."""
+    scenes, overrides = _split_targets(targets)
+    if len(scenes) != 1:
+        raise RenderlabError(
+            f"{command} takes one scene file, found {len(scenes)}"
+            + (f" ({', '.join(map(str, scenes))})" if scenes else "")
+            + "; arguments with '=' are overrides")
+    if not scenes[0].exists():
+        raise RenderlabError(f"{scenes[0]}: no such scene file; overrides are key=value")
+    return scenes[0], overrides
 
-    return reference_command(args.scene, args.overrides, args.root, args.force)
+
+def _cmd_reference(args) -> int:
+    from renderlab.commands import reference_command
+
+    scene, overrides = _one_scene(args.targets, "reference")
+    return reference_command(scene, overrides, args.root, args.force)
 
 
 def _cmd_compare(args) -> int:
-    from renderlab.reference.commands import compare_command
+    from renderlab.commands import compare_command
 
-    return compare_command(args.scene, args.overrides, args.out, args.root)
+    scene, overrides = _one_scene(args.targets, "compare")
+    return compare_command(scene, overrides, args.out, args.root)
+
+
+def _cmd_print_scene(args) -> int:
+    """``render --print-scene``: each scene as YAML on stdout (a mesh's default scene);
+    validated first, so what is printed loads back."""
+    import renderlab
+    from renderlab.config._yaml import read_yaml
+    from renderlab.config.mesh_scene import is_mesh_path, mesh_scene_data, scene_yaml
+    from renderlab.config.overrides import apply_overrides
+
+    scenes, overrides = _split_targets(args.targets)
+    if not scenes:
+        raise RenderlabError("no scene file given (arguments with '=' are overrides)")
+    for k, path in enumerate(scenes):
+        renderlab.load_scene(path, overrides)            # every problem, located
+        if is_mesh_path(path):
+            data = mesh_scene_data(path, relative_to=Path.cwd())
+        else:
+            data = read_yaml(path, str(path))[0]
+        data = apply_overrides(data, overrides)
+        if k:
+            print("---")
+        print(scene_yaml(data, mesh=path if is_mesh_path(path) else None), end="")
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from renderlab.sweep import run_sweep
+
+    scene, choices = _one_scene(args.targets, "sweep")
+    report = _SweepReport(dry_run=args.dry_run)
+    with report:
+        summary = run_sweep(scene, choices, args.out, compare=args.compare, root=args.root,
+                            dry_run=args.dry_run, progress=report)
+    failed, total = summary["failed"], len(summary["points"])
+    folder = args.out if args.out is not None else Path("out") / summary["name"]
+    if args.dry_run:
+        print(f"{summary['name']}: {total} point(s), {summary['geometry_builds']} geometry "
+              f"build(s), {len(summary['reference_groups'])} reference(s); nothing rendered")
+    else:
+        print(f"{summary['name']}: {total - failed} of {total} point(s) rendered, "
+              f"{summary['geometry_builds']} geometry build(s), "
+              f"{len(summary['reference_groups'])} reference(s), {summary['seconds']:.2f} s "
+              f"-> {folder}/ (sweep.json)")
+    if failed:
+        print(f"renderlab: {failed} of {total} point(s) failed", file=sys.stderr)
+    return 1 if failed else 0
+
+
+class _SweepReport:
+    """Progress of a sweep: a rich progress bar on a terminal, one plain line per point
+    when stdout is piped; errors and warnings on stderr."""
+
+    def __init__(self, dry_run: bool = False):
+        self.dry_run = dry_run
+        self.bar = None
+        self.task = None
+
+    def __enter__(self):
+        if sys.stdout.isatty():
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn)
+
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                                MofNCompleteColumn(), TimeElapsedColumn())
+            self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+        return False
+
+    def _out(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.console.print(text, markup=False, highlight=False)
+        else:
+            print(text, flush=True)
+
+    def __call__(self, event: str, entry: dict) -> None:
+        if event == "start":
+            if self.bar is not None:
+                self.task = self.bar.add_task(f"{entry['name']}: {entry['axes']}",
+                                              total=entry["total"])
+            else:
+                print(f"{entry['name']}: {entry['total']} point(s): {entry['axes']}",
+                      flush=True)
+            return
+        pid = entry["id"]
+        if entry["status"] == "failed":
+            print(f"renderlab: error: point {pid}: {entry['error']}", file=sys.stderr,
+                  flush=True)
+        else:
+            for w in entry.get("warnings", []):
+                print(f"renderlab: warning: point {pid}: {w}", file=sys.stderr)
+            geo = entry.get("geometry", {})
+            reuse = f", geometry from {geo['reused_from']}" if geo.get("reused_from") else ""
+            ref = entry.get("reference", {})
+            if self.dry_run:
+                shares = ref.get("shared_with", [])
+                self._out(f"{pid}: would render{reuse or ', builds geometry'}; reference "
+                          f"{Path(ref.get('folder', '')).name}"
+                          + (f" (shared with {len(shares)})" if shares else ""))
+            else:
+                m = entry.get("methods", {})
+                score = entry.get("metrics")
+                extra = (f", RMSE {score['rmse']:.4g}" if score and score.get("rmse")
+                         is not None else "")
+                self._out(f"{pid}: {m.get('visibility_run')} + {'/'.join(m.get('shading', []))}, "
+                          f"{entry.get('total_s', 0) * 1e3:.1f} ms{reuse}{extra} -> "
+                          f"{entry['out']}/")
+        if self.bar is not None and self.task is not None:
+            self.bar.advance(self.task)
+
+
+def _cmd_batch(args) -> int:
+    from renderlab.batch import run_batch
+    from renderlab.batch.progress import BatchProgress
+
+    paths, choices = _split_targets(args.targets)
+    if not paths:
+        raise RenderlabError("no scene file or folder given (arguments with '=' are overrides)")
+    if args.jobs < 1:
+        raise RenderlabError(f"--jobs {args.jobs}: expected 1 or more")
+    with BatchProgress(0, 0, args.jobs) as report:
+        summary = run_batch(paths, choices, args.out, jobs=args.jobs,
+                            executor=args.executor, scheduler=args.scheduler,
+                            root=args.root, progress=report)
+    failed = summary["failed"]
+    print(f"batch: {summary['total']} job(s): {summary['done']} rendered, "
+          f"{summary['skipped']} skipped, {len(failed)} failed, {summary['seconds']:.2f} s "
+          f"-> {summary['out']}/")
+    if failed:
+        print(f"renderlab: {len(failed)} of {summary['total']} job(s) failed: "
+              f"{', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _cmd_report(args) -> int:
+    from renderlab.report.results import build_report
+
+    paths, choices = _split_targets(args.targets)
+    if not paths:
+        raise RenderlabError("no scene file or folder given (arguments with '=' are overrides)")
+    if args.jobs < 1:
+        raise RenderlabError(f"--jobs {args.jobs}: expected 1 or more")
+    res = build_report(paths, args.out, choices=choices, root=args.root, jobs=args.jobs,
+                       baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve)
+    rows, gates = res["rows"], [g for r in res["rows"] for g in r["gates"]]
+    print(f"report: {len(rows)} job(s), {len(res['failed_jobs'])} failed; "
+          f"{len(gates)} gate(s), {len(res['gates_failed'])} failed; {res['seconds']:.2f} s "
+          f"-> {args.out}/index.html")
+    if "baseline" in res:
+        for r in res["baseline"]["regressions"]:
+            print(f"report: regression: {r['scene']}[{r['point_id'] or ''}] {r['what']}: "
+                  f"{r['before']:.4g} -> {r['now']:.4g} ({r['why']})")
+    for line in res["gates_failed"]:
+        print(f"report: gate failed: {line}", file=sys.stderr)
+    for label in res["failed_jobs"]:
+        print(f"report: job failed: {label}", file=sys.stderr)
+    if args.check and (res["gates_failed"] or res["failed_jobs"]):
+        return 1
+    return 0
+
+
+def _cmd_color(args) -> int:
+    from renderlab.color.command import color_command
+
+    return color_command(args.model, args.values, args.to)
+
+
+#: The positional list each subcommand's leftover arguments join: options and overrides
+#: may come in any order (argparse stops a positional list at the first option).
+_REST = {"render": "targets", "validate": "targets", "reference": "targets",
+         "compare": "targets", "sweep": "targets", "batch": "targets", "report": "targets",
+         "color": "values"}
+_NUMBER = re.compile(r"^-\d|^-\.\d")
+
+
+def _parse(argv):
+    """Parse ``argv`` with options and positionals in any order; (args, None) or
+    (None, exit code) after printing a one-line error for an unknown option."""
+    import difflib
+
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if not extra:
+        return args, None
+    rest = [a for a in extra if a != "--"]
+    unknown = [a for a in rest if a.startswith("-") and a != "-" and not _NUMBER.match(a)]
+    if unknown:
+        sub = parser._subparsers._group_actions[0].choices[args.command]  # noqa: SLF001
+        known = sorted({o for a in sub._actions for o in a.option_strings})  # noqa: SLF001
+        bad = unknown[0].split("=", 1)[0]
+        close = difflib.get_close_matches(bad, known, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        print(f"renderlab {args.command}: error: unrecognized option {bad!r}{hint}; its "
+              f"options are {', '.join(known)} (renderlab {args.command} --help)",
+              file=sys.stderr)
+        return None, 2
+    getattr(args, _REST[args.command]).extend(rest)
+    return args, None
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    args, code = _parse(argv)
+    if args is None:
+        return code
     handler = {"render": _cmd_render, "validate": _cmd_validate,
-               "reference": _cmd_reference, "compare": _cmd_compare}[args.command]
+               "reference": _cmd_reference, "compare": _cmd_compare,
+               "sweep": _cmd_sweep, "batch": _cmd_batch, "report": _cmd_report,
+               "color": _cmd_color}[args.command]
+    if args.command == "render" and args.print_scene:
+        handler = _cmd_print_scene
     try:
         return handler(args)
     except RenderlabError as exc:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import renderlab
+from renderlab.io.outputs import output_folder_name
 from renderlab.reference import make_reference, reference_hash
 from renderlab.report.compare import compare
 from renderlab.scene.build import build_geometry
@@ -86,6 +87,14 @@ def check_expectations(scene, metrics: dict) -> list[str]:
     if exp.max_visibility_mismatch is not None and not mis <= exp.max_visibility_mismatch:
         failed.append(f"expect.max_visibility_mismatch: {exp.max_visibility_mismatch} "
                       f"but the mismatch is {mis:.4g}")
+    for key in ("p50_abs_error", "p95_abs_error", "p99_abs_error"):
+        bound = getattr(exp, key, None)
+        if bound is None:
+            continue
+        value = metrics["image"].get(key)
+        if value is None or not value <= bound:
+            shown = "missing" if value is None else f"{value:.4g}"
+            failed.append(f"expect.{key}: {bound} but the {key[:3]} absolute error is {shown}")
     return failed
 
 
@@ -137,7 +146,7 @@ def compare_command(scene_path, overrides, out, root) -> int:
     ref = make_reference(scene, result.geometry, root,
                          name=_folder_name(scene, result.geometry, overrides))
     print(_describe(ref))
-    out = Path(out) if out else Path("out") / scene.name / "compare"
+    out = Path(out) if out else Path("out") / output_folder_name(scene.name) / "compare"
     metrics = compare(result.image, result.object_id, result.depth, ref.path, out)
     _table(scene, metrics)
     print(f"wrote {out}/metrics.json, error.png, side_by_side.png")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from renderlab.plan import Plan, make_plan
+from renderlab.plan import Plan, Step, check_memory, make_plan
 
 __all__ = ["Result", "render"]
 
@@ -20,7 +20,8 @@ class Result:
     Attributes
     ----------
     image : (H, W, 3) float32
-        Linear RGB, background composited by coverage.
+        Linear RGB, background composited by coverage; depth cued when
+        ``render.depth_cue`` is set (``color/depth_cue.py``).
     alpha : (H, W) float32
         Fraction of each pixel's samples that see a surface.
     depth : (H, W) float32
@@ -64,37 +65,31 @@ class _Timer:
             self.times[stage] = self.times.get(stage, 0.0) + time.perf_counter() - t0
 
 
-def _shade(fragments, geometry, camera, materials, lights, scene, plan, stats):
-    from renderlab.raster.fragments import FragmentBuffer
-    from renderlab.shading import METHODS as SHADING
-
-    counters = stats.setdefault("shading", {})
-    if len(plan.shading_methods) == 1:
-        return SHADING[plan.shading_methods[0]](fragments, geometry, camera, materials,
-                                                 lights, plan.specular, stats=counters)
-    # Per-object shading overrides: each method shades only its own objects' fragments.
-    face_method = np.array([o.shading or plan.shading for o in scene.objects])[geometry.face_object]
-    rgb = np.zeros(fragments.prim.shape[:2] + (3,), np.float32)
-    for method in plan.shading_methods:
-        mine = fragments.prim >= 0
-        mine[mine] = face_method[fragments.prim[mine]] == method
-        part = FragmentBuffer(prim=np.where(mine, fragments.prim, -1).astype(np.int32),
-                              depth=fragments.depth, bary=fragments.bary,
-                              offsets=fragments.offsets)
-        mine_stats: dict = {}
-        rgb += SHADING[method](part, geometry, camera, materials, lights, plan.specular,
-                               stats=mine_stats)
-        counters[method] = mine_stats
-    return rgb
+def _method_inputs(method, plan, face_opacity) -> dict:
+    """The keywords a visibility method gets: its options and the inputs it needs."""
+    kwargs = {}
+    if method.options is not None and method.name == plan.visibility:
+        kwargs.update(dict(plan.visibility_options))
+    if "face_opacity" in method.needs:
+        kwargs["opacity"] = face_opacity if (face_opacity < 1).any() else None
+    return kwargs
 
 
-def render(scene) -> Result:
+def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
     """Render a validated scene.
 
     Parameters
     ----------
     scene : renderlab.config.schema.Scene
         From :func:`renderlab.load_scene` (or ``scene_from_dict``).
+    geometry : Geometry, optional
+        Already built for a scene with the same objects and materials (the same
+        :func:`renderlab.scene.build.geometry_key`): the geometry stage is skipped and the
+        plan says so. Sweeps pass it to points that differ only in methods, lights,
+        camera or image. Its build warnings are not repeated.
+    geometry_from : str, optional
+        Where ``geometry`` was built, for the plan's geometry step (``"point
+        shading=flat"``).
 
     Returns
     -------
@@ -105,33 +100,53 @@ def render(scene) -> Result:
     renderlab.errors.RenderlabError
         Unavailable features, unreadable meshes: one line naming the place and the fix.
     """
-    from renderlab.config.loader import scene_dir
     from renderlab.culling import cull_objects
-    from renderlab.raster.composite import resolve
+    from renderlab.raster.resolve import resolve
+    from renderlab.registry import VISIBILITY
     from renderlab.scene.build import build_geometry_report
-    from renderlab.scene.camera import camera_from_config
+    from renderlab.scene.camera import camera_from_config, fit_to_geometry
     from renderlab.scene.lights import light_table, material_table
-    from renderlab.visibility import METHODS as VISIBILITY
+    from renderlab.shading.stage import shade
     from renderlab.visibility.backface import front_facing
 
     timer = _Timer()
     stats: dict = {}
     with timer("plan"):
         plan = make_plan(scene)
-    with timer("geometry"):
-        geometry, warnings = build_geometry_report(scene, scene_dir(scene))
+        check_memory(plan.memory)  # refuse, before any image buffer, what would not fit
+    if geometry is None:
+        with timer("geometry"):
+            geometry, warnings = build_geometry_report(scene, scene.base_dir)
+    else:
+        if len(geometry.object_names) != len(scene.objects):
+            raise ValueError("render(geometry=...): built for a scene with "
+                             f"{len(geometry.object_names)} objects, this one has "
+                             f"{len(scene.objects)}")
+        warnings = []
+        plan = replace(plan, steps=[
+            Step("geometry", False, f"reused: built for {geometry_from or 'an earlier render'} "
+                                    f"(same objects and materials)")
+            if s.stage == "geometry" else s for s in plan.steps])
     stats["warnings"] = list(warnings)
     stats["faces"] = int(geometry.n_faces)
     stats["degenerate_faces_dropped"] = int(geometry.degenerate_faces)
     w, h = scene.image.width, scene.image.height
     with timer("camera"):
-        camera = camera_from_config(scene.camera, w, h)
+        cam, sphere = fit_to_geometry(scene.camera, geometry, w, h)
+        camera = camera_from_config(cam if sphere is None else cam.model_copy(
+            update={"fit": False}), w, h)
+    if sphere is not None:
+        stats["camera_fit"] = {"centre": [float(x) for x in sphere[0]],
+                               "radius": float(sphere[1]), "origin": list(cam.origin),
+                               "target": list(cam.target), "near": cam.near, "far": cam.far,
+                               **({"height": cam.height} if cam.type == "orthographic" else {})}
+    materials = material_table(scene.materials, geometry.material_names)
+    lights = light_table(scene.lights)
+    face_opacity = materials.opacity[geometry.face_material]
     with timer("backface"):
-        if plan.visibility == "backface_only":
-            culled = np.ones(len(geometry.object_names), bool)
-        else:
-            opacity = np.array([scene.materials[o.material].opacity for o in scene.objects])
-            culled = cull_objects(geometry, camera.eye, plan.culling, camera, opacity < 1)
+        culled = cull_objects(geometry, camera.eye, plan.culling, camera,
+                              np.array([scene.materials[o.material].opacity < 1
+                                        for o in scene.objects]))
         if culled.any():
             front_mask = front_facing(geometry, camera) | ~culled[geometry.face_object]
             stats["faces_culled"] = int((~front_mask).sum())
@@ -139,36 +154,53 @@ def render(scene) -> Result:
             front_mask = None
             stats["faces_culled"] = 0
         stats["objects_culled"] = [geometry.object_names[i] for i in np.flatnonzero(culled)]
-    materials = material_table(scene.materials, geometry.material_names)
-    lights = light_table(scene.lights)
-    method, options = plan.visibility, {}
-    if method == "depth_sort":
-        options["split"] = scene.render.depth_sort.split
-    elif method == "abuffer":
-        opacity = materials.opacity[geometry.face_material]
-        if (opacity < 1).any():
-            options["opacity"] = opacity
-        elif plan.samples == 1:
-            method = "zbuffer"  # the plan's "reduces to the depth buffer": same image, less work
+    method = VISIBILITY[plan.visibility_run]
     with timer("visibility"):
-        fragments = VISIBILITY[method](geometry, camera, front_mask, plan.samples, **options)
+        fragments = method(geometry, camera, front_mask, plan.samples,
+                           **_method_inputs(method, plan, face_opacity))
     stats["visibility"] = dict(fragments.stats)
     with timer("shading"):
-        if method == "abuffer":
-            from renderlab.shading.abuffer_resolve import composite
-
-            def shade(frags, *args, **kwargs):
-                return _shade(frags, geometry, camera, materials, lights, scene, plan, stats)
-
-            rgb, alpha = composite(fragments, geometry, camera, materials, lights,
-                                   plan.specular, shade)
-        else:
-            rgb = _shade(fragments, geometry, camera, materials, lights, scene, plan, stats)
-            alpha = None
+        stats["shading"] = {}
+        rgb, alpha = shade(fragments, geometry, camera, materials, lights, plan.specular,
+                           plan.object_shading, stats["shading"])
     with timer("composite"):
         image, coverage, depth, object_id = resolve(
             fragments, rgb, geometry.face_object, scene.image.background, alpha)
         alpha = coverage if alpha is None else alpha
+    if scene.render.depth_cue is not None:  # the plan's depth_cue step; skipped when unset
+        from renderlab.color.depth_cue import apply_depth_cue
+
+        with timer("depth_cue"):
+            image = apply_depth_cue(image, depth, scene.image.background, scene.render.depth_cue)
+    _refuse_nonfinite(image, alpha, depth, object_id)
     return Result(image=image, alpha=alpha, depth=depth, object_id=object_id,
                   fragments=fragments, timings=timer.times, plan=plan, stats=stats,
                   scene=scene, geometry=geometry, camera=camera)
+
+
+# --------------------------------------------------------------------------- output guard
+def _refuse_nonfinite(image, alpha, depth, object_id) -> None:
+    """The last check before any file is written: no NaN or Inf pixel leaves the pipeline.
+
+    The loader bounds every scene number (``TOL.max_magnitude``), but products of bright
+    lights, large coefficients and small attenuations can still pass float32's 3.4e38, and
+    a light on a surface (d = 0) can give 0 / 0. Background depth is +inf by convention.
+    """
+    from renderlab.errors import RenderlabError
+
+    bad_rgb = ~np.isfinite(image).all(axis=-1)
+    bad = int(bad_rgb.sum() + (~np.isfinite(alpha)).sum())
+    bad_depth = int((np.isnan(depth) | ((object_id >= 0) & ~np.isfinite(depth))).sum())
+    if not bad and not bad_depth:
+        return
+    nan = int(np.isnan(image).any(axis=-1).sum())
+    if bad:
+        raise RenderlabError(
+            f"render: {bad} pixels came out non-finite ({nan} NaN, {bad - nan} beyond "
+            f"float32's 3.4e38); nothing was written. Likely cause: lights too bright for "
+            f"float32 images (intensity x material coefficient / attenuation, where a small "
+            f"a0 + a1 d + a2 d^2 divides), or a point light lying on a surface (d = 0): "
+            f"lower the intensities or coefficients, raise the attenuation, move the light")
+    raise RenderlabError(
+        f"render: {bad_depth} covered pixels have a non-finite depth; nothing was written. "
+        f"Likely cause: coordinates too large for float32 depth (3.4e38): scale the scene down")

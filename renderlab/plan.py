@@ -7,16 +7,13 @@ unavailable feature stops the run at once with a one-line error, never silently.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from renderlab.errors import NotAvailableYet, RenderlabError
+from renderlab.registry import SHADING, VISIBILITY
 
-__all__ = ["Plan", "Step", "make_plan", "AVAILABLE_VISIBILITY", "AVAILABLE_SHADING"]
-
-#: Methods that have landed. A method named in the schema but not here stops with
-#: "not available yet" (each arrives with its own issue).
-AVAILABLE_VISIBILITY = ("backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision",
-                        "abuffer")
-AVAILABLE_SHADING = ("flat", "gouraud", "phong")
+__all__ = ["Plan", "Step", "make_plan", "MemoryEstimate", "estimate_memory",
+           "available_memory", "check_memory"]
 
 
 @dataclass(frozen=True)
@@ -37,11 +34,21 @@ class Plan:
     ----------
     visibility, shading, specular : str
         Resolved method names (``shading`` is the scene default; objects may override it).
+    visibility_run : str
+        The visibility method that runs: ``visibility``, or the method its registry entry
+        names as ``equivalent`` when the scene needs nothing more (the step says why).
+    visibility_options : MethodOptions or None
+        ``render.<visibility>``, the options of the method asked for.
+    object_shading : tuple of str
+        The shading method of each object, in scene order.
     shading_methods : tuple of str
         Every shading method some object uses.
     culling : str
-        ``render.backface_culling`` as given (auto / on / off); per-object decisions are
-        made once geometry exists (auto needs closedness and the eye's position).
+        ``render.backface_culling`` as given (auto / on / off), or ``on`` for a method whose
+        ``needs`` has ``culling`` (back-face detection is the method). Per-object decisions
+        for auto are made once geometry exists (closedness, the eye's position).
+    transparent : bool
+        Some object's material has opacity < 1.
     samples : int
     formats : tuple of str
     steps : list of Step
@@ -56,60 +63,96 @@ class Plan:
     samples: int
     formats: tuple
     steps: list = field(default_factory=list)
+    visibility_run: str = ""
+    visibility_options: object = None
+    object_shading: tuple = ()
+    transparent: bool = False
+    memory: object = None  # MemoryEstimate: the image buffers' peak (the "memory" step)
 
     def as_dict(self) -> dict:
         return {
-            "visibility": self.visibility, "shading": self.shading,
+            "visibility": self.visibility, "visibility_run": self.visibility_run,
+            "shading": self.shading,
             "shading_methods": list(self.shading_methods), "specular": self.specular,
             "backface_culling": self.culling, "samples": self.samples,
             "formats": list(self.formats), "steps": [s.as_dict() for s in self.steps],
+            "memory": self.memory.as_dict() if self.memory is not None else None,
         }
+
+
+def _check_method(registry, name: str, where: str) -> None:
+    if name not in registry:
+        raise NotAvailableYet(f"{where}: {name}")
+
+
+def _transparent(scene) -> bool:
+    return any(scene.materials[o.material].opacity < 1.0 for o in scene.objects)
 
 
 def _check_available(scene) -> None:
     r = scene.render
-    if r.visibility not in AVAILABLE_VISIBILITY:
-        raise NotAvailableYet(f"render.visibility: {r.visibility}")
+    _check_method(VISIBILITY, r.visibility, "render.visibility")
     for i, obj in enumerate(scene.objects):
-        method = obj.shading or r.shading
-        if method not in AVAILABLE_SHADING:
-            where = f"objects[{i}].shading" if obj.shading else "render.shading"
-            raise NotAvailableYet(f"{where}: {method}")
-    for i, light in enumerate(scene.lights):
-        if light.type == "area":
-            raise NotAvailableYet(f"lights[{i}]: type area (distributed light sources)")
-    if r.depth_cue is not None:
-        raise NotAvailableYet("render.depth_cue")
-    if "tiff_cmyk" in scene.output.formats:
-        raise NotAvailableYet("output.formats: tiff_cmyk")
-    if scene.output.color_model != "rgb":
-        raise NotAvailableYet("output.color_model: cmyk")
+        _check_method(SHADING, obj.shading or r.shading,
+                      f"objects[{i}].shading" if obj.shading else "render.shading")
+    if "tiff_cmyk" in scene.output.formats and scene.output.color_model != "cmyk":
+        raise RenderlabError("output.formats: tiff_cmyk needs output.color_model: cmyk (it is "
+                             f"{scene.output.color_model}); set it, or drop tiff_cmyk")
+    if scene.output.color_model == "cmyk" and "tiff_cmyk" not in scene.output.formats:
+        raise RenderlabError("output.color_model: cmyk is written as output.formats: tiff_cmyk "
+                             "(image.tif and ink_c..ink_k.png), which is not listed; add it, "
+                             "e.g. formats: [png, tiff_cmyk], or set color_model: rgb")
     if scene.sweep:
-        raise NotAvailableYet("sweep", "render one point with dotted overrides meanwhile")
-    if r.visibility != "abuffer":
+        # one scene, one image: the points are jobs of their own (config/sweep.py)
+        axes = " x ".join(f"{k} ({len(v)})" for k, v in scene.sweep.items())
+        where = _shown_path(scene.source)
+        raise RenderlabError(
+            f"sweep: the scene is a sweep ({axes}); render every point with `renderlab "
+            f"sweep {where}`, or one point with overrides, e.g. `renderlab render {where} "
+            f"sweep=null {next(iter(scene.sweep))}=...`")
+    if "face_opacity" not in VISIBILITY[r.visibility].needs and _transparent(scene):
+        able = [m.name for m in VISIBILITY.values() if "face_opacity" in m.needs]
         used = {o.material for o in scene.objects}
         for name in sorted(used):
             if scene.materials[name].opacity < 1.0:
                 raise RenderlabError(
                     f"materials.{name}.opacity: {scene.materials[name].opacity} < 1 needs "
-                    f"render.visibility: abuffer (only the A-buffer composites transparent "
-                    f"surfaces); set it, or make the material opaque")
+                    f"render.visibility: {' or '.join(able)} (only the A-buffer composites "
+                    f"transparent surfaces); set it, or make the material opaque")
 
 
-def _visibility_note(scene) -> str:
+def _fit_note(fit) -> str:
+    if not fit:
+        return ""
+    what = "every object" if fit is True else ", ".join(fit)
+    return (f", camera.fit: framed on the bounding sphere of {what} (direction and field of "
+            f"view kept)")
+
+
+def _shown_path(source) -> str:
+    """The scene file as a user would type it: relative to the cwd when inside it."""
+    if source is None:
+        return "SCENE.yaml"
+    try:
+        return str(source.relative_to(Path.cwd()))
+    except ValueError:
+        return str(source)
+
+
+def _visibility_run(scene) -> tuple[str, str]:
+    """The visibility method that runs, and the plan's note on it."""
     r = scene.render
-    if r.visibility == "depth_sort":
-        return "depth_sort: " + ("overlap tests, reordering and splitting" if r.depth_sort.split
-                                 else "split: false (the naive painter's: cycles stay wrong)")
-    if r.visibility == "abuffer":
-        used = {o.material for o in scene.objects}
-        transparent = any(scene.materials[m].opacity < 1 for m in used)
-        if not transparent and r.samples == 1:
-            return ("abuffer: no transparency and samples 1, so it reduces to the depth "
-                    "buffer (identical image)")
-        return f"abuffer: {r.samples} sample(s) per pixel" + (
-            ", transparent surfaces composited in depth order" if transparent else "")
-    return r.visibility
+    method = VISIBILITY[r.visibility]
+    options = getattr(r, method.name) if method.options is not None else None
+    if "fragment_lists" not in method.produces:
+        return method.name, method.describe(options)
+    transparent = _transparent(scene)
+    if method.equivalent and not transparent and r.samples == 1:
+        return method.equivalent, (
+            f"{method.name}: no transparency and samples 1, so it reduces to the "
+            f"{VISIBILITY[method.equivalent].title} (identical image)")
+    return method.name, f"{method.name}: {r.samples} sample(s) per pixel" + (
+        ", transparent surfaces composited in depth order" if transparent else "")
 
 
 def make_plan(scene) -> Plan:
@@ -119,14 +162,22 @@ def make_plan(scene) -> Plan:
     ------
     NotAvailableYet
         When the scene asks for a method whose issue has not landed.
+    RenderlabError
+        A combination the methods cannot render (transparency without the A-buffer, CMYK
+        without its TIFF), or a scene with a ``sweep:`` (its points are separate renders:
+        ``renderlab sweep``, :func:`renderlab.config.sweep.sweep_points`).
     """
     _check_available(scene)
     r = scene.render
-    methods = tuple(sorted({o.shading or r.shading for o in scene.objects}))
+    object_shading = tuple(o.shading or r.shading for o in scene.objects)
+    methods = tuple(sorted(set(object_shading)))
+    culls = "culling" in VISIBILITY[r.visibility].needs
+    culling = "on" if culls else r.backface_culling
+    run, note = _visibility_run(scene)
     steps = [Step("geometry", True, f"{len(scene.objects)} object(s)"),
-             Step("camera", True, scene.camera.type)]
-    if r.visibility == "backface_only":
-        steps.append(Step("backface", True, "backface_only: culling is the whole method"))
+             Step("camera", True, scene.camera.type + _fit_note(scene.camera.fit))]
+    if culls:
+        steps.append(Step("backface", True, f"{r.visibility}: culling is the whole method"))
     elif r.backface_culling == "off":
         steps.append(Step("backface", False, "backface_culling: off"))
     elif r.backface_culling == "on":
@@ -134,20 +185,200 @@ def make_plan(scene) -> Plan:
     else:
         steps.append(Step("backface", True,
                           "auto: closed meshes seen from outside (decided per object)"))
-    steps.append(Step("visibility", True, _visibility_note(scene)))
+    steps.append(Step("visibility", True, note))
     steps.append(Step("shading", True, ", ".join(methods)))
     kinds = {light.type for light in scene.lights}
     if "ambient" not in kinds:
         steps.append(Step("ambient", False, "no ambient light"))
-    if not kinds & {"point", "directional"}:
+    if not kinds & {"point", "directional", "area"}:
         steps.append(Step("direct", False, "no point or directional light"))
     used = {o.material for o in scene.objects}
     if all(max(scene.materials[m].ks) == 0 for m in used):
         steps.append(Step("specular", False, "every material has ks = 0"))
-    steps.append(Step("depth_cue", False, "render.depth_cue not set"))
-    for fmt in ("png", "exr"):
+    cue = r.depth_cue
+    steps.append(Step("depth_cue", True, f"near {cue.near:g} -> far {cue.far:g}: intensity "
+                      f"factor {cue.max:g} -> {cue.min:g}, blended toward the background")
+                 if cue is not None else Step("depth_cue", False, "render.depth_cue not set"))
+    memory = estimate_memory(scene, run, object_shading)
+    steps.append(Step("memory", True, memory.describe()))
+    for fmt in ("png", "exr", "tiff_cmyk"):
         steps.append(Step(f"write_{fmt}", fmt in scene.output.formats,
                           "requested" if fmt in scene.output.formats else "not in output.formats"))
     return Plan(visibility=r.visibility, shading=r.shading, shading_methods=methods,
-                specular=r.specular, culling=r.backface_culling, samples=r.samples,
-                formats=tuple(scene.output.formats), steps=steps)
+                specular=r.specular, culling=culling, samples=r.samples,
+                formats=tuple(scene.output.formats), steps=steps, visibility_run=run,
+                visibility_options=(getattr(r, r.visibility)
+                                    if VISIBILITY[r.visibility].options is not None else None),
+                object_shading=object_shading, transparent=_transparent(scene),
+                memory=memory)
+
+
+# --------------------------------------------------------------------------- memory
+# The image-sized buffers each stage holds at its peak, in bytes per pixel (P = W * H) and
+# per sample (N = P * S), read off the code that allocates them. Geometry, the per-triangle
+# tables and the libraries (about 250 MB) are not counted: they do not grow with the image.
+_FRAGMENTS = 16      # FragmentBuffer: prim int32 4 + depth float32 4 + bary 2 x float32 8 /sample
+_IDS = 4             # triangle_list methods: (H, W, S) int32 ids beside the FragmentBuffer
+_RASTERIZED = frozenset({"zbuffer", "backface_only"})   # rasterize into the buffer: no ids
+_RGB = 12            # (H, W, 3) float32 shaded colour /pixel
+_RESOLVED = 24       # resolve: image 12 + alpha 4 + depth 4 + object id 4 /pixel
+_FINITE = 5          # pipeline._refuse_nonfinite: isfinite (H, W, 3) bool 3 + reductions 2
+_DEPTH_CUE = 80      # apply_depth_cue: float64 image 24 + factor 8 + two float64 temporaries 48
+_BY_OBJECT = 6       # shading, several methods: mask 1 + covered ids 4 + compare 1 /sample,
+#                      plus 4 per character of the longest method name (numpy str array)
+_LIST_PIXEL = 40     # A-buffer build: counts, start, cursor, new start, kept, int64 /pixel
+_LIST_FRAGMENT = 48  # build (tri 4, z 8, mask 8) + keep 1 + compacted copy 20 + face 4, rounded
+_LIST_KEPT = (8, 24)  # what stays: pixel_start 8 /pixel; tri, face 4 + 4, z 8, mask 8 /fragment
+_LAYER = 56          # composite, per layer and sample: ids 4 + weight 8 + stacked prim, depth,
+#                      bary 16 + colour 12 + one layer's fragments_from_ids 16
+_WRITE = {"png": 7, "exr": 1, "tiff_cmyk": 10}  # png: codes 3 + Pillow's 4-byte pixels;
+#   exr: written from the image itself (OpenEXR's chunk buffers); tiff: inks 4 + Pillow 4 +
+#   one separation 1 + its Pillow copy 1
+_FIXED = 48 << 20    # not per pixel: bands of rows converted at a time (inks, float64 sRGB),
+#                      encoder and chunk buffers, the kernels' per-thread scratch
+#: A render may use this fraction of the memory available (the rest: the system, others).
+MEMORY_HEADROOM = 0.9
+
+
+def _gb(n: float) -> str:
+    return f"{n / 1e9:.2f} GB" if n >= 1e8 else f"{n / 1e6:.1f} MB"
+
+
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """The image-sized memory a render allocates, estimated from the plan before any of it.
+
+    Attributes
+    ----------
+    bytes : int
+        The peak over the stages.
+    stage : str
+        The stage of the peak.
+    stages : dict of str to int
+        Each stage's peak.
+    width, height, samples : int
+    layers : int
+        Fragment-list layers assumed (A-buffer: 1 + 2 per transparent object; else 0).
+    """
+
+    bytes: int
+    stage: str
+    stages: dict
+    width: int
+    height: int
+    samples: int
+    layers: int = 0
+    fixed: int = _FIXED
+
+    @property
+    def per_pixel(self) -> float:
+        """Bytes per pixel at the peak, without the fixed part (``fixed``)."""
+        return (self.bytes - self.fixed) / max(1, self.width * self.height)
+
+    def describe(self) -> str:
+        lists = (f", fragment lists at {self.layers} layer(s) per pixel" if self.layers else "")
+        return (f"about {_gb(self.bytes)} of image buffers at the peak ({self.stage}): "
+                f"{self.per_pixel:.0f} bytes/pixel for {self.width}x{self.height}, "
+                f"{self.samples} sample(s){lists}; geometry not counted")
+
+    def as_dict(self) -> dict:
+        return {"bytes": int(self.bytes), "bytes_per_pixel": round(self.per_pixel, 1),
+                "peak_stage": self.stage, "stages": {k: int(v) for k, v in self.stages.items()},
+                "fixed_bytes": int(self.fixed), "layers_assumed": self.layers}
+
+
+def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimate:
+    """Bytes of image-sized buffers the render of ``scene`` holds at its peak (see above)."""
+    w, h, S = scene.image.width, scene.image.height, scene.render.samples
+    P = w * h
+    N = P * S
+    method = VISIBILITY[visibility_run]
+    frags = _FRAGMENTS * N
+    ids = 0 if visibility_run in _RASTERIZED else _IDS * N
+    layers = 0
+    built = kept = 0
+    if "fragment_lists" in method.produces:
+        layers = 1 + 2 * sum(scene.materials[o.material].opacity < 1.0 for o in scene.objects)
+        built = (_LIST_PIXEL + _LIST_FRAGMENT * layers) * P
+        kept = (_LIST_KEPT[0] + _LIST_KEPT[1] * layers) * P
+    names = set(object_shading)
+    by_object = (_BY_OBJECT + 4 * max(map(len, names))) if len(names) > 1 else 0
+    rgb = _RGB * (2 if len(names) > 1 else 1)        # several methods: the sum + one's result
+    held = frags + kept
+    if layers:
+        shading = held + 4 * N + (_LAYER + by_object) * layers * N + (rgb + 4) * P
+    else:
+        shading = held + by_object * N + rgb * P
+    stages = {"visibility": frags + ids + built, "shading": shading,
+              "composite": held + (_RGB + _RESOLVED + _FINITE + 4 * bool(layers)) * P}
+    if scene.render.depth_cue is not None:
+        stages["depth_cue"] = held + (_RGB + _RESOLVED + _DEPTH_CUE) * P
+    writing = max((_WRITE.get(f, 0) for f in scene.output.formats), default=0)
+    stages["write"] = held + (_RESOLVED + writing) * P
+    stages = {k: v + _FIXED for k, v in stages.items()}
+    stage = max(stages, key=stages.get)
+    return MemoryEstimate(bytes=int(stages[stage]), stage=stage, stages=stages, width=w,
+                          height=h, samples=S, layers=layers, fixed=_FIXED)
+
+
+def available_memory() -> tuple[int, str]:
+    """(bytes, what limits them): the least of the memory the system has available, the
+    address-space and data limits (``ulimit -v`` / ``-d``, minus what the process already
+    maps) and the cgroup's (container's) limit minus its usage."""
+    import resource
+
+    found = []
+    try:
+        import psutil
+
+        found.append((psutil.virtual_memory().available, "available memory"))
+        info = psutil.Process().memory_info()
+        vms, data = info.vms, getattr(info, "data", info.vms)
+    except Exception:  # noqa: BLE001 - no psutil, or it cannot read this system: /proc
+        meminfo = Path("/proc/meminfo")
+        if meminfo.exists():
+            for line in meminfo.read_text().splitlines():
+                if line.startswith("MemAvailable:"):
+                    found.append((int(line.split()[1]) * 1024, "available memory"))
+        vms = data = 0
+        status = Path("/proc/self/status")
+        if status.exists():
+            for line in status.read_text().splitlines():
+                if line.startswith("VmSize:"):
+                    vms = int(line.split()[1]) * 1024
+                elif line.startswith("VmData:"):
+                    data = int(line.split()[1]) * 1024
+    for limit, used, what in ((resource.RLIMIT_AS, vms, "address-space limit (ulimit -v)"),
+                              (resource.RLIMIT_DATA, data, "data limit (ulimit -d)")):
+        soft = resource.getrlimit(limit)[0]
+        if soft != resource.RLIM_INFINITY:
+            found.append((soft - used, what))
+    for top, now in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                     ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                      "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        try:
+            cap = Path(top).read_text().strip()
+            if cap != "max" and int(cap) < 1 << 60:
+                found.append((int(cap) - int(Path(now).read_text()), "container memory limit"))
+                break
+        except (OSError, ValueError):
+            continue
+    if not found:
+        return 1 << 62, "unknown"
+    free, what = min(found)
+    return max(0, int(free)), what
+
+
+def check_memory(estimate: MemoryEstimate) -> None:
+    """Refuse a render whose buffers would not fit, before any is allocated: one line."""
+    if estimate is None:
+        return
+    free, what = available_memory()
+    if estimate.bytes <= MEMORY_HEADROOM * free:
+        return
+    raise RenderlabError(
+        f"image.width x image.height x render.samples: the render needs about "
+        f"{_gb(estimate.bytes)} of memory ({estimate.width}x{estimate.height}, "
+        f"{estimate.samples} sample(s): {estimate.per_pixel:.0f} bytes/pixel), more than "
+        f"{MEMORY_HEADROOM:.0%} of the {_gb(free)} available to it ({what}); lower "
+        f"render.samples or the image size, or free memory")

@@ -31,6 +31,7 @@ from typing import Callable, Iterable, Optional
 from renderlab.config.loader import load_scene
 from renderlab.config.sweep import SweepPoint, axes_text, sweep_points
 from renderlab.errors import RenderlabError, SceneError
+from renderlab.io.outputs import output_folder_name
 from renderlab.plan import Step, make_plan
 
 __all__ = ["run_sweep", "check_sweep", "SWEEP_FILE"]
@@ -155,7 +156,7 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
     t_start = time.perf_counter()
     progress = progress or (lambda event, entry: None)
     base, points = _points(path, choices)
-    folder = Path(out) if out is not None else Path("out") / base.name
+    folder = Path(out) if out is not None else Path("out") / output_folder_name(base.name)
     entries, scenes = [], {}
     for p in points:
         entry = {"index": p.index, "id": p.point_id,

@@ -65,11 +65,15 @@ def test_bad_scene_one_line_error(tmp_path, capsys, edit, needle):
     assert not (tmp_path / "o" / "image.png").exists()
 
 
-def test_not_available_yet_is_one_line(tmp_path, capsys):
-    assert main(["render", str(SCENE), "render.shading=fast_phong",
-                 "--out", str(tmp_path)]) == 1
+def test_not_available_yet_is_one_line(tmp_path, capsys, monkeypatch):
+    """A name the registry plans but has no method for validates, then stops in one line."""
+    from renderlab.registry import SHADING
+
+    monkeypatch.setitem(SHADING.planned, "toon", "cel shading")
+    assert main(["render", str(SCENE), "render.shading=toon", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"renderlab: error: {SCENE}: not available yet: render.shading: fast_phong"]
+    assert err == [f"renderlab: error: {SCENE}: not available yet: render.shading: toon"]
+    assert not any(tmp_path.iterdir())
 
 
 def test_batch_continues_after_a_bad_scene(tmp_path, capsys):

@@ -26,20 +26,31 @@ def _with(path, value):
     return scene_from_dict(data)
 
 
-@pytest.mark.parametrize("path,value,field", [
-    ("render.shading", "fast_phong", "render.shading: fast_phong"),
-    ("render.depth_cue", {"near": 1, "far": 5}, "render.depth_cue"),
-    ("output.formats", ["png", "tiff_cmyk"], "output.formats: tiff_cmyk"),
-    ("output.color_model", "cmyk", "output.color_model: cmyk"),
-    ("sweep", {"render.shading": ["flat", "phong"]}, "sweep"),
-    ("lights", [{"type": "area", "center": [0, 3, 0], "u": [1, 0, 0], "v": [0, 0, 1],
-                 "radiance": 1}], "lights[0]: type area"),
-])
-def test_not_available_yet(path, value, field):
-    scene = _with(path, value)
+def test_not_available_yet(monkeypatch):
+    """A name the registry plans but has no method for validates, then the plan stops it."""
+    from renderlab.registry import SHADING
+
+    monkeypatch.setitem(SHADING.planned, "toon", "cel shading")
+    scene = _with("render", {"shading": "toon"})
     with pytest.raises(NotAvailableYet) as exc:
         make_plan(scene)
-    assert str(exc.value).startswith(f"not available yet: {field}")
+    assert str(exc.value).startswith("not available yet: render.shading: toon")
+
+
+def test_a_sweep_is_rendered_point_by_point():
+    """A scene with a sweep is many renders: its plan says to run ``renderlab sweep``; each
+    point (the sweep's overrides, ``sweep`` cleared) plans as an ordinary scene."""
+    from renderlab.config.sweep import sweep_points
+
+    scene = _with("sweep", {"render.shading": ["flat", "phong"]})
+    with pytest.raises(RenderlabError, match=r"sweep: .*renderlab sweep") as exc:
+        make_plan(scene)
+    assert not isinstance(exc.value, NotAvailableYet)
+    for point in sweep_points(scene):
+        data = {k: (dict(v) if isinstance(v, dict) else list(v)) for k, v in BASE.items()}
+        plan = make_plan(scene_from_dict(dict(data, sweep=scene.sweep),
+                                         overrides=point.overrides))
+        assert plan.shading == dict(point.choices)["render.shading"]
 
 
 def test_available_scene_plans_and_explains_skips():

@@ -15,7 +15,7 @@ from renderlab.io.images import read_exr
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = str(ROOT / "configs/depth-buffer-s1-s2.yaml")
 TINY = ["image.width=16", "image.height=12"]
-SUBCOMMANDS = ("render", "validate", "reference", "compare", "sweep", "color")
+SUBCOMMANDS = ("render", "validate", "reference", "compare", "sweep", "batch", "report", "color")
 
 
 def _orders(positional: list, options: list) -> list[list]:

@@ -520,6 +520,10 @@ class Reference(_Model):
 class Expect(_Model):
     max_rmse: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
     max_visibility_mismatch: Optional[float] = Field(None, ge=0, le=1, allow_inf_nan=False)
+    #: Upper bounds on percentiles of the per-pixel absolute error (metrics.json's image).
+    p50_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    p95_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    p99_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------- scene

@@ -11,7 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["rmse", "relmse", "psnr", "ssim", "flip", "max_abs_error", "image_metrics",
-           "RELMSE_EPS"]
+           "abs_error_percentiles", "PERCENTILES", "RELMSE_EPS"]
+
+#: The percentiles of the per-pixel absolute error that compare reports (p50, p95, p99).
+PERCENTILES = (50, 95, 99)
 
 #: pbrt's relative MSE adds this to ref^2 so that black reference pixels do not explode.
 RELMSE_EPS = 1e-2
@@ -52,6 +55,18 @@ def max_abs_error(test, ref, mask=None) -> float:
     """Largest absolute per-channel difference."""
     a, b = _pair(test, ref, mask)
     return float(np.max(np.abs(a - b))) if a.size else float("nan")
+
+
+def abs_error_percentiles(test, ref, mask=None) -> dict:
+    """``p50_abs_error``, ``p95_abs_error``, ``p99_abs_error``: percentiles (numpy's
+    linear interpolation) of the per-pixel absolute error, the mean over the channels of
+    ``|test - ref|`` (what ``error.png`` shows). NaN when no pixel is counted."""
+    a, b = _pair(test, ref, mask)
+    err = np.mean(np.abs(a - b), -1).ravel()
+    if not err.size:
+        return {f"p{q}_abs_error": float("nan") for q in PERCENTILES}
+    vals = np.percentile(err, PERCENTILES)
+    return {f"p{q}_abs_error": float(v) for q, v in zip(PERCENTILES, vals)}
 
 
 def _srgb(img):

@@ -176,11 +176,14 @@ def _read_exr(path: Path) -> dict:
 
 
 def reference_dir(scene, out_root="references", name: str | None = None) -> Path:
-    """``out_root/<name>``; ``name`` defaults to ``scene.name``."""
+    """``out_root/<name>``; ``name`` defaults to ``scene.name``, made one folder name
+    inside ``out_root`` (:func:`renderlab.io.outputs.output_folder_name`)."""
+    from renderlab.io.outputs import output_folder_name
+
     name = name or scene.name
     if not name:
         raise ValueError("the scene has no name: pass name=")
-    return Path(out_root) / name
+    return Path(out_root) / output_folder_name(name)
 
 
 def _read_meta(path: Path) -> dict | None:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from renderlab.io.atomic import atomic_path
-from renderlab.metrics.image import image_metrics
+from renderlab.metrics.image import abs_error_percentiles, image_metrics
 from renderlab.metrics.visibility import visibility_metrics
 
 __all__ = ["compare", "error_heatmap"]
@@ -104,8 +104,10 @@ def compare(result_image, result_object_id, result_depth, reference, out_dir,
     keep = ~np.asarray(ref.terminator, bool)
     err, heat, vmax = error_heatmap(img, ref.rgb)
     metrics = {
-        "image": image_metrics(img, ref.rgb, data_range=data_range),
+        "image": image_metrics(img, ref.rgb, data_range=data_range)
+        | abs_error_percentiles(img, ref.rgb),
         "image_no_terminator": {**image_metrics(img, ref.rgb, keep, data_range),
+                                **abs_error_percentiles(img, ref.rgb, keep),
                                 "terminator_pixels": int((~keep).sum())},
         "visibility": visibility_metrics(result_object_id, ref.object_id, result_depth,
                                          ref.depth),

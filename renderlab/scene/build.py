@@ -20,7 +20,7 @@ Per object, in order:
 
 Objects are concatenated with vertex, face and polygon offsets. The whole-mesh passes are
 numba kernels or vectorized numpy (no per-face Python): an icosphere of level 8 (1.3M
-triangles) builds in about a second of CPU (``tests/scene/bench_geometry.py``).
+triangles) builds in about a second of CPU (``python -m benchmarks.geometry_time``).
 """
 
 from __future__ import annotations
@@ -38,10 +38,16 @@ from renderlab.scene.normals import (face_geometry, is_closed, merge_vertices,
                                      split_by_polygon, vertex_normals)
 from renderlab.scene.shapes import ShapeContext, build_shape
 from renderlab.scene.transform import transform_matrix, transform_mesh
+from renderlab.tolerances import TOL
 
-__all__ = ["build_geometry", "build_geometry_report", "ObjectMesh", "build_object"]
+__all__ = ["build_geometry", "build_geometry_report", "geometry_key", "ObjectMesh",
+           "build_object"]
 
 _INT32_MAX = np.iinfo(np.int32).max
+#: World-space coordinates of a valid scene stay below this: a vertex and a scale each
+#: within TOL.max_magnitude, rotated and translated (a margin of 4). Only a Scene built
+#: around the loader can pass it; float32's 3.4e38 is still far above.
+_WORLD_LIMIT = 4.0 * TOL.max_magnitude ** 2
 
 
 @dataclass
@@ -96,7 +102,13 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
                        warnings=warnings)
     shape = build_shape(obj.shape, ctx)
     matrix = transform_matrix(obj.transform)
-    world, faces = transform_mesh(matrix, shape.vertices, shape.faces)
+    with np.errstate(all="ignore"):
+        world, faces = transform_mesh(matrix, shape.vertices, shape.faces)
+    if len(world) and not np.abs(world).max() <= _WORLD_LIMIT:     # also NaN
+        raise RenderlabError(f"{where}.transform: the object's world-space coordinates reach "
+                             f"{np.abs(world).max():.3g}, beyond {_WORLD_LIMIT:.0e}, where the "
+                             f"renderer's products overflow; scale it down (every scene number "
+                             f"must be within +-{TOL.max_magnitude:.0e})")
 
     merged_of, representative = merge_vertices(world)
     positions = world[representative]
@@ -216,6 +228,37 @@ def build_geometry_report(scene, base_dir=None):
                                 for p in parts], np.float64).reshape(-1, 2, 3),
     )
     return geometry, warnings
+
+
+def geometry_key(scene, base_dir=None) -> str:
+    """What the geometry of ``scene`` depends on, as a string: two scenes with the same key
+    build the same :class:`Geometry` (scenes differing in methods, samples, lights, camera,
+    image or output share it; sweeps reuse one build).
+
+    That is the objects (names, shapes, transforms, ``smooth``, ``normal_weighting`` and
+    material: not ``shading``), the order of the material names (face material indices)
+    and the folder mesh paths resolve against (``base_dir``, default ``scene.base_dir``).
+    A mesh file is identified by its path, size and modification time.
+    """
+    import json
+
+    objects = []
+    for obj in scene.objects:
+        d = obj.model_dump(mode="json")
+        d.pop("shading", None)
+        objects.append(d)
+    folder = Path(base_dir if base_dir is not None else scene.base_dir)
+    files = []
+    for obj in scene.objects:
+        if getattr(obj.shape, "type", None) == "mesh":
+            p = (folder / obj.shape.path)
+            try:
+                st = p.stat()
+                files.append([str(p.resolve()), st.st_size, st.st_mtime_ns])
+            except OSError:
+                files.append([str(p), None, None])
+    return json.dumps({"objects": objects, "materials": list(scene.materials),
+                       "base_dir": str(folder.resolve()), "files": files}, sort_keys=True)
 
 
 def build_geometry(scene, base_dir=None) -> Geometry:

@@ -20,14 +20,16 @@ __all__ = ["shade"]
 
 def _shade_by_object(fragments, geometry, camera, materials, lights, specular, face_method,
                      methods, stats):
-    """Each method shades only the fragments of its own objects; the results add up."""
+    """Each method shades only the fragments of its own objects; the results add up.
+
+    ``face_method`` (nf,) int16 is each face's index into ``methods``."""
     if len(methods) == 1:
         return SHADING[methods[0]](fragments, geometry, camera, materials, lights, specular,
                                    stats=stats)
     rgb = np.zeros(fragments.prim.shape[:2] + (3,), np.float32)
-    for method in methods:
+    for k, method in enumerate(methods):
         mine = fragments.prim >= 0
-        mine[mine] = face_method[fragments.prim[mine]] == method
+        mine[mine] = face_method[fragments.prim[mine]] == k
         part = FragmentBuffer(prim=np.where(mine, fragments.prim, -1).astype(np.int32),
                               depth=fragments.depth, bary=fragments.bary,
                               offsets=fragments.offsets)
@@ -66,9 +68,9 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
         (the coverage of ``fragments`` is then the alpha).
     """
     stats = {} if stats is None else stats
-    object_methods = np.asarray(list(object_methods))
-    face_method = object_methods[np.asarray(geometry.face_object, np.int64)]
-    methods = tuple(sorted(set(object_methods.tolist())))
+    methods = tuple(sorted(set(object_methods)))
+    codes = np.array([methods.index(m) for m in object_methods], np.int16)
+    face_method = codes[np.asarray(geometry.face_object, np.int64)]
 
     def shade_buffer(frags, geometry, camera, materials, lights, specular, *, stats):
         return _shade_by_object(frags, geometry, camera, materials, lights, specular,

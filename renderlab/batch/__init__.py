@@ -1,0 +1,127 @@
+"""``renderlab batch``: many scenes, folders and sweeps as independent, idempotent jobs.
+
+Each job renders, makes its Mitsuba reference when missing and compares
+(:func:`renderlab.batch.jobs.run_job`); a job whose inputs are unchanged and whose
+outputs are complete is skipped. ``executor="local"`` runs worker processes on this
+machine, ``"dask"`` a ``dask.distributed`` cluster (a ``LocalCluster``, or the running
+scheduler at ``scheduler``)::
+
+    from renderlab.batch import run_batch
+    summary = run_batch(["configs/"], ["image.width=160"], out="out/batch", jobs=2)
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from renderlab.batch.jobs import JOB_FILE, Job, expand_jobs, job_key, job_state, run_job
+from renderlab.errors import RenderlabError
+
+__all__ = ["run_batch", "Job", "expand_jobs", "job_key", "job_state", "run_job",
+           "JOB_FILE", "EXECUTORS"]
+
+EXECUTORS = ("local", "dask")
+
+
+def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "local",
+              scheduler: str | None = None, root="references", compare: bool = True,
+              progress=None) -> dict:
+    """Run every job of ``paths``; return the summary.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+        Scene files, mesh files, folders of scenes, sweeps.
+    choices : iterable of str
+        Overrides and sweep choices for every scene.
+    out : str or Path
+        ``OUT/<name>/`` per plain scene, ``OUT/<name>/<point-id>/`` per sweep point.
+    jobs : int
+        Worker processes (local) or LocalCluster workers (dask).
+    executor : "local" or "dask"
+    scheduler : str, optional
+        A running Dask scheduler's address (dask only).
+    root : str or Path
+        The shared reference cache.
+    compare : bool
+        Make references and compare (default).
+    progress : BatchProgress-like, optional
+        ``skip(job)`` and ``result(job, res)`` callbacks.
+
+    Returns
+    -------
+    dict
+        ``jobs`` (each: label, out, status ``ok`` / ``skipped`` / ``failed``, error,
+        seconds), ``done``, ``skipped``, ``failed`` (labels), ``seconds``, ``check_seconds``
+        (the time to decide what to skip).
+    """
+    if executor not in EXECUTORS:
+        raise RenderlabError(f"--executor {executor}: expected one of {', '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise RenderlabError("--scheduler is the Dask scheduler's address: use it with "
+                             "--executor dask")
+    t0 = time.perf_counter()
+    all_jobs = expand_jobs(paths, choices, out)
+    seen: dict = {}
+    for j in all_jobs:
+        if j.out in seen:
+            raise RenderlabError(f"{j.out}/: output folder of both {seen[j.out]} and "
+                                 f"{j.label}; give them distinct names")
+        seen[j.out] = j.label
+    results: dict = {}
+    tasks = []
+    for j in all_jobs:
+        state, key = job_state(j)
+        if state == "skip":
+            results[j] = {"label": j.label, "out": j.out, "status": "skipped",
+                          "error": None, "seconds": 0.0}
+        else:
+            tasks.append((j, key))
+    check = time.perf_counter() - t0
+    return_summary = _summary
+    if progress is None:
+        progress = _Quiet()
+    else:
+        progress.total, progress.skipped = len(all_jobs), len(results)
+    for j in all_jobs:
+        if j in results:
+            progress.skip(j)
+    failed_early = [(j, k) for j, k in tasks if j.error]
+    for j, _ in failed_early:
+        res = run_job(j)
+        results[j] = res
+        progress.result(j, res)
+    tasks = [(j, k) for j, k in tasks if not j.error]
+    if tasks:
+        if executor == "local":
+            from renderlab.batch.local import run_local
+            stream = run_local(tasks, jobs, root, compare)
+        else:
+            from renderlab.batch.dask import run_dask
+            stream = run_dask(tasks, jobs, root, compare, scheduler)
+        for j, res in stream:
+            results[j] = res
+            progress.result(j, res)
+    return return_summary(all_jobs, results, t0, check, executor, jobs, out)
+
+
+def _summary(all_jobs, results, t0, check, executor, jobs, out) -> dict:
+    entries = [dict(results[j], point_id=j.point_id, scene=j.scene) for j in all_jobs]
+    return {"jobs": entries, "total": len(entries),
+            "done": sum(e["status"] == "ok" for e in entries),
+            "skipped": sum(e["status"] == "skipped" for e in entries),
+            "failed": [e["label"] for e in entries if e["status"] == "failed"],
+            "executor": executor, "workers": jobs, "out": str(Path(out)),
+            "check_seconds": round(check, 6),
+            "seconds": round(time.perf_counter() - t0, 6)}
+
+
+class _Quiet:
+    total = skipped = 0
+
+    def skip(self, job):
+        pass
+
+    def result(self, job, res):
+        pass

@@ -1,0 +1,277 @@
+"""Batch jobs: what a ``renderlab batch`` argument expands to, and one job's work.
+
+A :class:`Job` is (scene file, overrides, point id, output folder). :func:`expand_jobs`
+turns scene files, folders of scenes (their ``*.yaml``, sorted) and sweeps (one job per
+point, :func:`renderlab.config.sweep.sweep_points`) into jobs, the command-line overrides
+and choices applying to all. A plain scene's job writes ``OUT/<name>/``; a sweep point's
+``OUT/<name>/<point-id>/``, as ``renderlab sweep`` does.
+
+:func:`run_job` (top level, picklable: the local and the Dask executors submit it as is)
+renders, writes the render's files (all or nothing, :mod:`renderlab.io.atomic`), makes the
+reference when missing (the shared cache, locked per folder, so two jobs needing one
+reference render it once), compares, and writes ``job.json`` last, atomically. ``job.json``
+holds the job's input key (:func:`job_key`: sha256 of the scene file, of every mesh file
+it reads, of the overrides and of ``renderlab.__version__``) and the files it made;
+:func:`job_state` says a job is done when its ``job.json`` has the same key and every file
+it lists exists. A job killed part way has no ``job.json`` and is redone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from renderlab.errors import RenderlabError, SceneError
+
+__all__ = ["Job", "expand_jobs", "job_key", "job_state", "run_job", "JOB_FILE"]
+
+JOB_FILE = "job.json"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One render + reference + compare.
+
+    Attributes
+    ----------
+    scene : str
+        The scene file.
+    overrides : tuple
+        ``(path, value)`` pairs or ``path=value`` strings, for ``load_scene``.
+    point_id : str or None
+        The sweep point's id; None for a plain scene.
+    out : str
+        The job's folder.
+    label : str
+        How messages name it: the file, and ``[point-id]`` for a sweep point.
+    error : str or None
+        Set when the scene could not even be expanded (the job fails with it).
+    """
+
+    scene: str
+    overrides: tuple = ()
+    point_id: str | None = None
+    out: str = ""
+    label: str = ""
+    error: str | None = field(default=None, compare=False)
+
+
+def _error_text(exc: Exception, path) -> str:
+    """The one-line error ``renderlab render`` prints, without its ``renderlab: error:``."""
+    lines = list(exc.problems) if isinstance(exc, SceneError) else str(exc).splitlines()
+    lines = [ln if ln.startswith(str(path)) else f"{path}: {ln}" for ln in lines if ln]
+    return " | ".join(lines) or f"{path}: {type(exc).__name__}"
+
+
+def _scene_files(paths) -> list[Path]:
+    files = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files += sorted(q for q in p.iterdir() if q.suffix in (".yaml", ".yml")
+                            and q.is_file())
+        else:
+            files.append(p)
+    return files
+
+
+def expand_jobs(paths, choices=(), out="out") -> list[Job]:
+    """The jobs of ``paths`` (scene files, mesh files, folders of scenes, sweeps).
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+    choices : iterable of str
+        ``path=value`` overrides and ``path=v1,v2`` sweep choices, applied to every scene
+        (as ``renderlab sweep`` applies them: several values make an axis).
+    out : str or Path
+        The batch's folder.
+
+    Returns
+    -------
+    list of Job
+        In order; a scene that does not load is one job carrying its ``error``.
+    """
+    from renderlab.config.loader import load_scene
+    from renderlab.config.sweep import sweep_points
+    from renderlab.io.outputs import output_folder_name
+
+    choices = list(choices)
+    jobs: list[Job] = []
+    for path in _scene_files(paths):
+        try:
+            if not path.exists():
+                raise RenderlabError("no such scene file; overrides are key=value")
+            base = load_scene(path)
+            points = sweep_points(base, choices)
+        except RenderlabError as exc:
+            jobs.append(Job(str(path), (), None, str(Path(out) / path.stem), str(path),
+                            error=_error_text(exc, path)))
+            continue
+        folder = Path(out) / output_folder_name(base.name or path.stem, fallback=path.stem)
+        if len(points) == 1 and not points[0].choices and not base.sweep:
+            jobs.append(Job(str(path), points[0].overrides, None, str(folder), str(path)))
+            continue
+        for p in points:
+            jobs.append(Job(str(path), p.overrides, p.point_id, str(folder / p.point_id),
+                            f"{path} [{p.point_id}]"))
+    return jobs
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _mesh_files(scene) -> list[Path]:
+    """Every mesh file the scene reads (``objects[i].shape.path``), resolved."""
+    base = Path(scene.base_dir) if scene.base_dir else Path(".")
+    found = []
+    for obj in scene.objects:
+        p = getattr(obj.shape, "path", None)
+        if p:
+            found.append(Path(p) if Path(p).is_absolute() else base / p)
+    return found
+
+
+def _override_text(overrides) -> list[str]:
+    return [o if isinstance(o, str) else json.dumps(list(o), sort_keys=True, default=str)
+            for o in overrides]
+
+
+def job_key(job: Job, scene=None) -> str:
+    """sha256 of the job's inputs: the scene file's bytes, every mesh file it reads, the
+    overrides, the point id and ``renderlab.__version__``."""
+    import renderlab
+    from renderlab.config.loader import load_scene
+
+    if scene is None:
+        scene = load_scene(job.scene, job.overrides)
+    parts = {"scene": _sha(Path(job.scene).read_bytes()),
+             "meshes": {str(m): _sha(m.read_bytes()) for m in _mesh_files(scene)},
+             "overrides": _override_text(job.overrides), "point": job.point_id,
+             "version": renderlab.__version__}
+    return _sha(json.dumps(parts, sort_keys=True).encode())
+
+
+def job_state(job: Job) -> tuple[str, str | None]:
+    """``("skip", key)`` when the job's ``job.json`` holds its current key and every file
+    it lists exists; ``("run", key)`` otherwise; ``("failed", None)`` when the scene does
+    not load (:func:`run_job` reports the error)."""
+    if job.error:
+        return "failed", None
+    try:
+        key = job_key(job)
+    except (RenderlabError, OSError):
+        return "run", None
+    try:
+        done = json.loads((Path(job.out) / JOB_FILE).read_text())
+    except (OSError, ValueError):
+        return "run", key
+    if done.get("key") == key and all((Path(job.out) / f).is_file()
+                                      for f in done.get("files", [])):
+        return "skip", key
+    return "run", key
+
+
+_AS_WRITTEN: dict = {}       # scene file -> reference hash of the scene as written
+
+
+def _reference_name(job: Job, scene, geometry) -> tuple[str, str]:
+    from renderlab.commands import reference_folder_name
+    from renderlab.config.loader import load_scene
+    from renderlab.reference import reference_hash
+    from renderlab.scene.build import build_geometry
+
+    digest = reference_hash(scene, geometry)
+    if job.scene not in _AS_WRITTEN:
+        base = load_scene(job.scene)
+        _AS_WRITTEN[job.scene] = reference_hash(base, build_geometry(base, base.base_dir))
+    return reference_folder_name(scene.name, digest, _AS_WRITTEN[job.scene]), digest
+
+
+def _remove_stale_temporaries(folder: Path) -> None:
+    """Temporaries a killed earlier attempt left in the job's folders."""
+    from renderlab.io.atomic import _TMP_NAME
+
+    for sub in (folder, folder / "compare"):
+        try:
+            entries = list(os.scandir(sub))
+        except OSError:
+            continue
+        for e in entries:
+            if _TMP_NAME.match(e.name) and e.is_file(follow_symlinks=False):
+                try:
+                    os.unlink(e.path)
+                except OSError:
+                    pass
+
+
+def run_job(job: Job, root="references", key: str | None = None,
+            numba_threads: int | None = None, compare: bool = True) -> dict:
+    """Render, write, reference when missing, compare, then ``job.json``: one job.
+
+    Parameters
+    ----------
+    job : Job
+    root : str or Path
+        The reference cache folder, shared by every job.
+    key : str, optional
+        The job's input key (:func:`job_key`), computed here when not given.
+    numba_threads : int, optional
+        ``NUMBA_NUM_THREADS`` for this process, set when numba is not imported yet.
+    compare : bool
+        Make the reference and compare (default); False renders only.
+
+    Returns
+    -------
+    dict
+        ``label``, ``out``, ``status`` (``ok`` / ``failed``), ``error`` (one line),
+        ``seconds``, ``rmse``, ``reference`` (``rendered`` / ``cached``).
+    """
+    if numba_threads and "numba" not in sys.modules:
+        os.environ["NUMBA_NUM_THREADS"] = str(numba_threads)
+    t0 = time.perf_counter()
+    res = {"label": job.label, "out": job.out, "status": "failed", "error": job.error,
+           "seconds": 0.0, "rmse": None, "reference": None}
+    if job.error:
+        return res
+    out = Path(job.out)
+    try:
+        import renderlab
+        from renderlab.io.atomic import write_text_atomic
+        from renderlab.io.outputs import write_error_message, write_outputs
+
+        scene = renderlab.load_scene(job.scene, job.overrides)
+        key = key or job_key(job, scene)
+        _remove_stale_temporaries(out)
+        (out / JOB_FILE).unlink(missing_ok=True)
+        result = renderlab.render(scene)
+        try:
+            written = write_outputs(result, out)
+        except OSError as exc:
+            raise RenderlabError(write_error_message(out, exc)) from None
+        files = sorted(Path(p).name for p in written.values())
+        if compare:
+            from renderlab.reference import make_reference
+            from renderlab.report.compare import compare as score
+
+            name, _ = _reference_name(job, scene, result.geometry)
+            ref = make_reference(scene, result.geometry, root, name=name)
+            metrics = score(result.image, result.object_id, result.depth, ref.path,
+                            out / "compare")
+            files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
+            res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
+        record = {"key": key, "scene": job.scene, "point_id": job.point_id,
+                  "overrides": _override_text(job.overrides), "files": files,
+                  "version": renderlab.__version__, "rmse": res["rmse"],
+                  "seconds": round(time.perf_counter() - t0, 6)}
+        write_text_atomic(out / JOB_FILE, json.dumps(record, indent=2) + "\n")
+        res.update(status="ok", error=None)
+    except (RenderlabError, OSError, MemoryError) as exc:
+        res["error"] = _error_text(exc, job.label)
+    res["seconds"] = time.perf_counter() - t0
+    return res
