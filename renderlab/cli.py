@@ -540,6 +540,8 @@ def _cmd_batch(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    import renderlab.batch as batch
+    from renderlab.commands import check_expectations
     from renderlab.report.results import build_report
 
     paths, choices = _split_targets(args.targets)
@@ -547,7 +549,8 @@ def _cmd_report(args) -> int:
         raise RenderlabError("no scene file or folder given (arguments with '=' are overrides)")
     if args.jobs < 1:
         raise RenderlabError(f"--jobs {args.jobs}: expected 1 or more")
-    res = build_report(paths, args.out, choices=choices, root=args.root, jobs=args.jobs,
+    res = build_report(paths, args.out, batch=batch, check_expectations=check_expectations,
+                       choices=choices, root=args.root, jobs=args.jobs,
                        baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve)
     rows, gates = res["rows"], [g for r in res["rows"] for g in r["gates"]]
     print(f"report: {len(rows)} job(s), {len(res['failed_jobs'])} failed; "
