@@ -343,8 +343,13 @@ def _cmd_render(args) -> int:
                 # schema errors already start with the file; name it for the others too
                 where = "" if line.startswith(str(path)) else f"{path}: "
                 print(f"renderlab: error: {where}{line}", file=sys.stderr)
-    if failed and len(scenes) > 1:
-        print(f"renderlab: {len(failed)} of {len(scenes)} scene(s) failed: "
+    return _exit_status(failed, len(scenes), "scene(s)", quiet=len(scenes) == 1)
+
+
+def _exit_status(failed: list, total: int, what: str, quiet: bool = False) -> int:
+    """Name the failures on stderr (unless ``quiet``: one item said so already); 1 if any."""
+    if failed and not quiet:
+        print(f"renderlab: {len(failed)} of {total} {what} failed: "
               f"{', '.join(map(str, failed))}", file=sys.stderr)
     return 1 if failed else 0
 
@@ -533,10 +538,7 @@ def _cmd_batch(args) -> int:
     print(f"batch: {summary['total']} job(s): {summary['done']} rendered, "
           f"{summary['skipped']} skipped, {len(failed)} failed, {summary['seconds']:.2f} s "
           f"-> {summary['out']}/")
-    if failed:
-        print(f"renderlab: {len(failed)} of {summary['total']} job(s) failed: "
-              f"{', '.join(failed)}", file=sys.stderr)
-    return 1 if failed else 0
+    return _exit_status(failed, summary["total"], "job(s)")
 
 
 def _cmd_report(args) -> int:

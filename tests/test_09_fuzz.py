@@ -469,7 +469,7 @@ def run_case(case, stats: Stats, verbose: bool = False) -> None:
             assert line.startswith(str(path)), (line, what)
         for line in r_err:
             assert line.startswith(f"renderlab: error: {path}") or \
-                   line.startswith(f"renderlab: warning: "), (line, what)
+                   line.startswith("renderlab: warning: "), (line, what)
         errors = [line for line in r_err if line.startswith("renderlab: error:")]
         if v_code == 0:
             assert not v_err, (v_err, what)
