@@ -34,7 +34,7 @@ validate: $(STAMP) ## validate every scene in configs/
 test: $(STAMP) ## run the test suite
 	$(PY) -m pytest -q
 
-bench: $(STAMP) ## print frame times (1024x1024, Phong, 20k and 1M triangle spheres)
+bench: $(STAMP) ## frame times (1024x1024, Phong, 20k/1M spheres) and llvmpipe in the same run (needs the bench extra)
 	$(PY) -m benchmarks.frame_time
 
 bench-methods: $(STAMP) ## time all six visible-surface methods against the depth buffer
