@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml requirements.lock
 	$(PY) -m pip install -q --no-deps -e .
 	@# First start in the venv makes karellen-llvm-core's libLLVM.so symlinks (Mitsuba's fast variant).
 	$(PY) -c "import renderlab"
+	$(PY) -m renderlab._warmup
 	touch $(STAMP)
 
 venv: $(STAMP) ## create .venv with pinned dependencies and renderlab installed editable

@@ -1,0 +1,120 @@
+"""Compile every numba kernel once, so that later processes only load them from the cache.
+
+``make venv`` (and so ``make render`` and ``make test``) runs ``python -m renderlab._warmup``
+once after installing: it renders a tiny scene (16x12 pixels: a sphere, a cube, a
+transparent quad, point, directional, area and ambient light) through every registered
+visibility method x every shading method, with 1 and 4 samples per pixel, with and without
+transparency (A-buffer), with depth cueing, and writes PNG, EXR and CMYK TIFF,
+so every kernel is compiled for the argument types real renders pass it and its machine code
+lands in ``__pycache__`` (numba ``cache=True``).
+
+Exits 1 with a one-line message when any render fails.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+
+__all__ = ["tiny_scene", "main"]
+
+
+def tiny_scene(visibility="zbuffer", shading="phong", samples=1, *, transparent=False,
+               depth_cue=False, outputs=None, width=16, height=12) -> dict:
+    """The warm-up's scene as a dict for :func:`renderlab.config.loader.scene_from_dict`."""
+    objects = [
+        {"name": "ball", "shape": {"type": "sphere", "subdivisions": 1}, "material": "red",
+         "smooth": True, "transform": {"scale": 0.6, "translate": [-0.5, 0.6, 0]}},
+        {"name": "box", "shape": {"type": "cube"}, "material": "blue",
+         "transform": {"scale": 0.4, "rotate": {"axis": [0, 1, 0], "angle": 30},
+                       "translate": [0.7, 0.4, 0]}},
+        {"name": "floor", "shape": {"type": "plane", "size": [4, 4]}, "material": "floor"},
+    ]
+    if transparent:
+        objects.append({"name": "glass", "shape": {"type": "plane", "size": [1.5, 1.5]},
+                        "material": "glass",
+                        "transform": {"rotate": {"axis": [1, 0, 0], "angle": 90},
+                                      "translate": [0, 0.6, 1.0]}})
+    render = {"visibility": visibility, "shading": shading, "samples": samples}
+    if depth_cue:
+        render["depth_cue"] = {"near": 3, "far": 9, "min": 0.2, "max": 1.0}
+    data = {
+        "image": {"width": width, "height": height, "background": [0.1, 0.1, 0.15]},
+        "camera": {"type": "perspective", "origin": [0, 2, 5], "target": [0, 0.4, 0],
+                   "fov": 40},
+        "materials": {
+            "red": {"kd": [0.8, 0.2, 0.1], "ks": 0.3, "shininess": 30},
+            "blue": {"kd": [0.1, 0.2, 0.8]},
+            "floor": {"kd": 0.6},
+            "glass": {"kd": [0.3, 0.8, 0.4], "opacity": 0.5},
+        },
+        "objects": objects,
+        "lights": [
+            {"type": "ambient", "intensity": 0.2},
+            {"type": "point", "position": [2, 3, 2], "intensity": 6,
+             "attenuation": [1, 0, 0.5]},
+            {"type": "directional", "direction": [-0.5, -1, -0.6], "intensity": 0.7},
+            {"type": "area", "center": [0, 2.5, 0], "u": [1, 0, 0], "v": [0, 0, 0.5],
+             "radiance": [4, 4, 4], "samples": 4},
+        ],
+        "render": render,
+    }
+    if outputs is not None:
+        data["output"] = outputs
+    return data
+
+
+def _cases():
+    from renderlab.registry import SHADING, VISIBILITY
+
+    for vis in VISIBILITY.names():
+        for sh in SHADING.names():
+            for samples in (1, 4):
+                yield f"{vis} x {sh}, samples {samples}", dict(
+                    visibility=vis, shading=sh, samples=samples)
+    for sh in SHADING.names():
+        for samples in (1, 4):
+            yield f"abuffer x {sh}, transparent, samples {samples}", dict(
+                visibility="abuffer", shading=sh, samples=samples, transparent=True)
+    yield "zbuffer x phong, depth cue", dict(depth_cue=True)
+    yield "abuffer x phong, transparent, depth cue", dict(
+        visibility="abuffer", transparent=True, depth_cue=True)
+
+
+def main(argv=None) -> int:
+    print("renderlab: compiling the numba kernels once (cached in __pycache__; "
+          "about two minutes)...", flush=True)
+    t0 = time.perf_counter()
+    label = "import renderlab"
+    try:
+        from renderlab.config.loader import scene_from_dict
+        from renderlab.io.outputs import write_outputs
+        from renderlab.pipeline import render
+
+        n = 0
+        for label, kw in _cases():
+            render(scene_from_dict(tiny_scene(**kw)))
+            n += 1
+        label = "outputs (png, exr, tiff_cmyk)"
+        result = render(scene_from_dict(tiny_scene(outputs={
+            "formats": ["png", "exr", "tiff_cmyk"], "color_model": "cmyk"})))
+        with tempfile.TemporaryDirectory(prefix="renderlab-warmup-") as tmp:
+            write_outputs(result, tmp)
+        n += 1
+        label = "metrics"
+        import renderlab.metrics  # noqa: F401  (no numba kernels today; import only)
+    except BaseException as exc:  # noqa: BLE001  one clear line, never silent
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        print(f"renderlab: warm-up failed at {label}: {type(exc).__name__}: {msg}",
+              file=sys.stderr, flush=True)
+        return 1
+    print(f"renderlab: {n} warm-up renders done, numba kernels compiled and cached in "
+          f"{time.perf_counter() - t0:.1f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
