@@ -521,15 +521,21 @@ class _SweepReport:
             self.bar.advance(self.task)
 
 
-def _cmd_batch(args) -> int:
-    from renderlab.batch import run_batch
-    from renderlab.batch.progress import BatchProgress
-
+def _batch_targets(args):
+    """Scene paths and choices of ``batch`` / ``report``, with ``--jobs`` checked."""
     paths, choices = _split_targets(args.targets)
     if not paths:
         raise RenderlabError("no scene file or folder given (arguments with '=' are overrides)")
     if args.jobs < 1:
         raise RenderlabError(f"--jobs {args.jobs}: expected 1 or more")
+    return paths, choices
+
+
+def _cmd_batch(args) -> int:
+    from renderlab.batch import run_batch
+    from renderlab.batch.progress import BatchProgress
+
+    paths, choices = _batch_targets(args)
     with BatchProgress(0, 0, args.jobs) as report:
         summary = run_batch(paths, choices, args.out, jobs=args.jobs,
                             executor=args.executor, scheduler=args.scheduler,
@@ -546,11 +552,7 @@ def _cmd_report(args) -> int:
     from renderlab.commands import check_expectations
     from renderlab.report.results import build_report
 
-    paths, choices = _split_targets(args.targets)
-    if not paths:
-        raise RenderlabError("no scene file or folder given (arguments with '=' are overrides)")
-    if args.jobs < 1:
-        raise RenderlabError(f"--jobs {args.jobs}: expected 1 or more")
+    paths, choices = _batch_targets(args)
     res = build_report(paths, args.out, batch=batch, check_expectations=check_expectations,
                        choices=choices, root=args.root, jobs=args.jobs,
                        baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve)
