@@ -42,6 +42,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from renderlab._threads import threads_for
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, canonical_area2, sample_bbox
 from renderlab.tolerances import TOL
@@ -387,16 +388,18 @@ def _bins(tris: ScreenTriangles):
 def _run(tris: ScreenTriangles, mode: int):
     h, w = tris.height, tris.width
     s = len(tris.offsets)
-    band_ptr, items = _bins(tris)
+    with threads_for(len(tris.status)):
+        band_ptr, items = _bins(tris)
     prim = np.empty((h, w, s), np.int32)
     depth = np.empty((h, w, s), np.float32)
     bary = np.empty((h, w, s, 2), np.float32)
     counters = np.zeros((tris.nbands, 3), np.int64)
     if h * w * s:
-        raster_bands(w, h, tris.offsets, tris.band_h, numba.get_num_threads(), band_ptr,
-                     items, tris.faces, tris.scr, tris.attr, tris.sub_face, tris.sub_scr,
-                     tris.sub_attr, tris.sub_bary, mode, prim.reshape(-1), depth.reshape(-1),
-                     bary.reshape(-1), counters)
+        with threads_for(h * w * s + len(items)):
+            raster_bands(w, h, tris.offsets, tris.band_h, numba.get_num_threads(), band_ptr,
+                         items, tris.faces, tris.scr, tris.attr, tris.sub_face, tris.sub_scr,
+                         tris.sub_attr, tris.sub_bary, mode, prim.reshape(-1),
+                         depth.reshape(-1), bary.reshape(-1), counters)
     return prim, depth, bary, counters.sum(axis=0)
 
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["resolve"]
+from renderlab._threads import threads_for
+
+__all__ = ["resolve", "nonfinite_counts"]
 
 
 @njit(cache=True, parallel=True)
@@ -64,8 +66,51 @@ def resolve(fragments, rgb: np.ndarray, face_object: np.ndarray, background, alp
     depth = np.empty((h, w), np.float32)
     obj = np.empty((h, w), np.int32)
     given = np.zeros((1, 1), np.float32) if alpha is None else np.ascontiguousarray(alpha, np.float32)
-    _resolve(fragments.prim, fragments.depth, np.ascontiguousarray(rgb, np.float32),
-             np.ascontiguousarray(face_object, np.int32),
-             np.asarray(background, np.float32), given, alpha is not None, image, alpha_out,
-             depth, obj)
+    with threads_for(fragments.prim.size):
+        _resolve(fragments.prim, fragments.depth, np.ascontiguousarray(rgb, np.float32),
+                 np.ascontiguousarray(face_object, np.int32),
+                 np.asarray(background, np.float32), given, alpha is not None, image,
+                 alpha_out, depth, obj)
     return image, alpha_out, depth, obj
+
+
+@njit(cache=True, parallel=True)
+def _nonfinite(image, alpha, depth, obj):
+    n = alpha.shape[0]
+    bad = 0
+    bad_depth = 0
+    for p in prange(n):
+        rgb_ok = (np.isfinite(image[p, 0]) and np.isfinite(image[p, 1])
+                  and np.isfinite(image[p, 2]))
+        bad += (not rgb_ok) + (not np.isfinite(alpha[p]))
+        z = depth[p]
+        bad_depth += np.isnan(z) or (obj[p] >= 0 and not np.isfinite(z))
+    return bad, bad_depth
+
+
+def nonfinite_counts(image, alpha, depth, object_id):
+    """What the pipeline's output guard counts, in one pass over the pixels.
+
+    Parameters
+    ----------
+    image : (H, W, 3) float
+    alpha, depth : (H, W) float
+    object_id : (H, W) int
+
+    Returns
+    -------
+    bad : int
+        Pixels with a non-finite colour channel plus pixels with a non-finite alpha.
+    bad_depth : int
+        Pixels whose depth is NaN, or non-finite where an object is seen (background
+        depth is +inf by convention).
+    """
+    n = int(np.prod(np.shape(alpha)))
+    if n == 0:
+        return 0, 0
+    image = np.ascontiguousarray(image).reshape(n, 3)
+    with threads_for(n):
+        bad, bad_depth = _nonfinite(image, np.ascontiguousarray(alpha).reshape(n),
+                                    np.ascontiguousarray(depth).reshape(n),
+                                    np.ascontiguousarray(object_id).reshape(n))
+    return int(bad), int(bad_depth)

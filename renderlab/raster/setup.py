@@ -28,6 +28,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from renderlab._threads import threads_for
 from renderlab.raster.clip import MAX_POLY, NCOMP, OUT_CLIP, clip_triangle, outcode
 from renderlab.raster.samples import sample_offsets
 from renderlab.tolerances import TOL
@@ -412,6 +413,12 @@ def prepare(geometry, camera, front_mask=None, samples: int = 1) -> ScreenTriang
     -------
     ScreenTriangles
     """
+    nv, nf = len(geometry.vertices), len(geometry.faces)
+    with threads_for(max(nv, nf)):  # one thread for small meshes (no pause per kernel)
+        return _prepare(geometry, camera, front_mask, samples)
+
+
+def _prepare(geometry, camera, front_mask, samples) -> ScreenTriangles:
     width, height = int(camera.width), int(camera.height)
     offsets = sample_offsets(samples)
     obounds = np.array([offsets[:, 0].min(), offsets[:, 0].max(),

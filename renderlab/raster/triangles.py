@@ -79,22 +79,55 @@ def triangle_list(geometry, camera, front_mask=None, samples: int = 1) -> Triang
     """
     st = prepare(geometry, camera, front_mask, samples)
     drawn = np.flatnonzero(st.status == DRAW).astype(np.int32)
-    corners = st.faces[drawn]
     sub = np.flatnonzero(st.sub_status == DRAW)
     face = np.concatenate([drawn, st.sub_face[sub]]).astype(np.int32)
-    xy = np.concatenate([st.scr[corners][..., :2], st.sub_scr[sub][..., :2]])
-    z = np.concatenate([st.scr[corners][..., 2], st.sub_scr[sub][..., 2]])
-    invw = np.concatenate([st.attr[corners][..., 0], st.sub_attr[sub][..., 0]])
-    depth = np.concatenate([st.attr[corners][..., 1], st.sub_attr[sub][..., 1]])
-    eye = np.broadcast_to(np.eye(3), (len(drawn), 3, 3))
-    bary = np.concatenate([eye, st.sub_bary[sub]])
     order = np.argsort(face, kind="stable")
-    return TriangleList(face=np.ascontiguousarray(face[order]),
-                        xy=np.ascontiguousarray(xy[order]), z=np.ascontiguousarray(z[order]),
-                        invw=np.ascontiguousarray(invw[order]),
-                        depth=np.ascontiguousarray(depth[order]),
-                        bary=np.ascontiguousarray(bary[order]), width=st.width,
-                        height=st.height, offsets=st.offsets, stats=dict(st.stats))
+    m = len(order)
+    xy = np.empty((m, 3, 2))
+    z = np.empty((m, 3))
+    invw = np.empty((m, 3))
+    depth = np.empty((m, 3))
+    bary = np.empty((m, 3, 3))
+    if m:
+        _flatten(order, drawn, st.faces, np.ascontiguousarray(st.scr, np.float64),
+                 np.ascontiguousarray(st.attr, np.float64), sub, st.sub_scr, st.sub_attr,
+                 st.sub_bary, xy, z, invw, depth, bary)
+    return TriangleList(face=np.ascontiguousarray(face[order]), xy=xy, z=z, invw=invw,
+                        depth=depth, bary=bary, width=st.width, height=st.height,
+                        offsets=st.offsets, stats=dict(st.stats))
+
+
+@njit(cache=True, parallel=True)
+def _flatten(order, drawn, faces, scr, attr, sub, sub_scr, sub_attr, sub_bary, xy, z, invw,
+             depth, bary):
+    """Fill the TriangleList fields in face order: row ``r`` is drawn face
+    ``drawn[order[r]]`` (its corners from the per-vertex ``scr``, ``attr``, identity
+    barycentrics) or clipped piece ``sub[order[r] - len(drawn)]`` (one gather, in place of
+    numpy's fancy indexing and concatenation; the values are copies)."""
+    nd = drawn.shape[0]
+    for r in prange(order.shape[0]):
+        k = order[r]
+        if k < nd:
+            f = drawn[k]
+            for c in range(3):
+                v = faces[f, c]
+                xy[r, c, 0] = scr[v, 0]
+                xy[r, c, 1] = scr[v, 1]
+                z[r, c] = scr[v, 2]
+                invw[r, c] = attr[v, 0]
+                depth[r, c] = attr[v, 1]
+                for e in range(3):
+                    bary[r, c, e] = 1.0 if e == c else 0.0
+        else:
+            q = sub[k - nd]
+            for c in range(3):
+                xy[r, c, 0] = sub_scr[q, c, 0]
+                xy[r, c, 1] = sub_scr[q, c, 1]
+                z[r, c] = sub_scr[q, c, 2]
+                invw[r, c] = sub_attr[q, c, 0]
+                depth[r, c] = sub_attr[q, c, 1]
+                for e in range(3):
+                    bary[r, c, e] = sub_bary[q, c, e]
 
 
 @njit(cache=True, parallel=True)

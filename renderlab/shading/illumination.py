@@ -57,11 +57,21 @@ __all__ = [
     "SPECULAR_MODELS", "specular_code", "pack_materials", "pack_lights", "pack_camera",
     "integer_shininess", "view_vector", "face_side", "power", "specular_term", "illuminate",
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
-    "illuminate_points", "BLOCK", "refresh_stale_caches",
+    "illuminate_points", "BLOCK", "refresh_stale_caches", "SPECULAR_NONE",
+    "specular_materials",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
 SPECULAR_MODELS = {"phong": 0, "blinn": 1}
+#: The kernel code for "no specular term": :func:`light_block` (and
+#: :func:`specular_term`) then evaluate neither the reflection / halfway vector nor the
+#: power, and the specular sums are 0. The kernels pass it for blocks of points whose
+#: materials all have ks = 0 (:func:`specular_materials`), where Ks * S is 0 anyway: the
+#: image is bit-identical.
+SPECULAR_NONE = 2
+#: The plan's rule "no specular term for a material with ks = 0" (tests switch it off to
+#: compare with the path that evaluates it).
+SKIP_ZERO_SPECULAR = True
 
 #: Shininess values that are integers up to this bound take the exact, vectorizable
 #: repeated-squaring power (11 bits); any other value uses ``pow``.
@@ -99,6 +109,14 @@ def pack_materials(materials) -> np.ndarray:
     ks = np.asarray(materials.ks, np.float64).reshape(-1, 3)
     n = np.asarray(materials.shininess, np.float64).reshape(-1, 1)
     return np.ascontiguousarray(np.concatenate([ka, kd, ks, n], axis=1))
+
+
+def specular_materials(mats: np.ndarray) -> np.ndarray:
+    """(nm,) bool: the packed materials whose specular term is evaluated (ks != 0 in some
+    channel; every material when :data:`SKIP_ZERO_SPECULAR` is off)."""
+    if not SKIP_ZERO_SPECULAR:
+        return np.ones(mats.shape[0], np.bool_)
+    return np.ascontiguousarray((mats[:, 6:9] != 0.0).any(axis=1))
 
 
 def integer_shininess(mats: np.ndarray) -> bool:
@@ -249,6 +267,8 @@ def specular_term(nx, ny, nz, lx, ly, lz, ndl, vx, vy, vz, shininess, model):
     -------
     float
     """
+    if model == SPECULAR_NONE:
+        return 0.0
     if shininess == 0.0:
         return 1.0
     if model == 1:
@@ -386,7 +406,7 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
     dirs : (nd, 6) float64
         Packed lights (:func:`pack_lights`).
     model : int
-        Specular model code.
+        Specular model code; :data:`SPECULAR_NONE`: no specular term (S = 0).
     int_shin : bool
         Every ``shin`` is an integer in [0, 2047] (:func:`integer_shininess`): use the
         exact repeated-squaring power, which vectorizes; otherwise ``pow``.
@@ -399,6 +419,7 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
         are no lights) instead of adding them to what the buffers hold.
     """
     blinn = model == 1
+    spec = model != SPECULAR_NONE
     nl = points.shape[0] + dirs.shape[0]
     if overwrite and nl == 0:
         for t in range(n):
@@ -419,51 +440,87 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
             a0, a1, a2 = 1.0, 0.0, 0.0
             ex, ey, ez = 0.0, 0.0, 0.0
             one_sided = False
-        for t in range(n):
-            if point:
-                lx = lpx - px[t]
-                ly = lpy - py[t]
-                lz = lpz - pz[t]
-                d2 = lx * lx + ly * ly + lz * lz
-                d = math.sqrt(d2)
-                den = a0 + a1 * d + a2 * d2
-                # one division for both 1/d and fatt = 1/den
-                q = 1.0 / (d * den) if d2 > 0.0 else 0.0
-                inv = den * q
-                w = d * q
-                lx *= inv
-                ly *= inv
-                lz *= inv
-                if one_sided:
-                    c = -(ex * lx + ey * ly + ez * lz)
-                    w = w * c if c > 0.0 else 0.0
-            else:
-                lx, ly, lz = lpx, lpy, lpz
-                w = 1.0
-            ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
-            if blinn:
-                hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
-                h2 = hx * hx + hy * hy + hz * hz
-                hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
-                c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
-            else:
-                c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
-                    - (lx * vx[t] + ly * vy[t] + lz * vz[t])
-            c = c if c > 0.0 else 0.0
-            if int_shin:
-                s = _int_power(c, shin[t])
-            else:
-                s = c ** shin[t]
-            lit = ndl > 0.0
-            wd = w * ndl if lit else 0.0
-            ws = w * s if lit else 0.0
-            # selects, not branches: the old contents may be garbage when not kept
-            dr[t] = (dr[t] if keep else 0.0) + ir * wd
-            dg[t] = (dg[t] if keep else 0.0) + ig * wd
-            db[t] = (db[t] if keep else 0.0) + ib * wd
-            sr[t] = (sr[t] if keep else 0.0) + ir * ws
-            sg[t] = (sg[t] if keep else 0.0) + ig * ws
-            sb[t] = (sb[t] if keep else 0.0) + ib * ws
+        # two copies of the loop, so that neither tests `spec` inside (they vectorize)
+        if spec:
+            for t in range(n):
+                if point:
+                    lx = lpx - px[t]
+                    ly = lpy - py[t]
+                    lz = lpz - pz[t]
+                    d2 = lx * lx + ly * ly + lz * lz
+                    d = math.sqrt(d2)
+                    den = a0 + a1 * d + a2 * d2
+                    # one division for both 1/d and fatt = 1/den
+                    q = 1.0 / (d * den) if d2 > 0.0 else 0.0
+                    inv = den * q
+                    w = d * q
+                    lx *= inv
+                    ly *= inv
+                    lz *= inv
+                    if one_sided:
+                        c = -(ex * lx + ey * ly + ez * lz)
+                        w = w * c if c > 0.0 else 0.0
+                else:
+                    lx, ly, lz = lpx, lpy, lpz
+                    w = 1.0
+                ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
+                if blinn:
+                    hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
+                    h2 = hx * hx + hy * hy + hz * hz
+                    hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
+                    c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
+                else:
+                    c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
+                        - (lx * vx[t] + ly * vy[t] + lz * vz[t])
+                c = c if c > 0.0 else 0.0
+                if int_shin:
+                    s = _int_power(c, shin[t])
+                else:
+                    s = c ** shin[t]
+                lit = ndl > 0.0
+                wd = w * ndl if lit else 0.0
+                ws = w * s if lit else 0.0
+                # selects, not branches: the old contents may be garbage when not kept
+                dr[t] = (dr[t] if keep else 0.0) + ir * wd
+                dg[t] = (dg[t] if keep else 0.0) + ig * wd
+                db[t] = (db[t] if keep else 0.0) + ib * wd
+                sr[t] = (sr[t] if keep else 0.0) + ir * ws
+                sg[t] = (sg[t] if keep else 0.0) + ig * ws
+                sb[t] = (sb[t] if keep else 0.0) + ib * ws
+        else:  # SPECULAR_NONE: S = 0
+            for t in range(n):
+                if point:
+                    lx = lpx - px[t]
+                    ly = lpy - py[t]
+                    lz = lpz - pz[t]
+                    d2 = lx * lx + ly * ly + lz * lz
+                    d = math.sqrt(d2)
+                    den = a0 + a1 * d + a2 * d2
+                    # one division for both 1/d and fatt = 1/den
+                    q = 1.0 / (d * den) if d2 > 0.0 else 0.0
+                    inv = den * q
+                    w = d * q
+                    lx *= inv
+                    ly *= inv
+                    lz *= inv
+                    if one_sided:
+                        c = -(ex * lx + ey * ly + ez * lz)
+                        w = w * c if c > 0.0 else 0.0
+                else:
+                    lx, ly, lz = lpx, lpy, lpz
+                    w = 1.0
+                ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
+                s = 0.0
+                lit = ndl > 0.0
+                wd = w * ndl if lit else 0.0
+                ws = w * s if lit else 0.0
+                # selects, not branches: the old contents may be garbage when not kept
+                dr[t] = (dr[t] if keep else 0.0) + ir * wd
+                dg[t] = (dg[t] if keep else 0.0) + ig * wd
+                db[t] = (db[t] if keep else 0.0) + ib * wd
+                sr[t] = (sr[t] if keep else 0.0) + ir * ws
+                sg[t] = (sg[t] if keep else 0.0) + ig * ws
+                sb[t] = (sb[t] if keep else 0.0) + ib * ws
 
 
 @njit(**_DEVICE)
@@ -503,15 +560,17 @@ def visible_face_mask(prim, n_faces):
 
 @njit(parallel=True, **KERNEL)
 def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, model,
-                              int_shin, two_sided, out):
+                              int_shin, two_sided, spec_mat, out):
     n = pts.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
     for blk in prange(nblocks):
         t0 = blk * BLOCK
         cnt = min(BLOCK, n - t0)
         buf = np.empty((16, BLOCK))
+        spec = False  # some point of the block has a material with ks != 0
         for t in range(cnt):
             u = t0 + t
+            spec = spec or spec_mat[mat[u]]
             nx, ny, nz = nrm[u, 0], nrm[u, 1], nrm[u, 2]
             vx, vy, vz = view[u, 0], view[u, 1], view[u, 2]
             if two_sided and nx * vx + ny * vy + nz * vz < 0.0:
@@ -521,7 +580,7 @@ def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, 
             buf[6, t], buf[7, t], buf[8, t] = vx, vy, vz
             buf[9, t] = mats[mat[u], 9]
         light_block(cnt, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7],
-                    buf[8], buf[9], points, dirs, model, int_shin,
+                    buf[8], buf[9], points, dirs, model if spec else SPECULAR_NONE, int_shin,
                     buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
         for t in range(cnt):
             u = t0 + t
@@ -566,7 +625,7 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     out = np.empty((len(pts), 3), np.float64)
     _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, pl, dl,
                               specular_code(specular), integer_shininess(mats),
-                              bool(two_sided), out)
+                              bool(two_sided), specular_materials(mats), out)
     return out
 
 

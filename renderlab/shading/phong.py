@@ -26,19 +26,21 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._threads import threads_for
 from ..tolerances import TOL
 from ..registry import Method
 from .illumination import __file__ as _illumination_file
-from .illumination import (BLOCK, KERNEL, combine, face_side, integer_shininess, light_block,
-                           pack_camera, pack_lights, pack_materials, refresh_stale_caches,
-                           specular_code)
+from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, combine, face_side,
+                           integer_shininess, light_block, pack_camera, pack_lights,
+                           pack_materials, refresh_stale_caches, specular_code,
+                           specular_materials)
 
 __all__ = ["shade_phong", "METHOD"]
 
 
 @njit(parallel=True, **KERNEL)
 def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points, dirs, model,
-                  int_shin, perspective, eye, forward, zero_normal, out):
+                  int_shin, perspective, eye, forward, zero_normal, spec_mat, out):
     h, w, ns = prim.shape
     inv_ns = 1.0 / ns
     ex, ey, ez = eye[0], eye[1], eye[2]
@@ -62,11 +64,13 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
         fx = fy = fz = side = 0.0
         m = np.int32(0)
         shin = mats[0, 9] if mats.shape[0] > 0 else 0.0
+        fspec = spec_mat[0] if mats.shape[0] > 0 else False  # the face's ks != 0
         prow = prim[i].reshape(w * ns)  # the row's samples, pixel-major
         brow = bary[i].reshape(w * ns, 2)
         for j0 in range(0, w, per_block):
             npx = min(per_block, w - j0)
             bm = np.int32(-1)  # the block's one material, -2 where it has several
+            bspec = False  # some sample of the block has a material with ks != 0
             # 1. gather: interpolated position and normal, oriented by the face's side
             n = 0
             for jj in range(npx):
@@ -100,6 +104,8 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                         if not single_material:
                             m = np.int32(fmat[u])
                             shin = mats[fmat[u], 9]
+                            fspec = spec_mat[fmat[u]]
+                    bspec = bspec or fspec
                     if bm != m:
                         bm = m if bm == -1 else np.int32(-2)
                     b1 = np.float64(brow[t, 0])
@@ -138,9 +144,10 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                         q = 1.0 / math.sqrt(nn) if nn > 0.0 else 0.0
                         buf[3, t], buf[4, t], buf[5, t] = nx * q, ny * q, nz * q
                         buf[6, t], buf[7, t], buf[8, t] = -fwx, -fwy, -fwz
-                # 3. light (vectorizes)
+                # 3. light (vectorizes); no specular term where every material has ks = 0
                 light_block(n, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6],
-                            buf[7], buf[8], buf[9], points, dirs, model, int_shin,
+                            buf[7], buf[8], buf[9], points, dirs,
+                            model if bspec else SPECULAR_NONE, int_shin,
                             buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
                 # 4. I = Ia*Ka + Kd*D + Ks*S into D; vectorized where the block has one
                 #    material (the usual case: materials are per object), else per sample
@@ -209,13 +216,15 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
     ambient, points, dirs = pack_lights(lights)
     mats = pack_materials(materials)
     perspective, eye, forward = pack_camera(camera)
-    _phong_kernel(prim, bary,
-                  np.ascontiguousarray(geometry.vertices, np.float64),
-                  np.ascontiguousarray(geometry.normals, np.float64),
-                  np.ascontiguousarray(geometry.faces, np.int32).view(np.uint32),
-                  np.ascontiguousarray(geometry.face_material, np.int32).view(np.uint32),
-                  mats, ambient, points, dirs, model, integer_shininess(mats),
-                  perspective, eye, forward, float(TOL.zero_normal), out)
+    with threads_for(prim.size):  # one thread for tiny images
+        _phong_kernel(prim, bary,
+                      np.ascontiguousarray(geometry.vertices, np.float64),
+                      np.ascontiguousarray(geometry.normals, np.float64),
+                      np.ascontiguousarray(geometry.faces, np.int32).view(np.uint32),
+                      np.ascontiguousarray(geometry.face_material, np.int32).view(np.uint32),
+                      mats, ambient, points, dirs, model, integer_shininess(mats),
+                      perspective, eye, forward, float(TOL.zero_normal),
+                      specular_materials(mats), out)
     if stats is not None:
         stats["samples_lit"] = int(np.count_nonzero(prim >= 0))
     return out

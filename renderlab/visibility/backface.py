@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from renderlab._threads import threads_for
 from renderlab.tolerances import TOL
 
 __all__ = ["front_facing", "classify", "view_dot_normal"]
@@ -84,6 +85,23 @@ def _vdotn(vertices, faces, normals, eye, forward, perspective, out):
         out[f, 1] = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
 
 
+@njit(cache=True, parallel=True)
+def _front(vertices, faces, normals, eye, forward, perspective, edge_on, out):
+    """``out[f] = not (V.N > edge_on * |V| |N|)``: :func:`_vdotn` and the test in one pass."""
+    for f in prange(faces.shape[0]):
+        if perspective:
+            a = faces[f, 0]
+            vx = vertices[a, 0] - eye[0]
+            vy = vertices[a, 1] - eye[1]
+            vz = vertices[a, 2] - eye[2]
+        else:
+            vx, vy, vz = forward[0], forward[1], forward[2]
+        nx, ny, nz = normals[f, 0], normals[f, 1], normals[f, 2]
+        d = vx * nx + vy * ny + vz * nz
+        s = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
+        out[f] = not (d > edge_on * s)
+
+
 def _inputs(geometry, camera):
     return (np.ascontiguousarray(geometry.vertices, np.float64),
             np.ascontiguousarray(geometry.faces, np.int32),
@@ -110,7 +128,8 @@ def view_dot_normal(geometry, camera) -> np.ndarray:
     args = _inputs(geometry, camera)
     out = np.empty((len(args[1]), 2))
     if len(out):
-        _vdotn(*args, out)
+        with threads_for(len(out)):
+            _vdotn(*args, out)
     return out
 
 
@@ -130,5 +149,9 @@ def front_facing(geometry, camera) -> np.ndarray:
         True for front-facing and edge-on faces (V.N <= 0 within ``TOL.edge_on``), False
         for back faces (V.N > 0).
     """
-    vn = view_dot_normal(geometry, camera)
-    return ~(vn[:, 0] > TOL.edge_on * vn[:, 1])
+    args = _inputs(geometry, camera)
+    out = np.empty(len(args[1]), np.bool_)
+    if len(out):
+        with threads_for(len(out)):
+            _front(*args, float(TOL.edge_on), out)
+    return out

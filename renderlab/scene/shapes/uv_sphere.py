@@ -14,8 +14,7 @@ Counts: ``2 + (stacks - 1) * (slices + 1)`` vertices, ``2 * slices * (stacks - 1
 from __future__ import annotations
 
 import numpy as np
-
-from renderlab.scene.shapes._mesh import grid_quads, quads_to_triangles
+from numba import njit
 
 __all__ = ["uv_sphere"]
 
@@ -45,17 +44,54 @@ def uv_sphere(stacks: int = 16, slices: int = 32):
         raise ValueError("uv_sphere needs stacks >= 2 and slices >= 3")
     theta = np.pi * np.arange(1, stacks) / stacks               # polar angle of each ring
     phi = 2.0 * np.pi * np.arange(slices + 1) / slices          # longitude, seam repeated
-    st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
-    ring = np.stack([st * np.cos(phi), np.broadcast_to(ct, (stacks - 1, slices + 1)),
-                     -st * np.sin(phi)], axis=-1).reshape(-1, 3)  # (x, y, -z) is ccw about +y
-    vertices = np.concatenate([[[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]], ring])
-    grid = 2 + np.arange((stacks - 1) * (slices + 1)).reshape(stacks - 1, slices + 1)
-    j = np.arange(slices)
-    top = np.stack([np.zeros(slices, np.int64), grid[0, j], grid[0, j + 1]], axis=1)
-    bottom = np.stack([grid[-1, j], np.ones(slices, np.int64), grid[-1, j + 1]], axis=1)
-    band_faces, band_polygon = quads_to_triangles(grid_quads(grid, wrap_columns=False),
-                                                  first_polygon=slices)
-    faces = np.concatenate([top, band_faces, bottom])
-    polygon = np.concatenate([np.arange(slices), band_polygon,
-                              slices * (stacks - 1) + np.arange(slices)]).astype(np.int64)
-    return vertices, faces, polygon
+    return _uv_sphere_mesh(np.sin(theta), np.cos(theta), np.cos(phi), np.sin(phi),
+                           int(stacks), int(slices))
+
+
+@njit(cache=True)
+def _uv_sphere_mesh(st, ct, cp, sp, stacks, slices):
+    """Vertices, faces and polygons from the rings' sines and cosines (one pass each).
+
+    Ring vertex ``(x, y, z) = (st cos(phi), ct, -st sin(phi))`` ((x, y, -z) is
+    counter-clockwise about +y); grid point (i, j) is vertex ``2 + i (slices + 1) + j``.
+    Faces: the top fan ``(0, g[0, j], g[0, j+1])``, then each band quad (i, j)
+    ``(a, b, c, d) = (g[i, j], g[i+1, j], g[i+1, j+1], g[i, j+1])`` as ``(a, b, c), (a, c, d)``
+    (one polygon), then the bottom fan ``(g[-1, j], 1, g[-1, j+1])``.
+    """
+    cols = slices + 1
+    nv = 2 + (stacks - 1) * cols
+    v = np.empty((nv, 3))
+    v[0, 0], v[0, 1], v[0, 2] = 0.0, 1.0, 0.0
+    v[1, 0], v[1, 1], v[1, 2] = 0.0, -1.0, 0.0
+    for i in range(stacks - 1):
+        for j in range(cols):
+            k = 2 + i * cols + j
+            v[k, 0] = st[i] * cp[j]
+            v[k, 1] = ct[i]
+            v[k, 2] = -st[i] * sp[j]
+    nf = 2 * slices * (stacks - 1)
+    f = np.empty((nf, 3), np.int64)
+    poly = np.empty(nf, np.int64)
+    n = 0
+    for j in range(slices):
+        f[n, 0], f[n, 1], f[n, 2] = 0, 2 + j, 2 + j + 1
+        poly[n] = j
+        n += 1
+    q = slices
+    for i in range(stacks - 2):
+        for j in range(slices):
+            a = 2 + i * cols + j
+            b = a + cols
+            c = b + 1
+            d = a + 1
+            f[n, 0], f[n, 1], f[n, 2] = a, b, c
+            f[n + 1, 0], f[n + 1, 1], f[n + 1, 2] = a, c, d
+            poly[n] = poly[n + 1] = q
+            n += 2
+            q += 1
+    last = 2 + (stacks - 2) * cols
+    for j in range(slices):
+        f[n, 0], f[n, 1], f[n, 2] = last + j, 1, last + j + 1
+        poly[n] = slices * (stacks - 1) + j
+        n += 1
+    return v, f, poly
