@@ -37,6 +37,10 @@ class Result:
     scene : Scene
     geometry : Geometry
     camera : CameraModel
+    record : dict or None
+        With ``render(record=True)`` (``renderlab explain``): ``front_mask`` ((nf,) bool or
+        None, the back-face pre-pass) and, from a visibility method whose entry produces
+        ``record``, what it recorded; None for a plain render.
     """
 
     image: np.ndarray
@@ -50,6 +54,7 @@ class Result:
     scene: object
     geometry: object
     camera: object = field(repr=False, default=None)
+    record: dict | None = field(repr=False, default=None)
 
 
 class _Timer:
@@ -75,7 +80,21 @@ def _method_inputs(method, plan, face_opacity) -> dict:
     return kwargs
 
 
-def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
+def _set_step(plan, stage: str, ran: bool, why: str):
+    """The plan with ``stage``'s step replaced (or added before ``shading``)."""
+    steps = list(plan.steps)
+    for k, s in enumerate(steps):
+        if s.stage == stage:
+            steps[k] = Step(stage, ran, why)
+            break
+    else:
+        at = next((k for k, s in enumerate(steps) if s.stage == "shading"), len(steps))
+        steps.insert(at, Step(stage, ran, why))
+    return replace(plan, steps=steps)
+
+
+def render(scene, geometry=None, *, geometry_from: str | None = None,
+           record: bool | dict = False, vertex_normals: bool | None = None) -> Result:
     """Render a validated scene.
 
     Parameters
@@ -90,6 +109,14 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
     geometry_from : str, optional
         Where ``geometry`` was built, for the plan's geometry step (``"point
         shading=flat"``).
+    record : bool or dict
+        Record what the visibility method did (``Result.record``; ``renderlab explain``);
+        a dict seeds the record with recording options (``{"row": 40}``: the scan-line's
+        row). Off, nothing is recorded and nothing extra is computed.
+    vertex_normals : bool, optional
+        Build smooth objects' vertex normals: None as the plan decides (not when no
+        shading method of the scene reads them), True always. A ``geometry`` built
+        without them is rebuilt when this scene needs them.
 
     Returns
     -------
@@ -100,10 +127,11 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
     renderlab.errors.RenderlabError
         Unavailable features, unreadable meshes: one line naming the place and the fix.
     """
-    from renderlab.culling import cull_objects
+    from renderlab.culling import (cull_objects, describe_culling, outside_frustum,
+                                   reachable_lights, seen_faces)
     from renderlab.raster.resolve import resolve
     from renderlab.registry import VISIBILITY
-    from renderlab.scene.build import build_geometry_report
+    from renderlab.scene.build import build_geometry_report, describe_sources
     from renderlab.scene.camera import camera_from_config, fit_to_geometry
     from renderlab.scene.lights import light_table, material_table
     from renderlab.shading.stage import shade
@@ -114,9 +142,18 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
     with timer("plan"):
         plan = make_plan(scene)
         check_memory(plan.memory)  # refuse, before any image buffer, what would not fit
+    normals = plan.vertex_normals or bool(vertex_normals)
+    if geometry is not None and normals and not getattr(geometry, "vertex_normals", True):
+        geometry = None                 # built for a flat-shaded point: rebuild with them
     if geometry is None:
+        sources: list = []
         with timer("geometry"):
-            geometry, warnings = build_geometry_report(scene, scene.base_dir)
+            geometry, warnings = build_geometry_report(scene, scene.base_dir,
+                                                       vertex_normals=normals,
+                                                       sources=sources)
+        plan = _set_step(plan, "geometry", True,
+                         f"{len(scene.objects)} object(s): {describe_sources(sources)}"
+                         if sources else f"{len(scene.objects)} object(s)")
     else:
         if len(geometry.object_names) != len(scene.objects):
             raise ValueError("render(geometry=...): built for a scene with "
@@ -141,12 +178,21 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
                                "target": list(cam.target), "near": cam.near, "far": cam.far,
                                **({"height": cam.height} if cam.type == "orthographic" else {})}
     materials = material_table(scene.materials, geometry.material_names)
-    lights = light_table(scene.lights)
     face_opacity = materials.opacity[geometry.face_material]
+    with timer("frustum"):
+        outside_why: list = []
+        outside = outside_frustum(geometry, camera, outside_why)
+        stats["objects_outside_frustum"] = [name for name, _ in outside_why]
+    plan = _set_step(plan, "frustum", True, (
+        "bounding spheres wholly outside the view frustum, dropped before rasterization: "
+        + ", ".join(f"{name} (beyond the {side} plane)" for name, side in outside_why))
+        if outside.any() else
+        f"every object's bounding sphere meets the view frustum ({len(outside)} kept)")
     with timer("backface"):
+        reasons: list = []
         culled = cull_objects(geometry, camera.eye, plan.culling, camera,
                               np.array([scene.materials[o.material].opacity < 1
-                                        for o in scene.objects]))
+                                        for o in scene.objects]), reasons)
         if culled.any():
             front_mask = front_facing(geometry, camera) | ~culled[geometry.face_object]
             stats["faces_culled"] = int((~front_mask).sum())
@@ -154,11 +200,37 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
             front_mask = None
             stats["faces_culled"] = 0
         stats["objects_culled"] = [geometry.object_names[i] for i in np.flatnonzero(culled)]
+        if outside.any():
+            inside = ~outside[geometry.face_object]
+            front_mask = inside if front_mask is None else front_mask & inside
+            stats["faces_outside_frustum"] = int((~inside).sum())
+    if plan.culling == "auto":
+        plan = _set_step(plan, "backface", bool(culled.any()),
+                         "auto (closed, opaque meshes seen from outside): "
+                         + describe_culling(reasons))
     method = VISIBILITY[plan.visibility_run]
+    recorded = None
+    if record is not False and record is not None:
+        recorded = {**(record if isinstance(record, dict) else {}), "front_mask": front_mask}
+    inputs = _method_inputs(method, plan, face_opacity)
+    if recorded is not None and "record" in method.produces:
+        inputs["record"] = recorded
     with timer("visibility"):
-        fragments = method(geometry, camera, front_mask, plan.samples,
-                           **_method_inputs(method, plan, face_opacity))
+        fragments = method(geometry, camera, front_mask, plan.samples, **inputs)
     stats["visibility"] = dict(fragments.stats)
+    with timer("lights"):   # the faces some sample sees: only they are ever lit
+        dropped: list = []
+        keep = reachable_lights(scene.lights, geometry, camera, seen_faces(fragments,
+                                                                          geometry), dropped)
+        lights = light_table([light for light, k in zip(scene.lights, keep) if k])
+        stats["lights_dropped"] = [{"light": f"lights[{i}]", "type": t, "why": why}
+                                   for i, t, why in dropped]
+    n_direct = sum(light.type != "ambient" for light in scene.lights)
+    if n_direct:
+        plan = _set_step(plan, "lights", n_direct > len(dropped), (
+            f"dropped {len(dropped)} of {n_direct} direct light(s) (no pixel changes): "
+            + "; ".join(f"lights[{i}] ({t}): {why}" for i, t, why in dropped))
+            if dropped else f"all {n_direct} direct light(s) may reach a visible face")
     with timer("shading"):
         stats["shading"] = {}
         rgb, alpha = shade(fragments, geometry, camera, materials, lights, plan.specular,
@@ -175,7 +247,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None) -> Result:
     _refuse_nonfinite(image, alpha, depth, object_id)
     return Result(image=image, alpha=alpha, depth=depth, object_id=object_id,
                   fragments=fragments, timings=timer.times, plan=plan, stats=stats,
-                  scene=scene, geometry=geometry, camera=camera)
+                  scene=scene, geometry=geometry, camera=camera, record=recorded)
 
 
 # --------------------------------------------------------------------------- output guard
@@ -187,10 +259,9 @@ def _refuse_nonfinite(image, alpha, depth, object_id) -> None:
     a light on a surface (d = 0) can give 0 / 0. Background depth is +inf by convention.
     """
     from renderlab.errors import RenderlabError
+    from renderlab.raster.resolve import nonfinite_counts
 
-    bad_rgb = ~np.isfinite(image).all(axis=-1)
-    bad = int(bad_rgb.sum() + (~np.isfinite(alpha)).sum())
-    bad_depth = int((np.isnan(depth) | ((object_id >= 0) & ~np.isfinite(depth))).sum())
+    bad, bad_depth = nonfinite_counts(image, alpha, depth, object_id)  # one compiled pass
     if not bad and not bad_depth:
         return
     nan = int(np.isnan(image).any(axis=-1).sum())

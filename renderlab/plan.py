@@ -49,6 +49,12 @@ class Plan:
         for auto are made once geometry exists (closedness, the eye's position).
     transparent : bool
         Some object's material has opacity < 1.
+    vertex_normals : bool
+        Some object's shading method reads vertex normals (its registry entry ``needs``
+        ``vertex_normals``); when none does, the geometry build skips them.
+    diffuse_only : tuple of str
+        Materials in use with ks = 0: the shading kernels skip the specular term (the
+        reflection vector and the power) for their faces.
     samples : int
     formats : tuple of str
     steps : list of Step
@@ -67,6 +73,8 @@ class Plan:
     visibility_options: object = None
     object_shading: tuple = ()
     transparent: bool = False
+    vertex_normals: bool = True
+    diffuse_only: tuple = ()
     memory: object = None  # MemoryEstimate: the image buffers' peak (the "memory" step)
 
     def as_dict(self) -> dict:
@@ -75,7 +83,9 @@ class Plan:
             "shading": self.shading,
             "shading_methods": list(self.shading_methods), "specular": self.specular,
             "backface_culling": self.culling, "samples": self.samples,
-            "formats": list(self.formats), "steps": [s.as_dict() for s in self.steps],
+            "formats": list(self.formats), "vertex_normals": self.vertex_normals,
+            "diffuse_only": list(self.diffuse_only),
+            "steps": [s.as_dict() for s in self.steps],
             "memory": self.memory.as_dict() if self.memory is not None else None,
         }
 
@@ -174,8 +184,22 @@ def make_plan(scene) -> Plan:
     culls = "culling" in VISIBILITY[r.visibility].needs
     culling = "on" if culls else r.backface_culling
     run, note = _visibility_run(scene)
-    steps = [Step("geometry", True, f"{len(scene.objects)} object(s)"),
-             Step("camera", True, scene.camera.type + _fit_note(scene.camera.fit))]
+    smooth = [o.name or f"object{i}" for i, o in enumerate(scene.objects) if o.smooth]
+    readers = [m for m in methods if "vertex_normals" in SHADING[m].needs]
+    if not smooth:
+        normals_step = Step("vertex_normals", False, "no smooth object (faceted objects "
+                                                     "carry their polygons' normals)")
+    elif readers:
+        normals_step = Step("vertex_normals", True, f"{', '.join(readers)} shading reads "
+                                                    f"them: {_names(smooth)}")
+    else:
+        normals_step = Step("vertex_normals", False, (
+            f"{', '.join(methods)} shading reads none: not computed for the smooth "
+            f"object(s) {_names(smooth)} (identical image)"))
+    steps = [Step("geometry", True, f"{len(scene.objects)} object(s)"), normals_step,
+             Step("camera", True, scene.camera.type + _fit_note(scene.camera.fit)),
+             Step("frustum", True, "objects' bounding spheres against the view frustum "
+                                   "(decided once geometry and camera exist)")]
     if culls:
         steps.append(Step("backface", True, f"{r.visibility}: culling is the whole method"))
     elif r.backface_culling == "off":
@@ -192,9 +216,20 @@ def make_plan(scene) -> Plan:
         steps.append(Step("ambient", False, "no ambient light"))
     if not kinds & {"point", "directional", "area"}:
         steps.append(Step("direct", False, "no point or directional light"))
-    used = {o.material for o in scene.objects}
-    if all(max(scene.materials[m].ks) == 0 for m in used):
+    if kinds & {"point", "directional", "area"}:
+        steps.append(Step("lights", True, "each direct light tested against the faces "
+                                          "the image sees (decided after visibility)"))
+    used = sorted({o.material for o in scene.objects})
+    flat = tuple(m for m in used if max(scene.materials[m].ks) == 0)
+    if used and len(flat) == len(used):
         steps.append(Step("specular", False, "every material has ks = 0"))
+    elif flat:
+        late = " (fast_phong still evaluates it, weighted by ks = 0)" if (
+            "fast_phong" in methods) else ""
+        steps.append(Step("specular", True, (
+            f"{r.specular}, except materials {', '.join(flat)} (ks = 0): their faces are "
+            f"lit diffuse only, no reflection vector or power evaluated{late} "
+            f"(identical image)")))
     cue = r.depth_cue
     steps.append(Step("depth_cue", True, f"near {cue.near:g} -> far {cue.far:g}: intensity "
                       f"factor {cue.max:g} -> {cue.min:g}, blended toward the background")
@@ -210,7 +245,11 @@ def make_plan(scene) -> Plan:
                 visibility_options=(getattr(r, r.visibility)
                                     if VISIBILITY[r.visibility].options is not None else None),
                 object_shading=object_shading, transparent=_transparent(scene),
-                memory=memory)
+                vertex_normals=bool(readers) or not smooth, diffuse_only=flat, memory=memory)
+
+
+def _names(xs, limit=6) -> str:
+    return ", ".join(xs[:limit]) + (f" and {len(xs) - limit} more" if len(xs) > limit else "")
 
 
 # --------------------------------------------------------------------------- memory

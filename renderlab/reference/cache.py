@@ -138,8 +138,20 @@ _GEOMETRY_ARRAYS = ("vertices", "normals", "faces", "face_object", "face_materia
                     "object_smooth")
 
 
+def _with_vertex_normals(scene, geometry):
+    """``geometry``, or the scene's full build when the render skipped vertex normals
+    (a flat-shaded scene's ``Geometry.vertex_normals`` is False): Mitsuba shades smooth
+    objects with them, and the hash must be that of the full geometry."""
+    if getattr(geometry, "vertex_normals", True):
+        return geometry
+    from renderlab.scene.build import build_geometry
+
+    return build_geometry(scene, scene.base_dir)
+
+
 def reference_hash(scene, geometry) -> str:
     """sha256 hex digest of everything that affects the reference of ``scene``."""
+    geometry = _with_vertex_normals(scene, geometry)
     h = hashlib.sha256()
     h.update(json.dumps(_hash_inputs(scene), sort_keys=True).encode())
     for name in _GEOMETRY_ARRAYS:
@@ -228,6 +240,7 @@ def make_reference(scene, geometry, out_root="references", *, name: str | None =
         rendered), ``"rendered"`` otherwise.
     """
     path = reference_dir(scene, out_root, name)
+    geometry = _with_vertex_normals(scene, geometry)
     digest = reference_hash(scene, geometry)
     with _locked(path):
         return _make_locked(scene, geometry, path, digest, force, timeout)

@@ -15,8 +15,14 @@ Per object, in order:
 6. normals, from world-space positions: face normals by the right-hand rule (for an
    affine map this equals the inverse-transpose map of the object-space normals); polygon
    normals and area-weighted centroids; for a smooth object, the merged vertices carry
-   angle- or area-weighted vertex normals (``normal_weighting``); for a faceted object,
+   angle- or area-weighted vertex normals (``normal_weighting``), and a face corner whose
+   vertex normal points against its face (faces wound both ways sharing a vertex) gets its
+   own vertex with the smooth normal of the faces on its side (warned); for a faceted object,
    vertices are split per source polygon and carry its normal.
+
+Each object's build goes through ``geometry_cache.py``: an unchanged object (same config,
+mesh file content and build code) is reused from this process's memory or from the disk
+cache instead of being built again (``build_geometry_report(..., sources=)`` says which).
 
 Objects are concatenated with vertex, face and polygon offsets. The whole-mesh passes are
 numba kernels or vectorized numpy (no per-face Python): an icosphere of level 8 (1.3M
@@ -30,18 +36,20 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from renderlab.errors import RenderlabError
 from renderlab.scene.geometry import Geometry
 from renderlab.scene.normals import (face_geometry, is_closed, merge_vertices,
                                      polygon_normals_centroids, signed_volume,
-                                     split_by_polygon, vertex_normals)
+                                     split_against_face, split_by_polygon)
+from renderlab.scene.normals import vertex_normals as _vertex_normals
 from renderlab.scene.shapes import ShapeContext, build_shape
 from renderlab.scene.transform import transform_matrix, transform_mesh
 from renderlab.tolerances import TOL
 
 __all__ = ["build_geometry", "build_geometry_report", "geometry_key", "ObjectMesh",
-           "build_object"]
+           "build_object", "describe_sources"]
 
 _INT32_MAX = np.iinfo(np.int32).max
 #: World-space coordinates of a valid scene stay below this: a vertex and a scale each
@@ -78,7 +86,8 @@ class ObjectMesh:
     degenerate: int
 
 
-def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None) -> ObjectMesh:
+def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None,
+                 vertex_normals: bool = True) -> ObjectMesh:
     """World-space mesh of one scene object.
 
     Parameters
@@ -90,6 +99,10 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
         Folder mesh paths are relative to.
     warnings : list of str, optional
         Appended to: problems that do not stop the build.
+    vertex_normals : bool
+        Compute a smooth object's vertex normals. False when no shading method of the
+        scene reads them (every object flat-shaded, the plan's ``vertex_normals`` step):
+        a smooth object's ``normals`` are then zeros, everything else is the same.
 
     Returns
     -------
@@ -143,14 +156,28 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
     pnormals, pcentroids = polygon_normals_centroids(positions, faces, polygon, n_poly,
                                                      cross, area2)
     if obj.smooth:
-        vnormals = vertex_normals(positions, faces, obj.normal_weighting, cross, area2)
+        corners = faces
+        if vertex_normals:
+            vnormals = _vertex_normals(positions, faces, obj.normal_weighting, cross, area2)
+            source, extra, corners, n_split = split_against_face(
+                positions, faces, vnormals, obj.normal_weighting, cross, area2)
+            if n_split:
+                positions = np.concatenate([positions, positions[source]])
+                vnormals = np.concatenate([vnormals, extra])
+                warnings.append(
+                    f"{label}: {n_split} corner{'s' * (n_split != 1)} had a vertex normal "
+                    f"against their face (faces wound both ways share vertices); split "
+                    f"into {len(source)} new vertices with the smooth normal of the faces "
+                    f"on their side")
+        else:
+            vnormals = np.zeros_like(positions)
         used = np.zeros(len(positions), bool)
-        used[faces.ravel()] = True
+        used[corners.ravel()] = True
         if used.all():
-            out_v, out_n, out_f = positions, vnormals, faces
+            out_v, out_n, out_f = positions, vnormals, corners
         else:
             new_id = np.cumsum(used) - 1
-            out_v, out_n, out_f = positions[used], vnormals[used], new_id[faces]
+            out_v, out_n, out_f = positions[used], vnormals[used], new_id[corners]
     else:
         # One vertex per (source polygon, merged vertex) pair, carrying the polygon normal.
         source, owner, out_f = split_by_polygon(faces, polygon, len(positions))
@@ -161,7 +188,70 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
                       closed=bool(closed), degenerate=n_bad)
 
 
-def build_geometry_report(scene, base_dir=None):
+def _cached_object(obj, index, base_dir, warnings, vertex_normals, sources, cache):
+    """:func:`build_object` through the geometry cache (``geometry_cache.py``); appends
+    ``{"object", "faces", "source", "disk"}`` to ``sources`` (source: built / memory /
+    disk; disk: the build was written to the disk cache)."""
+    from renderlab.scene import geometry_cache
+
+    name = obj.name or f"object{index}"
+    if not cache:
+        mesh = build_object(obj, index, base_dir, warnings, vertex_normals)
+        sources.append({"object": name, "faces": len(mesh.faces), "source": "built",
+                        "disk": False})
+        return mesh
+    key, is_mesh = geometry_cache.object_key(obj, index, base_dir, vertex_normals)
+    hit = geometry_cache.lookup(key)
+    if hit is not None:
+        mesh, found, source = hit
+        warnings.extend(found)
+        sources.append({"object": name, "faces": len(mesh.faces), "source": source,
+                        "disk": False})
+        return mesh
+    mine: list[str] = []
+    mesh = build_object(obj, index, base_dir, mine, vertex_normals)
+    warnings.extend(mine)
+    written = geometry_cache.store(key, mesh, mine, is_mesh)
+    sources.append({"object": name, "faces": len(mesh.faces), "source": "built",
+                    "disk": written})
+    return mesh
+
+
+def describe_sources(sources) -> str:
+    """The plan's geometry note on where each object's mesh came from (one line)."""
+    built = [s["object"] for s in sources if s["source"] == "built"]
+    parts = []
+    for where in ("memory", "disk"):
+        names = [f"{s['object']} ({s['faces']} faces)" for s in sources
+                 if s["source"] == where]
+        if names:
+            parts.append(f"reused from the {where} cache: {', '.join(names)}")
+    if built:
+        saved = [s["object"] for s in sources if s["disk"]]
+        parts.append(f"built: {', '.join(built)}"
+                     + (f" (saved to the disk cache: {', '.join(saved)})" if saved else ""))
+    return "; ".join(parts)
+
+
+@njit(cache=True)
+def _bounds(vertices):
+    """(2, 3) lower and upper corner of (n, 3) points; +inf / -inf when n = 0. One pass
+    (numpy's ``min(axis=0)`` over 3 columns is several times slower)."""
+    out = np.empty((2, 3))
+    out[0, :] = np.inf
+    out[1, :] = -np.inf
+    for i in range(vertices.shape[0]):
+        for c in range(3):
+            x = vertices[i, c]
+            if x < out[0, c]:
+                out[0, c] = x
+            if x > out[1, c]:
+                out[1, c] = x
+    return out
+
+
+def build_geometry_report(scene, base_dir=None, *, vertex_normals: bool = True,
+                          sources: Optional[list] = None, cache: bool = True):
     """Build the scene's geometry and say what was worth a warning.
 
     Parameters
@@ -170,6 +260,13 @@ def build_geometry_report(scene, base_dir=None):
     base_dir : str or os.PathLike, optional
         The scene file's folder (mesh paths are relative to it); the current directory
         when None.
+    vertex_normals : bool
+        Compute smooth objects' vertex normals (see :func:`build_object`); the Geometry's
+        ``vertex_normals`` says which.
+    sources : list, optional
+        Appended to, per object: where its mesh came from (:func:`describe_sources`).
+    cache : bool
+        Reuse unchanged objects' builds (``scene/geometry_cache.py``); False builds all.
 
     Returns
     -------
@@ -186,7 +283,9 @@ def build_geometry_report(scene, base_dir=None):
     warnings: list[str] = []
     material_names = tuple(scene.materials)
     material_index = {name: i for i, name in enumerate(material_names)}
-    parts = [build_object(obj, i, base_dir, warnings) for i, obj in enumerate(scene.objects)]
+    sources = [] if sources is None else sources
+    parts = [_cached_object(obj, i, base_dir, warnings, vertex_normals, sources, cache)
+             for i, obj in enumerate(scene.objects)]
 
     nv = np.array([len(p.vertices) for p in parts], dtype=np.int64)
     nf = np.array([len(p.faces) for p in parts], dtype=np.int64)
@@ -223,9 +322,9 @@ def build_geometry_report(scene, base_dir=None):
         object_smooth=np.array([o.smooth for o in scene.objects], dtype=bool),
         material_names=material_names,
         degenerate_faces=int(sum(p.degenerate for p in parts)),
-        object_bounds=np.array([[p.vertices.min(axis=0), p.vertices.max(axis=0)]
-                                if len(p.vertices) else [[np.inf] * 3, [-np.inf] * 3]
-                                for p in parts], np.float64).reshape(-1, 2, 3),
+        vertex_normals=bool(vertex_normals) or not any(o.smooth for o in scene.objects),
+        object_bounds=np.array([_bounds(p.vertices) for p in parts],
+                               np.float64).reshape(-1, 2, 3),
     )
     return geometry, warnings
 

@@ -50,6 +50,9 @@ class Geometry:
     object_bounds : (nobj, 2, 3) float64 or None
         Lower and upper corner of each object's bounding box (lower > upper for an object
         with no vertices); None when not computed (hand-built geometry).
+    vertex_normals : bool
+        False when the build skipped smooth objects' vertex normals (no shading method of
+        the scene reads them: ``plan.py``); their ``normals`` are then zeros.
     """
 
     vertices: np.ndarray
@@ -67,6 +70,7 @@ class Geometry:
     material_names: tuple
     degenerate_faces: int = 0
     object_bounds: np.ndarray | None = None
+    vertex_normals: bool = True
 
     @property
     def n_faces(self) -> int:
