@@ -104,6 +104,24 @@ def main(argv=None) -> int:
         n += 1
         label = "metrics"
         import renderlab.metrics  # noqa: F401  (no numba kernels today; import only)
+        label = "shape builders"  # compiled builders the tiny scene does not use
+        from renderlab.scene.shapes import uv_sphere
+
+        uv_sphere(3, 4)
+        label = "split of corners against their face"   # only meshes wound both ways
+        import numpy as np
+
+        from renderlab.scene.normals import split_against_face, vertex_normals
+
+        sheet_v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+        sheet_f = np.array([[0, 1, 2], [0, 2, 1]])
+        split_against_face(sheet_v, sheet_f, vertex_normals(sheet_v, sheet_f))
+        label = "depth sort tie groups"   # only coplanar overlapping faces reach them
+        decal = tiny_scene("depth_sort")
+        decal["objects"].append({"name": "decal", "shape": {"type": "plane", "size": [2, 2]},
+                                 "material": "blue",
+                                 "transform": {"rotate": {"axis": [0, 1, 0], "angle": 30}}})
+        render(scene_from_dict(decal))
     except BaseException as exc:  # noqa: BLE001  one clear line, never silent
         if isinstance(exc, KeyboardInterrupt):
             raise

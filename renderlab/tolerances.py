@@ -33,6 +33,14 @@ class Tolerances:
     #: direction would be round-off amplified ~1e7 times, so the largest incident face's
     #: normal is used instead.
     cancelling_normals: float = 1e-9
+    #: Smooth objects: a face corner whose vertex normal has a cosine with its face normal
+    #: below this points against the face (faces wound both ways sharing vertices, a
+    #: cancelling sum's largest-face fallback) and gets its own vertex with the smooth
+    #: normal of the faces on its side. Above zero, because a vertex normal from a sum just
+    #: above ``cancelling_normals`` has a direction error up to ~1e-16 / 1e-9 = 1e-7, so a
+    #: cosine below 1e-6 may be round-off of "against"; real smooth corners (a cube's
+    #: 0.577, a narrow cone tip's sin(half angle)) are far above it.
+    normal_against_face: float = 1e-6
     #: Written-out polygons: a vertex off the polygon's plane by more than this fraction of
     #: the polygon's size is non-planar (warned: fan triangulation then bends it). Scene
     #: files type coordinates with ~6 significant digits, so smaller deviations are typing.

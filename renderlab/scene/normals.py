@@ -3,7 +3,9 @@
 Whole-mesh passes are numba kernels (``@njit(cache=True)``) or vectorized numpy, no
 per-face Python, and never produce NaN: zero-area faces get zero normals (and are
 detected, so callers drop them), cancelling vertex-normal sums fall back to the largest
-incident face's normal. Tolerances come from :data:`renderlab.tolerances.TOL`.
+incident face's normal, and corners whose vertex normal points against their face get
+their own vertex (:func:`split_against_face`). Tolerances come from
+:data:`renderlab.tolerances.TOL`.
 """
 
 from __future__ import annotations
@@ -11,17 +13,73 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from renderlab._threads import threads_for as _threads
 from renderlab.tolerances import TOL
 
-__all__ = ["face_geometry", "face_cross", "face_normals", "degenerate_faces", "merge_vertices",
-           "vertex_normals", "is_closed", "signed_volume", "polygon_normals_centroids",
-           "split_by_polygon"]
+__all__ = ["bounds", "face_geometry", "face_cross", "face_normals", "degenerate_faces",
+           "merge_vertices", "vertex_normals", "split_against_face", "is_closed",
+           "signed_volume", "polygon_normals_centroids", "split_by_polygon"]
 
 #: Sweep direction for :func:`merge_vertices`: generic (irrational ratios), so that grid-
 #: aligned vertices (a plane, a cube, a voxel mesh) do not share projections.
 _SWEEP = np.array([1.0, 2.0 ** 0.5, 3.0 ** 0.5]) / 6.0 ** 0.5
+
+
+@njit(cache=True, parallel=True)
+def _bounds_kernel(v, out):
+    n = v.shape[0]
+    nt = min(n, 64)
+    part = np.empty((nt, 2, 3))
+    for t in prange(nt):                     # contiguous chunks; NaN wins, as in numpy
+        lo0 = t * n // nt
+        hi0 = (t + 1) * n // nt
+        for c in range(3):
+            a = v[lo0, c]
+            b = a
+            for i in range(lo0 + 1, hi0):
+                x = v[i, c]
+                if x < a or math.isnan(x):
+                    a = a if math.isnan(a) else x
+                if x > b or math.isnan(x):
+                    b = b if math.isnan(b) else x
+            part[t, 0, c] = a
+            part[t, 1, c] = b
+    for c in range(3):
+        a = part[0, 0, c]
+        b = part[0, 1, c]
+        for t in range(1, nt):
+            x, y = part[t, 0, c], part[t, 1, c]
+            if x < a or math.isnan(x):
+                a = a if math.isnan(a) else x
+            if y > b or math.isnan(y):
+                b = b if math.isnan(b) else y
+        out[0, c] = a
+        out[1, c] = b
+
+
+def bounds(vertices: np.ndarray) -> np.ndarray:
+    """(2, 3) float64: ``[vertices.min(0), vertices.max(0)]``, bit for bit, in one compiled
+    pass (numpy's strided axis-0 reductions are slow on (n, 3) arrays).
+
+    A non-zero, non-NaN bound is the same number whatever the reduction order. Where a
+    bound comes out zero or NaN, numpy's own reduction decides (the sign of a zero and the
+    payload of a NaN depend on its order).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, n >= 1
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    if len(v) == 0:
+        raise ValueError("bounds of no vertices")
+    out = np.empty((2, 3))
+    with _threads(len(v)):
+        _bounds_kernel(v, out)
+    if not (out != 0.0).all():               # a zero or a NaN bound: numpy's choice
+        out = np.array([v.min(0), v.max(0)])
+    return out
 
 
 @njit(cache=True)
@@ -93,23 +151,71 @@ def degenerate_faces(vertices: np.ndarray, faces: np.ndarray,
     return face_geometry(vertices, faces, rel_tol)[2]
 
 
-def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Connected components of n nodes joined by edges (a, b): root (smallest id) of each."""
-    label = np.arange(n)
-    while True:
-        la, lb = label[a], label[b]
-        diff = la != lb
-        if not diff.any():
-            return label
-        la, lb = la[diff], lb[diff]
-        low = np.minimum(la, lb)
-        np.minimum.at(label, la, low)        # hook each root onto the smaller root
-        np.minimum.at(label, lb, low)
-        while True:                          # pointer jumping: every node to its root
-            nxt = label[label]
-            if np.array_equal(nxt, label):
+@njit(cache=True)
+def _find(parent, a):
+    """Root of ``a`` in a union-find forest, halving the path on the way."""
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def _merge_kernel(v, t, order, eps):
+    """The sweep of :func:`merge_vertices` over vertices sorted by ``t``, in one pass.
+
+    Returns ``(index, representative, k)``: the first ``k`` entries of ``representative``
+    are used. Exact duplicates adjacent in the order share one run head; heads within
+    ``eps`` along ``t`` and in space are joined (union-find); groups are numbered in the
+    order of their lowest vertex, which is their representative.
+    """
+    n = v.shape[0]
+    run = np.empty(n, np.int64)               # run (head) of each sorted position
+    head = np.empty(n, np.int64)              # vertex of each head
+    u = 0
+    for k in range(n):
+        o = order[k]
+        if k > 0:
+            p = order[k - 1]
+            if v[o, 0] == v[p, 0] and v[o, 1] == v[p, 1] and v[o, 2] == v[p, 2]:
+                run[k] = u - 1
+                continue
+        head[u] = o
+        run[k] = u
+        u += 1
+    parent = np.arange(u)
+    eps2 = eps * eps
+    for a in range(u):                        # partners further on within eps along t
+        oa = head[a]
+        ta = t[oa]
+        for b in range(a + 1, u):
+            ob = head[b]
+            if not t[ob] - ta <= eps:
                 break
-            label = nxt
+            dx = v[ob, 0] - v[oa, 0]
+            dy = v[ob, 1] - v[oa, 1]
+            dz = v[ob, 2] - v[oa, 2]
+            if dx * dx + dy * dy + dz * dz <= eps2:
+                ra, rb = _find(parent, a), _find(parent, b)
+                if ra != rb:
+                    parent[max(ra, rb)] = min(ra, rb)
+    group_of_head = np.full(u, -1, np.int64)
+    index = np.empty(n, np.int64)
+    representative = np.empty(n, np.int64)
+    for k in range(n):
+        run[k] = _find(parent, run[k])
+    pos = np.empty(n, np.int64)
+    for k in range(n):
+        pos[order[k]] = k
+    ng = 0
+    for i in range(n):                        # groups in the order of their first vertex
+        r = run[pos[i]]
+        if group_of_head[r] < 0:
+            group_of_head[r] = ng
+            representative[ng] = i
+            ng += 1
+        index[i] = group_of_head[r]
+    return index, representative, ng
 
 
 def merge_vertices(vertices: np.ndarray, rel_tol: float = TOL.merge_vertices):
@@ -118,7 +224,8 @@ def merge_vertices(vertices: np.ndarray, rel_tol: float = TOL.merge_vertices):
     Vertices at most ``eps = rel_tol * diagonal`` apart are joined, transitively (so the
     groups are the connected components of "closer than eps"). Found by a sort along one
     generic direction and a sweep over neighbours within ``eps`` of it, after collapsing
-    exact duplicates: O(n log n), vectorized.
+    exact duplicates adjacent in that order: O(n log n), one compiled pass after the sort
+    (the groups do not depend on how the sort orders ties).
 
     Parameters
     ----------
@@ -134,84 +241,80 @@ def merge_vertices(vertices: np.ndarray, rel_tol: float = TOL.merge_vertices):
         The first (lowest-index) vertex of each group; ``vertices[representative]`` are
         the merged positions.
     """
-    v = np.asarray(vertices, dtype=np.float64)
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
     n = len(v)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    lo, hi = v.min(0), v.max(0)
+    lo, hi = bounds(v)
     eps = rel_tol * float(np.linalg.norm(hi - lo))
     # Project about the box centre, so that t rounds by ulp(diagonal), not ulp(|v|).
     c = 0.5 * (lo + hi)
     t = (v[:, 0] - c[0]) * _SWEEP[0] + (v[:, 1] - c[1]) * _SWEEP[1] + (v[:, 2] - c[2]) * _SWEEP[2]
-    order = np.argsort(t, kind="stable")
-    ts, ps = t[order], v[order]
-    # Exact duplicates are adjacent in the sorted order (same t; ties keep index order):
-    # collapse each run to its first member before the sweep.
-    same = np.all(ps[1:] == ps[:-1], axis=1)
-    run = np.concatenate([[0], np.cumsum(~same)])           # run id per sorted vertex
-    heads = np.flatnonzero(np.concatenate([[True], ~same]))
-    th, ph = ts[heads], ps[heads]
-    u = len(heads)
-    pa, pb = [], []
-    active = np.arange(u - 1)
-    k = 1
-    while active.size:                                       # partners k places further on
-        partner = active + k
-        keep = partner < u
-        active, partner = active[keep], partner[keep]
-        keep = th[partner] - th[active] <= eps
-        active, partner = active[keep], partner[keep]
-        if not active.size:
-            break
-        close = ((ph[partner] - ph[active]) ** 2).sum(1) <= eps * eps
-        pa.append(active[close])
-        pb.append(partner[close])
-        k += 1
-    n_pairs = sum(len(x) for x in pa)
-    if u == n and n_pairs == 0:                              # nothing coincides
-        return np.arange(n, dtype=np.int64), np.arange(n, dtype=np.int64)
-    if n_pairs:
-        root = _components(u, np.concatenate(pa), np.concatenate(pb))
-    else:
-        root = np.arange(u)
-    group_sorted = root[run]                                 # per sorted vertex, arbitrary ids
-    group = np.empty(n, np.int64)
-    group[order] = group_sorted
-    first = np.full(n, n, np.int64)
-    np.minimum.at(first, group, np.arange(n))                # lowest vertex of each group
-    reps = np.flatnonzero(first < n)
-    representative = np.sort(first[reps])
-    rank = np.empty(n, np.int64)
-    rank[group[representative]] = np.arange(len(representative))
-    return rank[group], representative
+    order = np.argsort(t)
+    index, representative, k = _merge_kernel(v, t, order, eps)
+    return index, representative[:k].copy()
+
+
+@njit(cache=True, parallel=True)
+def _corner_weight_kernel(v, f, area2, by_angle, weight):
+    """The weight of each corner of each face (m, 3): its angle, or the face's area."""
+    for i in prange(f.shape[0]):
+        s = area2[i]
+        if s <= 0.0:
+            continue                         # skipped by the scatter
+        for k in range(3):
+            if by_angle:
+                p, q, r = f[i, k], f[i, (k + 1) % 3], f[i, (k + 2) % 3]
+                dot = ((v[q, 0] - v[p, 0]) * (v[r, 0] - v[p, 0])
+                       + (v[q, 1] - v[p, 1]) * (v[r, 1] - v[p, 1])
+                       + (v[q, 2] - v[p, 2]) * (v[r, 2] - v[p, 2]))
+                weight[i, k] = math.atan2(s, dot)  # corner angle: |e1 x e2| = s at every corner
+            else:
+                weight[i, k] = s
 
 
 @njit(cache=True)
-def _vertex_normal_kernel(v, f, cross, area2, by_angle, n):
-    acc = np.zeros((n, 3))
-    total = np.zeros(n)
-    best = np.full(n, -1, np.int64)          # largest incident face (first on ties)
-    for i in range(f.shape[0]):
+def _vertex_normal_scatter(f, cross, area2, weight, c0, acc, total, best):
+    """Add faces ``c0 .. c0 + len(weight) - 1``: weighted unit normals per vertex, in face
+    order, and the largest incident face of each vertex (first on ties)."""
+    for j in range(weight.shape[0]):
+        i = c0 + j
         s = area2[i]
         if s <= 0.0:
             continue
         nx, ny, nz = cross[i, 0] / s, cross[i, 1] / s, cross[i, 2] / s
         for k in range(3):
-            p, q, r = f[i, k], f[i, (k + 1) % 3], f[i, (k + 2) % 3]
-            if by_angle:
-                dot = ((v[q, 0] - v[p, 0]) * (v[r, 0] - v[p, 0])
-                       + (v[q, 1] - v[p, 1]) * (v[r, 1] - v[p, 1])
-                       + (v[q, 2] - v[p, 2]) * (v[r, 2] - v[p, 2]))
-                w = math.atan2(s, dot)       # corner angle: |e1 x e2| = s at every corner
-            else:
-                w = s
+            p = f[i, k]
+            w = weight[j, k]
             acc[p, 0] += w * nx
             acc[p, 1] += w * ny
             acc[p, 2] += w * nz
             total[p] += w
             if best[p] < 0 or s > area2[best[p]]:
                 best[p] = i
-    return acc, total, best
+
+
+@njit(cache=True)
+def _vertex_normal_finish(cross, area2, acc, total, best, cancel):
+    """Normalize the sums; where they cancel, the largest incident face's normal."""
+    n = acc.shape[0]
+    out = np.zeros((n, 3))
+    for p in range(n):
+        ax, ay, az = acc[p, 0], acc[p, 1], acc[p, 2]
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        if length > cancel * total[p]:
+            out[p, 0], out[p, 1], out[p, 2] = ax / length, ay / length, az / length
+        elif best[p] >= 0:
+            b = best[p]
+            out[p, 0] = cross[b, 0] / area2[b]
+            out[p, 1] = cross[b, 1] / area2[b]
+            out[p, 2] = cross[b, 2] / area2[b]
+    return out
+
+
+#: Faces per chunk of corner weights in :func:`vertex_normals` (bounds its scratch memory:
+#: 6 MB instead of 24 bytes per face).
+_WEIGHT_CHUNK = 1 << 18
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "angle",
@@ -244,22 +347,188 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "an
     f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
     if cross is None or area2 is None:
         cross, area2, _ = face_geometry(v, f)
-    acc, total, best = _vertex_normal_kernel(v, f, np.ascontiguousarray(cross),
-                                             np.ascontiguousarray(area2),
-                                             weighting == "angle", len(v))
-    length = np.sqrt((acc ** 2).sum(1))
-    ok = length > TOL.cancelling_normals * total
-    out = np.zeros_like(acc)
-    out[ok] = acc[ok] / length[ok, None]
-    cancelled = ~ok & (best >= 0)
-    if cancelled.any():
-        b = best[cancelled]
-        out[cancelled] = cross[b] / area2[b, None]
-    return out
+    cross = np.ascontiguousarray(cross, dtype=np.float64).reshape(-1, 3)
+    area2 = np.ascontiguousarray(area2, dtype=np.float64).reshape(-1)
+    m, n = len(f), len(v)
+    acc = np.zeros((n, 3))
+    total = np.zeros(n)
+    best = np.full(n, -1, np.int64)
+    weight = np.empty((min(m, _WEIGHT_CHUNK), 3))
+    for c0 in range(0, m, _WEIGHT_CHUNK):   # the atan2s in parallel, the sums in face order
+        c1 = min(m, c0 + _WEIGHT_CHUNK)
+        w = weight[: c1 - c0]
+        with _threads(c1 - c0):
+            _corner_weight_kernel(v, f[c0:c1], area2[c0:c1], weighting == "angle", w)
+        _vertex_normal_scatter(f, cross, area2, w, c0, acc, total, best)
+    return _vertex_normal_finish(cross, area2, acc, total, best, float(TOL.cancelling_normals))
+
+
+@njit(cache=True, parallel=True)
+def _against_kernel(f, cross, area2, vn, tol, flag):
+    """Bit ``k`` of ``flag[i]``: corner ``k`` of face ``i`` has ``vn . n_i < tol``."""
+    for i in prange(f.shape[0]):
+        s = area2[i]
+        b = 0
+        if s > 0.0:
+            nx, ny, nz = cross[i, 0] / s, cross[i, 1] / s, cross[i, 2] / s
+            for k in range(3):
+                p = f[i, k]
+                if vn[p, 0] * nx + vn[p, 1] * ny + vn[p, 2] * nz < tol:
+                    b |= 1 << k
+        flag[i] = b
+
+
+@njit(cache=True)
+def _corner_weight(v, f, area2, j, c, by_angle):
+    """The weight face ``j`` adds at its corner ``c`` (as in :func:`vertex_normals`)."""
+    s = area2[j]
+    if not by_angle:
+        return s
+    p, q, r = f[j, c], f[j, (c + 1) % 3], f[j, (c + 2) % 3]
+    dot = ((v[q, 0] - v[p, 0]) * (v[r, 0] - v[p, 0])
+           + (v[q, 1] - v[p, 1]) * (v[r, 1] - v[p, 1])
+           + (v[q, 2] - v[p, 2]) * (v[r, 2] - v[p, 2]))
+    return math.atan2(s, dot)
+
+
+@njit(cache=True)
+def _split_against_kernel(v, f, cross, area2, flag, by_angle, cancel, n_split):
+    """New vertices for the flagged corners: see :func:`split_against_face`."""
+    n, m = v.shape[0], f.shape[0]
+    need = np.zeros(n, np.bool_)
+    for i in range(m):
+        if flag[i]:
+            for k in range(3):
+                if (flag[i] >> k) & 1:
+                    need[f[i, k]] = True
+    start = np.zeros(n + 1, np.int64)        # incident (face, corner) lists, face order
+    for i in range(m):
+        for k in range(3):
+            if need[f[i, k]] and area2[i] > 0.0:
+                start[f[i, k] + 1] += 1
+    for p in range(n):
+        start[p + 1] += start[p]
+    fill = start[:-1].copy()
+    inc = np.empty((start[n], 2), np.int64)
+    for i in range(m):
+        for k in range(3):
+            p = f[i, k]
+            if need[p] and area2[i] > 0.0:
+                inc[fill[p], 0] = i
+                inc[fill[p], 1] = k
+                fill[p] += 1
+    first = np.full(n, -1, np.int64)         # per vertex: its new vertices, chained
+    chain = np.empty(n_split, np.int64)
+    source = np.empty(n_split, np.int64)
+    normal = np.empty((n_split, 3))
+    out = f.copy()
+    k_new = 0
+    for i in range(m):
+        if not flag[i]:
+            continue
+        s = area2[i]
+        nx, ny, nz = cross[i, 0] / s, cross[i, 1] / s, cross[i, 2] / s
+        for k in range(3):
+            if not (flag[i] >> k) & 1:
+                continue
+            p = f[i, k]
+            ax = ay = az = 0.0
+            total = 0.0
+            for e in range(start[p], start[p + 1]):
+                j = inc[e, 0]
+                t = area2[j]
+                mx, my, mz = cross[j, 0] / t, cross[j, 1] / t, cross[j, 2] / t
+                if mx * nx + my * ny + mz * nz > 0.0:    # faces on this face's side
+                    w = _corner_weight(v, f, area2, j, inc[e, 1], by_angle)
+                    ax += w * mx
+                    ay += w * my
+                    az += w * mz
+                    total += w
+            length = math.sqrt(ax * ax + ay * ay + az * az)
+            if length > cancel * total and length > 0.0:
+                ax, ay, az = ax / length, ay / length, az / length
+            else:
+                ax, ay, az = nx, ny, nz
+            q = first[p]                     # an earlier new vertex with this normal?
+            while q >= 0 and not (normal[q, 0] == ax and normal[q, 1] == ay
+                                  and normal[q, 2] == az):
+                q = chain[q]
+            if q < 0:
+                q = k_new
+                source[q] = p
+                normal[q, 0], normal[q, 1], normal[q, 2] = ax, ay, az
+                chain[q] = first[p]
+                first[p] = q
+                k_new += 1
+            out[i, k] = n + q
+    return source[:k_new].copy(), normal[:k_new].copy(), out
+
+
+def split_against_face(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray,
+                       weighting: str = "angle", cross=None, area2=None,
+                       tol: float = TOL.normal_against_face):
+    """Give face corners whose vertex normal points against their face their own vertex.
+
+    Where faces wound both ways share a vertex (a sheet listed with both windings, a
+    bow-tie's fan, an inconsistently wound mesh file) its smooth normal, or the
+    largest-face fallback of a cancelling sum, points away from some of those faces; a
+    face interpolating it is then lit from the wrong side by the two-sided flip (decided
+    by the face normal). A corner whose vertex normal ``N`` has ``N . n_face < tol``
+    (``TOL.normal_against_face``) gets a new vertex at the same position whose normal is
+    the smooth normal of the faces on its side: the ``weighting``-weighted sum of the unit
+    normals of the vertex's faces ``j`` with ``n_j . n_face > 0`` (the face itself
+    included), normalized; where that cancels, the face normal. Corners of one vertex
+    whose new normals are equal share one new vertex.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int
+    normals : (n, 3) float64
+        Vertex normals, from :func:`vertex_normals` on the same indexing.
+    weighting : {"angle", "area"}
+    cross, area2 : (m, 3) and (m,) float64, optional
+        From :func:`face_geometry`, if already computed. Faces without area are skipped.
+    tol : float
+
+    Returns
+    -------
+    source : (k,) int64
+        Vertex each new vertex copies (new vertex ``n + q`` is ``vertices[source[q]]``).
+    new_normals : (k, 3) float64
+    faces : (m, 3) int64
+        The faces with split corners re-indexed; the input array itself when ``k == 0``.
+    split : int
+        Corners split (``>= k``).
+    """
+    if weighting not in ("angle", "area"):
+        raise ValueError(f"unknown normal weighting {weighting!r} (angle | area)")
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    vn = np.ascontiguousarray(normals, dtype=np.float64).reshape(-1, 3)
+    if cross is None or area2 is None:
+        cross, area2, _ = face_geometry(v, f)
+    cross = np.ascontiguousarray(cross, dtype=np.float64).reshape(-1, 3)
+    area2 = np.ascontiguousarray(area2, dtype=np.float64).reshape(-1)
+    flag = np.empty(len(f), np.uint8)
+    with _threads(len(f)):
+        _against_kernel(f, cross, area2, vn, float(tol), flag)
+    if not flag.any():
+        return np.zeros(0, np.int64), np.zeros((0, 3)), faces, 0
+    split = int(np.array([0, 1, 1, 2, 1, 2, 2, 3])[flag].sum())     # set bits
+    source, new_normals, out = _split_against_kernel(
+        v, f, cross, area2, flag, weighting == "angle", float(TOL.cancelling_normals), split)
+    return source, new_normals, out, split
 
 
 @njit(cache=True)
 def _closed_kernel(f, n):
+    """Closed and consistently oriented, from every vertex's sorted outgoing edges.
+
+    No self-loop, no directed edge twice, and every "upward" edge a -> b (a < b) has its
+    reverse: reversal then maps the upward edges one-to-one into the downward ones, so
+    equal counts mean every downward edge has its reverse too (half the searches).
+    """
     m = f.shape[0]
     start = np.zeros(n + 1, np.int64)
     for i in range(m):
@@ -268,12 +537,14 @@ def _closed_kernel(f, n):
     for a in range(n):
         start[a + 1] += start[a]
     fill = start[:-1].copy()
-    target = np.empty(3 * m, np.int64)
+    target = np.empty(3 * m, np.int32)
     for i in range(m):
         for k in range(3):
             a = f[i, k]
             target[fill[a]] = f[i, (k + 1) % 3]
             fill[a] += 1
+    up = 0
+    down = 0
     for a in range(n):                       # sort each vertex's outgoing edges
         lo, hi = start[a], start[a + 1]
         if hi - lo > 32:
@@ -290,7 +561,11 @@ def _closed_kernel(f, n):
         for e in range(start[a], start[a + 1]):
             b = target[e]
             if b == a or (e > start[a] and target[e - 1] == b):
-                return False                 # directed edge a->b twice
+                return False                 # a self-loop, or directed edge a->b twice
+            if b < a:
+                down += 1
+                continue
+            up += 1
             lo, hi = start[b], start[b + 1]  # binary search for b->a
             while lo < hi:
                 mid = (lo + hi) // 2
@@ -300,7 +575,7 @@ def _closed_kernel(f, n):
                     hi = mid
             if lo == start[b + 1] or target[lo] != a:
                 return False                 # no face on the other side of a->b
-    return True
+    return up == down
 
 
 def is_closed(faces: np.ndarray) -> bool:
@@ -325,6 +600,34 @@ def is_closed(faces: np.ndarray) -> bool:
     return bool(_closed_kernel(f, int(f.max()) + 1))
 
 
+@njit(cache=True, parallel=True)
+def _first_corner_offsets(v, f, c):
+    """(m, 3): ``v[f[:, 0]] - c``."""
+    out = np.empty((f.shape[0], 3))
+    for i in prange(f.shape[0]):
+        a = f[i, 0]
+        for k in range(3):
+            out[i, k] = v[a, k] - c[k]
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _triangle_polygons(v, f, cross, area2):
+    """Normals and centroids when every polygon is one triangle: ``cross / area2`` (zero
+    without area) and ``(v0 + v1 + v2) / 3``."""
+    m = f.shape[0]
+    normals = np.zeros((m, 3))
+    centroids = np.empty((m, 3))
+    for i in prange(m):
+        s = area2[i]
+        a, b, c = f[i, 0], f[i, 1], f[i, 2]
+        for k in range(3):
+            if s > 0.0:
+                normals[i, k] = cross[i, k] / s
+            centroids[i, k] = (v[a, k] + v[b, k] + v[c, k]) / 3.0
+    return normals, centroids
+
+
 def signed_volume(vertices: np.ndarray, faces: np.ndarray, cross=None) -> float:
     """Enclosed volume by the divergence theorem, ``sum(q0 . (q1 x q2)) / 6``.
 
@@ -347,7 +650,10 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray, cross=None) -> float:
         return 0.0
     if cross is None:
         cross = face_cross(vertices, faces)
-    q0 = vertices[faces[:, 0]] - vertices.mean(0)
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    with _threads(len(f)):
+        q0 = _first_corner_offsets(v, f, v.mean(0))
     return float(np.einsum("ij,ij->", q0, cross) / 6.0)
 
 
@@ -437,9 +743,9 @@ def polygon_normals_centroids(vertices: np.ndarray, faces: np.ndarray,
     fp = np.asarray(face_polygon)
     if n_polygons == len(f) and np.array_equal(fp, np.arange(len(f))):
         # Every polygon is one triangle (icospheres, mesh files): no accumulation needed.
-        normals = np.divide(cross, area2[:, None], out=np.zeros_like(cross),
-                            where=area2[:, None] > 0)
-        return normals, (v[f[:, 0]] + v[f[:, 1]] + v[f[:, 2]]) / 3.0
+        with _threads(len(f)):
+            return _triangle_polygons(v, f, np.ascontiguousarray(cross, dtype=np.float64),
+                                      np.ascontiguousarray(area2, dtype=np.float64))
     return _polygon_kernel(v, f, np.ascontiguousarray(face_polygon, dtype=np.int64),
                            np.ascontiguousarray(cross), np.ascontiguousarray(area2),
                            int(n_polygons), TOL.cancelling_normals)
