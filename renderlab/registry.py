@@ -42,6 +42,9 @@ INPUTS = {
                       "shading stage",
     "culling": "back-face detection on every object whatever render.backface_culling says "
                "(culling is the method)",
+    "record": "what the method did, for renderlab explain: with render(record=True) the "
+              "pipeline passes keyword ``record`` (a dict the method fills, returned as "
+              "Result.record); plain renders pass nothing and the method does no extra work",
 }
 
 
@@ -78,7 +81,8 @@ class Method:
     needs : frozenset of str
         Inputs it reads (keys of :data:`INPUTS`).
     produces : frozenset of str
-        Extras it leaves in the FragmentBuffer (``fragment_lists``).
+        Extras it leaves in the FragmentBuffer (``fragment_lists``), or ``record``: it fills
+        the ``record`` dict it is given by ``render(record=True)`` (``renderlab explain``).
     equivalent : str, optional
         A method that gives the identical image when the scene needs nothing this one
         produces beyond a depth buffer (no transparency, one sample): the plan runs that

@@ -40,11 +40,16 @@ the surrounding surface is strictly nearer at every sample with the rasterizer's
 arithmetic; the pixel-level resolve uses the rasterizer's depth expression bit for bit. The
 result's ``prim`` therefore equals the depth buffer's on every sample.
 
-The subdivision uses an explicit stack (depth first) and one pool of candidate lists used
-as a stack too: children's lists are appended in the order the children are pushed, so the
-area on top of the stack always owns the topmost list and popping it frees everything
-above. The first ``_PAR_LEVEL`` levels run serially; the areas left at that level cover
-disjoint pixels and are subdivided in parallel (``prange``), each with its own stacks.
+The first ``_PAR_LEVEL`` levels are visited breadth first, the candidates of each level
+classified against the children in parallel; the areas left at that level cover disjoint
+pixels and are subdivided in parallel (``prange``), each depth first with an explicit stack
+and one pool of candidate lists used as a stack too: children's lists are appended in the
+order the children are pushed, so the area on top of the stack always owns the topmost list
+and popping it frees everything above. Shortcuts that leave every relation as defined above
+(tested against the plain forms in ``tests/visibility/test_18_area_subdivision_paths.py``):
+a surface surrounding an area surrounds its children, so it is carried down unclassified;
+each edge is evaluated at two corners (the largest and smallest of the monotone edge
+function) instead of four; a one-pixel area with one sample is classified by its sample.
 """
 
 from __future__ import annotations
@@ -74,7 +79,7 @@ _ULP = 2.0 ** -52
 _ZSLACK = TOL.obscure_depth_slack
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _setup(xy, z, offsets, width, height, E, TL, inva, box, plane, zmin, zerr, valid):
     """Per-triangle edge functions, sample boxes and depth planes.
 
@@ -108,7 +113,7 @@ def _setup(xy, z, offsets, width, height, E, TL, inva, box, plane, zmin, zerr, v
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
     m = xy.shape[0]
     dimg = float(max(width, height)) + 2.0
-    for t in range(m):
+    for t in prange(m):
         x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
         x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
         x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
@@ -144,7 +149,7 @@ def _setup(xy, z, offsets, width, height, E, TL, inva, box, plane, zmin, zerr, v
         zerr[t] = 64.0 * _ULP * (coef + 3.0) * (zabs + (abs(gx) + abs(gy)) * d + 1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _inside(E, TL, t, px, py):
     """The depth buffer's inside test of sample (px, py) against triangle t."""
     e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
@@ -155,7 +160,7 @@ def _inside(E, TL, t, px, py):
             & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _edge_in(E, TL, t, k, px, py):
     e = E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2])
     return (e > 0.0) | ((e == 0.0) & TL[t, k])
@@ -172,13 +177,18 @@ def _classify(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
     # separating axes x and y: the rasterizer never looks outside the sample bbox
     if bj1 < j0 or bj0 > j1 or bi1 < i0 or bi0 > i1:
         return OUTSIDE
+    # Edge k, ``A (py - oy) - B (px - ox)``, is monotone in each sample coordinate (also
+    # rounded), so over the rectangle it is largest at the corner (B > 0 ? cx0 : cx1,
+    # A > 0 ? cy1 : cy0) and smallest at the opposite one: no corner inside the edge iff
+    # that largest corner is not, all four iff the smallest one is.
     allin = True
     for k in range(3):
-        c = (int(_edge_in(E, TL, t, k, cx0, cy0)) + int(_edge_in(E, TL, t, k, cx1, cy0))
-             + int(_edge_in(E, TL, t, k, cx0, cy1)) + int(_edge_in(E, TL, t, k, cx1, cy1)))
-        if c == 0:
+        a, b = E[t, k, 0], E[t, k, 1]
+        hx, lx = (cx0, cx1) if b > 0.0 else (cx1, cx0)
+        hy, ly = (cy1, cy0) if a > 0.0 else (cy0, cy1)
+        if not _edge_in(E, TL, t, k, hx, hy):
             return OUTSIDE          # separating axis: this edge's normal
-        if c < 4:
+        if allin and not _edge_in(E, TL, t, k, lx, ly):
             allin = False
     if allin and bi0 <= i0 and bi1 >= i1 and bj0 <= j0 and bj1 >= j1:
         return SURROUNDING
@@ -187,7 +197,7 @@ def _classify(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
     return OVERLAPPING
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _plane_range(plane, t, cx0, cx1, cy0, cy1):
     """(min, max) of triangle t's depth plane over the rectangle's four corners."""
     z0, gx, gy, x0, y0 = plane[t, 0], plane[t, 1], plane[t, 2], plane[t, 3], plane[t, 4]
@@ -211,8 +221,133 @@ def _classify_all(E, TL, box, valid, offsets, i0, i1, j0, j1, out):
 
 
 @njit(cache=True)
+def _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, cond):
+    """Recording: the leaf's top-left pixel (``i0 * W + j0``) and its stop condition on every
+    pixel of the leaf; nothing when the record arrays are empty (a plain render)."""
+    if leaf_at.shape[0] == 0:
+        return
+    w = leaf_at.shape[1]
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            leaf_at[i, j] = i0 * w + j0
+            leaf_cond[i, j] = cond
+
+
+@njit(cache=True)
+def _offset_bounds(offsets):
+    """(oxmin, oxmax, oymin, oymax) of the sample offsets (S, 2): an area's extreme
+    sample coordinates are its pixel bounds plus these."""
+    return (offsets[:, 0].min(), offsets[:, 0].max(), offsets[:, 1].min(),
+            offsets[:, 1].max())
+
+
+@njit(cache=True)
+def _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, i0, i1, j0, j1, pool_t,
+           pool_r, start, n, ids, counters, leaf_at, leaf_cond):
+    """Visit one area whose candidates are ``pool_t[start:start + n]`` (relations in
+    ``pool_r``): apply the three stop conditions, and at a single pixel resolve each sample
+    by depth. Counts the visit and its outcome in ``counters`` (see :func:`_dfs`); returns
+    True when the area is finished, False when it is to be subdivided. ``ob``: the offset
+    bounds of :func:`_offset_bounds`."""
+    S = offsets.shape[0]
+    top = start + n
+    counters[0] += 1
+    # condition 1: all surfaces outside -> background (ids already -1)
+    if n == 0:
+        counters[1] += 1
+        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 0)
+        return True
+    cx0, cx1 = j0 + ob[0], j1 + ob[1]
+    cy0, cy1 = i0 + ob[2], i1 + ob[3]
+    # condition 2: a single surface in the area -> its own coverage, no depth
+    if n == 1:
+        t = pool_t[start]
+        if pool_r[start] == SURROUNDING:
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    for k in range(S):
+                        ids[i, j, k] = t
+        else:
+            for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
+                for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
+                    for k in range(S):
+                        if _inside(E, TL, t, j + offsets[k, 0], i + offsets[k, 1]):
+                            ids[i, j, k] = t
+        counters[2] += 1
+        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
+        return True
+    # condition 3: a surrounding surface nearer than every other one over the area
+    best = -1
+    bestz = np.inf
+    for q in range(start, top):
+        if pool_r[q] == SURROUNDING:
+            t = pool_t[q]
+            zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
+            if zmx < bestz:
+                bestz = zmx
+                best = t
+    if best >= 0:
+        ok = True
+        for q in range(start, top):
+            t = pool_t[q]
+            if t == best:
+                continue
+            lo = max(zmin[t], _plane_range(plane, t, cx0, cx1, cy0, cy1)[0])
+            if not (bestz + _ZSLACK < lo - zerr[t]):
+                ok = False
+                break
+        if ok:
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    for k in range(S):
+                        ids[i, j, k] = best
+            counters[3] += 1
+            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
+            return True
+    # a single pixel: resolve each sample by depth, as the depth buffer does
+    if i0 == i1 and j0 == j1:
+        for k in range(S):
+            px = j0 + offsets[k, 0]
+            py = i0 + offsets[k, 1]
+            bz = np.inf
+            bt = -1
+            for q in range(start, top):
+                t = pool_t[q]
+                e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
+                e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
+                e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
+                ins = (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
+                       & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
+                       & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
+                if ins:
+                    zz = (e0 * z[t, 0] + e1 * z[t, 1] + e2 * z[t, 2]) * inva[t]
+                    if zz < bz:
+                        bz = zz
+                        bt = t
+            ids[i0, j0, k] = bt
+        counters[4] += 1
+        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
+        return True
+    counters[5] += 1
+    return False
+
+
+@njit(cache=True)
+def _child_rect(c, i0, i1, j0, j1):
+    """Rows and columns of child c (0..3, row-major) of an area: a0, a1, b0, b1 (empty
+    when a0 > a1 or b0 > b1: a side of one pixel is split in two only along the other)."""
+    im = (i0 + i1) // 2
+    jm = (j0 + j1) // 2
+    a0 = i0 if c < 2 else im + 1
+    a1 = im if c < 2 else i1
+    b0 = j0 if c % 2 == 0 else jm + 1
+    b1 = jm if c % 2 == 0 else j1
+    return a0, a1, b0, b1
+
+
+@njit(cache=True)
 def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, cand_t, cand_r,
-         emit_level, ids, counters, tasks):
+         ids, counts, leaf_at, leaf_cond):
     """Warnock's subdivision of one area, depth first with an explicit stack.
 
     Parameters
@@ -228,52 +363,62 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
         Triangles not outside the area, ascending (submission order).
     cand_r : (n,) int8
         Their relation to the area.
-    emit_level : int
-        Areas popped at this subdivision level (the given area is level 0) are not
-        processed but appended to ``tasks`` (rows i0, i1, j0, j1); -1: process everything.
     ids : (H, W, S) int32
         Out (pre-filled with -1): visible triangle per sample.
-    counters : (6,) int64
+    counts : (6,) int64
         Out, accumulated: areas visited, stopped by condition 1, 2, 3, at a pixel,
-        subdivided.
-    tasks : (T, 4) int64
-        Out: emitted areas.
+        subdivided (counted locally and added at the end: threads write to neighbouring
+        rows).
+    leaf_at, leaf_cond : (H, W) int32, (H, W) int8, or both (0, 0)
+        Recording (``renderlab explain``): out, per pixel, the top-left pixel index
+        ``i0 * W + j0`` of the leaf area holding it and the index in ``STOP_CONDITIONS`` of
+        the condition that ended it. Empty: nothing recorded.
 
-    Returns
-    -------
-    int
-        Number of emitted areas.
+    Notes
+    -----
+    With one sample per pixel, one-pixel children are visited as soon as their list is made
+    (a pixel always stops), without a stack entry, and their list space is reused at once;
+    their list is made from the one sample: :func:`_classify` of a one-sample pixel is
+    SURROUNDING when the sample is inside, OUTSIDE otherwise (its four extreme samples
+    coincide, and the box test puts the pixel in the sample box).
     """
     S = offsets.shape[0]
-    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
-    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    oxmin, oxmax, oymin, oymax = _offset_bounds(offsets)
+    ob = (oxmin, oxmax, oymin, oymax)
+    counters = np.zeros(6, np.int64)
     n0 = cand_t.shape[0]
-    cap = 4 * n0 + 1024
-    pool_t = np.empty(cap, np.int32)
-    pool_r = np.empty(cap, np.int8)
+    # Sizes fixed up front (no reallocation in the loop: that costs reference counting on
+    # every pass). Each subdivision halves the longer side, so an area is at most
+    # ``levels`` subdivisions above a pixel; the pool holds the root list plus, per level
+    # of the current path, the children's lists (at most 4 times the parent's, itself at
+    # most n0), and the stack at most 4 entries per level. np.empty reserves the pool
+    # without touching it: memory follows the lists actually made.
+    levels = 1
+    while (1 << (levels - 1)) < max(i1r - i0r + 1, j1r - j0r + 1):
+        levels += 1
+    pool_t = np.empty(n0 * (4 * levels + 1) + 4, np.int32)
+    pool_r = np.empty(n0 * (4 * levels + 1) + 4, np.int8)
     pool_t[:n0] = cand_t
     pool_r[:n0] = cand_r
-    stack = np.empty((256, 7), np.int64)     # i0, i1, j0, j1, list start, length, level
+    stack = np.empty((4 * levels + 4, 6), np.int64)     # i0, i1, j0, j1, list start, length
     stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = i0r, i1r, j0r, j1r
-    stack[0, 4], stack[0, 5], stack[0, 6] = 0, n0, 0
+    stack[0, 4], stack[0, 5] = 0, n0
     sp = 1
-    nemit = 0
     while sp > 0:
         sp -= 1
         i0, i1, j0, j1 = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
-        start, n, level = stack[sp, 4], stack[sp, 5], stack[sp, 6]
+        start, n = stack[sp, 4], stack[sp, 5]
         top = start + n
-        if level == emit_level:
-            tasks[nemit, 0], tasks[nemit, 1], tasks[nemit, 2], tasks[nemit, 3] = i0, i1, j0, j1
-            nemit += 1
-            continue
+        # the visit, as _visit, written out: a call with these many array arguments costs
+        # reference counting on each, more than the visit itself
         counters[0] += 1
         # condition 1: all surfaces outside -> background (ids already -1)
         if n == 0:
             counters[1] += 1
+            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 0)
             continue
-        cx0, cx1 = j0 + oxmin, j1 + oxmax
-        cy0, cy1 = i0 + oymin, i1 + oymax
+        cx0, cx1 = j0 + ob[0], j1 + ob[1]
+        cy0, cy1 = i0 + ob[2], i1 + ob[3]
         # condition 2: a single surface in the area -> its own coverage, no depth
         if n == 1:
             t = pool_t[start]
@@ -289,6 +434,7 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                             if _inside(E, TL, t, j + offsets[k, 0], i + offsets[k, 1]):
                                 ids[i, j, k] = t
             counters[2] += 1
+            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
             continue
         # condition 3: a surrounding surface nearer than every other one over the area
         best = -1
@@ -316,6 +462,7 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                         for k in range(S):
                             ids[i, j, k] = best
                 counters[3] += 1
+                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
                 continue
         # a single pixel: resolve each sample by depth, as the depth buffer does
         if i0 == i1 and j0 == j1:
@@ -339,10 +486,11 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                             bt = t
                 ids[i0, j0, k] = bt
             counters[4] += 1
+            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
             continue
+        counters[5] += 1
         # subdivide into four (two where a side is one pixel); children pushed last-first,
         # their lists appended in the same order so the top of the stack owns the top list
-        counters[5] += 1
         im = (i0 + i1) // 2
         jm = (j0 + j1) // 2
         for c in range(3, -1, -1):
@@ -352,31 +500,56 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
             b1 = jm if c % 2 == 0 else j1
             if a0 > a1 or b0 > b1:
                 continue
-            if top + n > cap:
-                ncap = 2 * (top + n)
-                nt = np.empty(ncap, np.int32)
-                nr = np.empty(ncap, np.int8)
-                nt[:top] = pool_t[:top]
-                nr[:top] = pool_r[:top]
-                pool_t, pool_r, cap = nt, nr, ncap
+            cstart = top
+            if a0 == a1 and b0 == b1 and S == 1:
+                # a one-pixel child with one sample: the four extreme samples coincide, so
+                # _classify gives SURROUNDING when the sample is inside, else OUTSIDE
+                px = b0 + oxmin
+                py = a0 + oymin
+                for q in range(start, start + n):
+                    t = pool_t[q]
+                    if pool_r[q] == SURROUNDING or (
+                            box[t, 0] <= a0 and box[t, 1] >= a0 and box[t, 2] <= b0
+                            and box[t, 3] >= b0 and _inside(E, TL, t, px, py)):
+                        pool_t[top] = t
+                        pool_r[top] = SURROUNDING
+                        top += 1
+                # visited at once (a pixel always stops), its list space reused
+                nc = top - cstart
+                if nc == 0:
+                    counters[0] += 1
+                    counters[1] += 1
+                    _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 0)
+                elif nc == 1:
+                    counters[0] += 1
+                    counters[2] += 1
+                    ids[a0, b0, 0] = pool_t[cstart]
+                    _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 1)
+                else:
+                    _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, a0, a1, b0,
+                           b1, pool_t, pool_r, cstart, nc, ids, counters, leaf_at, leaf_cond)
+                top = cstart
+                continue
             dx0, dx1 = b0 + oxmin, b1 + oxmax
             dy0, dy1 = a0 + oymin, a1 + oymax
-            cstart = top
             for q in range(start, start + n):
                 t = pool_t[q]
-                r = _classify(E, TL, box, t, a0, a1, b0, b1, dx0, dx1, dy0, dy1)
+                r = pool_r[q]
+                # a surface surrounding the parent surrounds the child: the edge functions
+                # are monotone in the sample coordinates, so the child's extreme samples,
+                # within the parent's, are inside every edge too, and the sample box
+                # holds the parent
+                if r != SURROUNDING:
+                    r = _classify(E, TL, box, t, a0, a1, b0, b1, dx0, dx1, dy0, dy1)
                 if r != OUTSIDE:
                     pool_t[top] = t
                     pool_r[top] = r
                     top += 1
-            if sp >= stack.shape[0]:
-                ns = np.empty((2 * stack.shape[0], 7), np.int64)
-                ns[:sp] = stack[:sp]
-                stack = ns
             stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = a0, a1, b0, b1
-            stack[sp, 4], stack[sp, 5], stack[sp, 6] = cstart, top - cstart, level + 1
+            stack[sp, 4], stack[sp, 5] = cstart, top - cstart
             sp += 1
-    return nemit
+    for c in range(6):
+        counts[c] += counters[c]
 
 
 @njit(cache=True)
@@ -398,20 +571,22 @@ def _candidates(E, TL, box, valid, offsets, i0, i1, j0, j1, tris):
     return out_t[:n], out_r[:n]
 
 
-#: The first levels of the subdivision are run serially; the areas still to do at this
-#: level (at most 4**_PAR_LEVEL) are then processed in parallel, each depth first.
+#: The first levels of the subdivision are run level by level, each area's candidates
+#: classified in parallel; the areas still to do at this level (at most 4**_PAR_LEVEL) are
+#: then processed in parallel, each depth first.
 _PAR_LEVEL = 3
 
 
 @njit(cache=True, parallel=True)
 def _warnock(E, TL, inva, z, box, plane, zmin, zerr, valid, offsets, width, height, ids,
-             counters):
+             counters, leaf_at, leaf_cond):
     """Warnock's subdivision of the whole viewport.
 
-    The areas left at level ``_PAR_LEVEL`` after the serial first levels are independent
-    (disjoint pixels); each is processed in parallel with its candidate list (the
-    triangles not outside it: the same list the serial descent would have passed down,
-    since a triangle's relation to an area does not depend on the parent).
+    The first ``_PAR_LEVEL`` levels are visited breadth first: each area is visited
+    (:func:`_visit`) and the candidate lists of its children are classified in parallel
+    over the parent's list. The areas left at level ``_PAR_LEVEL`` are independent
+    (disjoint pixels); each is subdivided depth first (:func:`_dfs`) in parallel, starting
+    from the candidate list the top levels passed down to it.
 
     Parameters
     ----------
@@ -424,18 +599,115 @@ def _warnock(E, TL, inva, z, box, plane, zmin, zerr, valid, offsets, width, heig
         Out (pre-filled with -1).
     counters : (6,) int64
         Out: see :func:`_dfs`.
+    leaf_at, leaf_cond : (H, W) int32, (H, W) int8, or (0, 0)
+        Out when non-empty: see :func:`_dfs`.
     """
-    root_t, root_r = _candidates(E, TL, box, valid, offsets, 0, height - 1, 0, width - 1,
-                                 np.arange(E.shape[0]).astype(np.int32))
-    tasks = np.empty((4 ** _PAR_LEVEL, 4), np.int64)
-    ntask = _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, 0, height - 1, 0,
-                 width - 1, root_t, root_r, _PAR_LEVEL, ids, counters, tasks)
+    m = E.shape[0]
+    ob = _offset_bounds(offsets)
+    cx0, cx1 = offsets[:, 0].min(), width - 1 + offsets[:, 0].max()
+    cy0, cy1 = offsets[:, 1].min(), height - 1 + offsets[:, 1].max()
+    rel = np.empty(m, np.int8)
+    for t in prange(m):
+        rel[t] = _classify(E, TL, box, t, 0, height - 1, 0, width - 1, cx0, cx1, cy0, cy1) \
+            if valid[t] else OUTSIDE
+    n0 = 0
+    for t in range(m):
+        n0 += rel[t] != OUTSIDE
+    pool_t = np.empty(n0, np.int32)
+    pool_r = np.empty(n0, np.int8)
+    q = 0
+    for t in range(m):
+        if rel[t] != OUTSIDE:
+            pool_t[q] = t
+            pool_r[q] = rel[t]
+            q += 1
+    areas = np.empty((1, 6), np.int64)       # i0, i1, j0, j1, list start, length
+    areas[0, 0], areas[0, 1], areas[0, 2], areas[0, 3] = 0, height - 1, 0, width - 1
+    areas[0, 4], areas[0, 5] = 0, n0
+    for _level in range(_PAR_LEVEL):
+        na = areas.shape[0]
+        go = np.zeros(na, np.bool_)
+        total = 0
+        for a in range(na):
+            go[a] = not _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, areas[a, 0],
+                               areas[a, 1], areas[a, 2], areas[a, 3], pool_t, pool_r,
+                               areas[a, 4], areas[a, 5], ids, counters, leaf_at, leaf_cond)
+            if go[a]:
+                total += areas[a, 5]
+        # relations of each parent's candidates to its four children (-1: no such child),
+        # all parents' candidates in one parallel loop
+        crel = np.empty((total, 4), np.int8)
+        src = np.empty(total, np.int64)          # pool index of each entry
+        own = np.empty(total, np.int64)          # its parent area
+        nareas = 0
+        base = 0
+        for a in range(na):
+            if not go[a]:
+                continue
+            for q in range(areas[a, 5]):
+                src[base + q] = areas[a, 4] + q
+                own[base + q] = a
+            for c in range(4):
+                a0, a1, b0, b1 = _child_rect(c, areas[a, 0], areas[a, 1], areas[a, 2],
+                                             areas[a, 3])
+                nareas += a0 <= a1 and b0 <= b1
+            base += areas[a, 5]
+        for q in prange(total):
+            a = own[q]
+            r0 = pool_r[src[q]]
+            t = pool_t[src[q]]
+            for c in range(4):
+                a0, a1, b0, b1 = _child_rect(c, areas[a, 0], areas[a, 1], areas[a, 2],
+                                             areas[a, 3])
+                if a0 > a1 or b0 > b1:
+                    crel[q, c] = -1
+                elif r0 == SURROUNDING:
+                    crel[q, c] = SURROUNDING
+                else:
+                    crel[q, c] = _classify(E, TL, box, t, a0, a1, b0, b1, b0 + ob[0],
+                                           b1 + ob[1], a0 + ob[2], a1 + ob[3])
+        # the children's lists, in area order then child order
+        ntot = 0
+        for q in range(total):
+            for c in range(4):
+                ntot += crel[q, c] > 0
+        nxt_t = np.empty(ntot, np.int32)
+        nxt_r = np.empty(ntot, np.int8)
+        nxt = np.empty((nareas, 6), np.int64)
+        k = 0
+        top = 0
+        base = 0
+        for a in range(na):
+            if not go[a]:
+                continue
+            i0, i1, j0, j1, start, n = (areas[a, 0], areas[a, 1], areas[a, 2], areas[a, 3],
+                                        areas[a, 4], areas[a, 5])
+            for c in range(4):
+                a0, a1, b0, b1 = _child_rect(c, i0, i1, j0, j1)
+                if a0 > a1 or b0 > b1:
+                    continue
+                nxt[k, 0], nxt[k, 1], nxt[k, 2], nxt[k, 3], nxt[k, 4] = a0, a1, b0, b1, top
+                for q in range(n):
+                    r = crel[base + q, c]
+                    if r > 0:
+                        nxt_t[top] = pool_t[start + q]
+                        nxt_r[top] = r
+                        top += 1
+                nxt[k, 5] = top - nxt[k, 4]
+                k += 1
+            base += n
+        areas, pool_t, pool_r = nxt, nxt_t, nxt_r
+    ntask = areas.shape[0]
+    # even-numbered areas first, then odd ones: prange hands each thread a contiguous
+    # block, which then spans the whole image rather than one part of it
+    order = np.concatenate((np.arange(0, ntask, 2), np.arange(1, ntask, 2)))
     part = np.zeros((max(ntask, 1), 6), np.int64)
-    for k in prange(ntask):
-        i0, i1, j0, j1 = tasks[k, 0], tasks[k, 1], tasks[k, 2], tasks[k, 3]
-        ct, cr = _candidates(E, TL, box, valid, offsets, i0, i1, j0, j1, root_t)
-        _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0, i1, j0, j1, ct, cr, -1,
-             ids, part[k], tasks[:0])
+    for kk in prange(ntask):
+        k = order[kk]
+        s, n = areas[k, 4], areas[k, 5]
+        _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, areas[k, 0], areas[k, 1],
+             areas[k, 2], areas[k, 3], pool_t[s:s + n], pool_r[s:s + n], ids, part[k],
+             leaf_at, leaf_cond)
     for k in range(ntask):
         for c in range(6):
             counters[c] += part[k, c]
@@ -495,7 +767,8 @@ def classify_triangle(xy, area, offsets=None, width: int = 1 << 20,
     return RELATION_NAMES[int(out[0])]
 
 
-def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
+def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
+                     record: dict | None = None) -> FragmentBuffer:
     """Render visibility by area subdivision (Warnock's algorithm).
 
     Parameters
@@ -508,6 +781,11 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> Fra
     samples : int
         Samples per pixel (``raster.samples.SUPPORTED_SAMPLES``). Areas are pixel
         rectangles; at a single pixel each sample is resolved.
+    record : dict, optional
+        ``renderlab explain`` (``render(record=True)``): filled with the quadtree's leaves
+        as two (H, W) maps, ``leaf_at`` int32 (top-left pixel ``i0 * W + j0`` of the leaf
+        holding each pixel) and ``leaf_cond`` int8 (index in ``STOP_CONDITIONS`` of the
+        condition that ended it). None: nothing recorded.
 
     Returns
     -------
@@ -527,9 +805,14 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> Fra
     ids = np.full((h, w, s), -1, np.int32)
     counters = np.zeros(6, np.int64)
     E, TL, inva, box, plane, zmin, zerr, valid = _prepare(tris)
+    shape = (h, w) if record is not None else (0, 0)
+    leaf_at = np.full(shape, -1, np.int32)
+    leaf_cond = np.full(shape, -1, np.int8)
     if h * w:
         _warnock(E, TL, inva, np.ascontiguousarray(tris.z), box, plane, zmin, zerr, valid,
-                 tris.offsets, w, h, ids, counters)
+                 tris.offsets, w, h, ids, counters, leaf_at, leaf_cond)
+    if record is not None:
+        record.update(leaf_at=leaf_at, leaf_cond=leaf_cond)
     stats = {
         "method": "area_subdivision",
         "areas_visited": int(counters[0]),
@@ -542,7 +825,7 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1) -> Fra
 
 METHOD = Method("area_subdivision", "visibility", area_subdivision,
                 "area subdivision (Warnock): split the view until each area is "
-                "simple (section 5.1, method 5)")
+                "simple (section 5.1, method 5)", produces=frozenset({"record"}))
 
 
 def _refresh_caches():

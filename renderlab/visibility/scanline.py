@@ -258,7 +258,7 @@ def _insertion_sort(order, n, key):
 
 @njit(cache=True, parallel=True)
 def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples, offsets,
-                 width, height, band_h, nthreads, ids, counters):
+                 width, height, band_h, nthreads, ids, counters, rec_g, rec_flags, rec_ael):
     """Scan-line visibility: the active edge list, spans, flags, incremental depth.
 
     Parameters
@@ -283,6 +283,17 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
     counters : (nbands, 8) int64
         Out per band: samples covered, depth evaluations, exact rechecks, spans,
         single-surface samples, overlap samples, scan lines, largest active list.
+    rec_g : int
+        Recording (``renderlab explain``): the scan line whose active list is copied to
+        ``rec_ael``; -1 for none.
+    rec_flags : (H * W * S,) int32 or (0,) int32
+        Out when non-empty (pre-filled with 0): the number of in/out flags on at each
+        sample (its covering surfaces); depth was evaluated where it is above 1. Empty:
+        nothing is recorded (a plain render).
+    rec_ael : (m + 1, 3) int64 or (0, 3) int64
+        Out when non-empty: row 0 holds the active list's length n at scan line
+        ``rec_g`` (first sample of the row), rows 1..n the polygon, its first covered
+        column and one past its last (-1, -1 when it covers nothing on that row).
     """
     m = P.shape[0]
     S = offsets.shape[0]
@@ -411,6 +422,13 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
                         covered += hi - lo
                     _insertion_sort(ordl, nact, lcol)
                     _insertion_sort(ordr, nact, rcol)
+                    if g == rec_g and q == 0 and rec_ael.shape[0] > 0:
+                        rec_ael[0, 0] = nact
+                        for u in range(nact):
+                            p = ordl[u]
+                            rec_ael[u + 1, 0] = p
+                            rec_ael[u + 1, 1] = lcol[p]
+                            rec_ael[u + 1, 2] = rcol[p]
                     # walk the crossings left to right; flags on between them
                     a_ = 0
                     b_ = 0
@@ -454,6 +472,9 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
                         cr = rcol[ordr[b_]] if b_ < nact else big
                         nc = min(cl, cr)
                         spans += 1
+                        if rec_flags.shape[0] > 0:
+                            for j in range(c, nc):
+                                rec_flags[base + j * S] = non
                         if non == 1:
                             # one flag on: the surface is known, no depth
                             p = onl[0]
@@ -506,8 +527,11 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
             counters[band, 7] = ael_max
 
 
-def _scan(tris: TriangleList):
-    """Run the scan-line kernel on a TriangleList: ids (H, W, S) int32 and counters."""
+def _scan(tris: TriangleList, record: dict | None = None, row: int = -1):
+    """Run the scan-line kernel on a TriangleList: ids (H, W, S) int32 and counters.
+
+    With ``record`` a dict, also fills it (see :func:`scanline`) for pixel row ``row``.
+    """
     h, w = tris.height, tris.width
     offsets = np.ascontiguousarray(tris.offsets, np.float64)
     s = len(offsets)
@@ -520,6 +544,10 @@ def _scan(tris: TriangleList):
     if m == 0 or h * w == 0 or not np.all(per_row == per_row[0]):
         if m and h * w:
             raise ValueError("sample pattern must have the same count on every row")
+        if record is not None:
+            record.update(flags_on=np.zeros((h, w, s), np.int32), row=int(row),
+                          ael_tri=np.zeros(0, np.int64), ael_cols=np.zeros((0, 2), np.int64),
+                          tri_face=tris.face.copy(), tri_xy=tris.xy.copy())
         return ids, counters.sum(axis=0)
     row_samples = np.stack([np.flatnonzero(inv.ravel() == r) for r in range(ny)]).astype(np.int64)
     P, topleft, _plane, edge_x, box = polygon_table(
@@ -535,14 +563,25 @@ def _scan(tris: TriangleList):
     band_h = max(1, min(32, -(-h // (4 * nthreads))))
     nbands = -(-h // band_h)
     counters = np.zeros((nbands, 8), np.int64)
+    on = record is not None
+    rec_flags = np.zeros(h * w * s if on else 0, np.int32)
+    rec_ael = np.zeros((m + 1 if on else 0, 3), np.int64)
+    rec_g = int(row) * ny if on and 0 <= row < h else -1
     scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys.astype(np.float64),
-                 row_samples, offsets, w, h, band_h, nthreads, ids.reshape(-1), counters)
+                 row_samples, offsets, w, h, band_h, nthreads, ids.reshape(-1), counters,
+                 rec_g, rec_flags, rec_ael)
+    if on:
+        n = int(rec_ael[0, 0]) if rec_g >= 0 else 0
+        record.update(flags_on=rec_flags.reshape(h, w, s), row=int(row),
+                      ael_tri=rec_ael[1:n + 1, 0].copy(), ael_cols=rec_ael[1:n + 1, 1:].copy(),
+                      tri_face=tris.face.copy(), tri_xy=tris.xy.copy())
     c = counters.sum(axis=0)
     c[7] = counters[:, 7].max()
     return ids, c
 
 
-def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
+def scanline(geometry, camera, front_mask=None, samples: int = 1,
+             record: dict | None = None) -> FragmentBuffer:
     """Render visibility with the scan-line method.
 
     Parameters
@@ -554,6 +593,13 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuf
         Faces to keep (back-face culling done by the caller); None keeps every face.
     samples : int
         Samples per pixel (``raster.samples.SUPPORTED_SAMPLES``).
+    record : dict, optional
+        ``renderlab explain`` (``render(record=True)``): read ``record["row"]`` (pixel row,
+        default the middle) and fill ``flags_on`` (H, W, S) int32 (flags on per sample:
+        depth was evaluated where > 1, saved elsewhere), ``ael_tri`` (n,) int64 (the active
+        list at that row's first scan line, screen-triangle indices), ``ael_cols`` (n, 2)
+        int64 (first covered column, one past the last; -1 when none), ``tri_face`` (m,)
+        and ``tri_xy`` (m, 3, 2) (the screen triangles). None: nothing recorded.
 
     Returns
     -------
@@ -565,7 +611,11 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuf
         ``single_surface_samples``, ``overlap_samples``, ``scan_lines``, ``ael_max``.
     """
     tris = triangle_list(geometry, camera, front_mask, samples)
-    ids, c = _scan(tris)
+    row = -1
+    if record is not None:
+        row = record.get("row")
+        row = tris.height // 2 if row is None else int(row)
+    ids, c = _scan(tris, record, row)
     covered = int(c[0])
     stats = {
         "method": "scanline",
@@ -584,7 +634,7 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuf
 
 METHOD = Method("scanline", "visibility", scanline,
                 "scan-line: edge table, active edge list, in/out flags; depth only where "
-                "spans overlap (section 5.1.4)")
+                "spans overlap (section 5.1.4)", produces=frozenset({"record"}))
 
 
 def _refresh_caches():

@@ -1,0 +1,95 @@
+"""The ``renderlab explain`` command: load a scene, run :func:`renderlab.explain.explain`,
+print one line per figure written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["explain_command", "DESCRIPTION", "EXAMPLES"]
+
+DESCRIPTION = (
+    "Render SCENE with its chosen methods, recording what the visibility method did, and "
+    "write the chapter's figures (PNG; an animated PNG for the depth sort) and explain.json "
+    "(the numbers behind them) into DIR (default out/<name>/explain/): back-face "
+    "detection, the chosen visibility method's figures, and flat / Gouraud / Phong against "
+    "the reference. Arguments containing '=' are overrides. Options and overrides may come "
+    "in any order.")
+
+EXAMPLES = """examples:
+  renderlab explain configs/coloured-lights.yaml render.visibility=area_subdivision
+  renderlab explain configs/coloured-lights.yaml render.visibility=scanline --row 60
+  renderlab explain --out out/ds configs/concave-torus.yaml render.visibility=depth_sort   (any order)
+  renderlab explain configs/spheres-shading.yaml render.visibility=abuffer render.samples=4
+  renderlab explain configs/spheres-shading.yaml --root references   make the Mitsuba reference
+
+Figures per render.visibility (besides backface.png and shading.png):
+  zbuffer           zbuffer_depth.png, zbuffer_depth_complexity.png
+  scanline          scanline_row.png, scanline_coherence.png
+  depth_sort        depth_sort_animation.png (animated PNG: one frame per step)
+  area_subdivision  area_subdivision_quadtree.png
+  abuffer           abuffer_fragments.png, abuffer_zoom.png
+The shading figure's reference is the scene's Mitsuba reference when a current one is
+cached under references/ (with --root DIR: there, rendered when missing), otherwise a
+stand-in, renderlab Phong at 16 samples per pixel, labelled as such.
+"""
+
+
+def explain_command(scene_path, overrides, out, row, root) -> int:
+    """Run ``explain`` on one scene file and print what was written.
+
+    Parameters
+    ----------
+    scene_path : Path
+    overrides : list of str
+    out : Path or None
+        Default ``out/<scene name>/explain``.
+    row : int or None
+    root : Path or None
+        Reference cache folder to render the Mitsuba reference into when missing; None:
+        use a cached one under ``references/`` or the stand-in.
+
+    Returns
+    -------
+    int
+        0.
+    """
+    import renderlab
+    from renderlab.explain import explain
+    from renderlab.io.outputs import output_folder_name
+
+    scene = renderlab.load_scene(scene_path, overrides)
+    if out is None:
+        out = Path("out") / output_folder_name(scene.name or Path(scene_path).stem,
+                                               fallback=Path(scene_path).stem) / "explain"
+    doc = explain(scene, out, row=row, reference=root)
+    for name, filename in doc["figures"].items():
+        print(f"{out}/{filename}: {name}{_what(doc, name)}")
+    print(f"{out}/explain.json: the numbers ({doc['visibility']}"
+          + (f", run as {doc['visibility_run']}" if doc["visibility_run"] != doc["visibility"]
+             else "") + ")")
+    return 0
+
+
+def _what(doc, name) -> str:
+    """A few words on a figure for its printed line."""
+    b = doc.get
+    if name == "backface":
+        return f" ({b('backface')['faces_culled']} of {b('backface')['faces']} faces culled)"
+    if name == "quadtree":
+        n = b("area_subdivision")["leaves_by_stop_condition"]
+        return " (" + ", ".join(f"{k} {v}" for k, v in n.items()) + ")"
+    if name == "scanline_row":
+        s = b("scanline")
+        return f" (row {s['row']}: {s['active_edge_list_length']} active polygons)"
+    if name == "scanline_coherence":
+        s = b("scanline")
+        return (f" ({s['depth_evaluations']} depth evaluations, "
+                f"{s['depth_evaluations_saved']} saved)")
+    if name == "depth_sort_animation":
+        s = b("depth_sort")
+        return f" ({s.get('frames')} frames, {s.get('pieces_per_frame')} piece(s) per frame)"
+    if name == "shading":
+        return f" (reference: {b('shading')['reference']['label']})"
+    if name == "abuffer_fragments":
+        return f" ({b('abuffer')['fragments']} fragments)"
+    return ""

@@ -1,0 +1,87 @@
+"""The painter's animation: one frame per step (per batch of surfaces when there are many),
+split pieces and reorders recorded, and its last frame is the depth-sort render itself."""
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import renderlab
+from renderlab.config.loader import scene_from_dict
+from renderlab.explain import explain
+from renderlab.explain.depth_sort import MAX_FRAMES
+from renderlab.io.images import srgb8
+from tests.helpers import ROOT
+
+
+def crossing(width=40, height=30, samples=1):
+    """Two planes crossing each other (interpenetration): the depth sort must split."""
+    objs = [{"name": f"p{k}", "shape": {"type": "plane", "size": [2, 2]}, "material": f"m{k}",
+             "transform": {"rotate": {"axis": [1, 0, 0], "angle": 90 + a}}}
+            for k, a in enumerate((35, -35))]
+    return scene_from_dict({
+        "name": "crossing",
+        "image": {"width": width, "height": height, "background": [0.1, 0.1, 0.15]},
+        "camera": {"type": "perspective", "origin": [0.4, 0.5, 4], "target": [0, 0, 0],
+                   "fov": 45},
+        "materials": {"m0": {"kd": [0.8, 0.2, 0.1]}, "m1": {"kd": [0.1, 0.3, 0.9]}},
+        "objects": objs,
+        "lights": [{"type": "ambient", "intensity": 0.3},
+                   {"type": "directional", "direction": [-0.3, -0.5, -1], "intensity": 0.8}],
+        "render": {"visibility": "depth_sort", "shading": "phong", "backface_culling": "off",
+                   "samples": samples}})
+
+
+def _frames(path):
+    with Image.open(path) as im:
+        out = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            out.append(np.asarray(im.convert("RGB")))
+    return out
+
+
+def _check(scene, tmp_path):
+    doc = explain(scene, tmp_path, reference=False)
+    ds = doc["depth_sort"]
+    frames = _frames(tmp_path / doc["figures"]["depth_sort_animation"])
+    plain = renderlab.render(scene)                     # a render with recording off
+    k = plain.stats["visibility"]["pieces"]
+    assert ds["pieces_painted"] == k
+    assert ds["pieces_per_frame"] == max(1, math.ceil(k / MAX_FRAMES))
+    assert len(frames) == ds["frames"] == math.ceil(k / ds["pieces_per_frame"])
+    x, y, w, h = ds["frame_layout"]["render_box"]
+    f = ds["frame_layout"]["scale"]
+    last = frames[-1][y:y + h, x:x + w]
+    want = srgb8(plain.image)                           # image.png's pixels
+    assert np.array_equal(last[::f, ::f], want)
+    assert np.array_equal(last, np.repeat(np.repeat(want, f, 0), f, 1))
+    assert ds["replay_matches_render"]
+    return doc, frames
+
+
+def test_crossing_planes_one_frame_per_piece_with_splits(tmp_path):
+    scene = crossing()
+    doc, frames = _check(scene, tmp_path)
+    ds = doc["depth_sort"]
+    st = renderlab.render(scene).stats["visibility"]
+    assert ds["pieces_per_frame"] == 1 and len(frames) == st["pieces"]
+    assert st["splits"] > 0 and ds["splits"] == st["splits"]
+    assert ds["reorders"] == st["reorders"] > 0
+    assert ds["pieces_split"] > 0
+    assert all(e["test"] == ("none" if e["kind"] == "reorder" else "cycle")
+               for e in ds["events"])
+    # the painting grows: the first frame shows less than the last
+    bg = frames[0][0, 0]
+    assert (frames[0] != bg).any(axis=2).sum() < (frames[-1] != bg).any(axis=2).sum()
+
+
+@pytest.mark.parametrize("name,extra", [
+    ("concave-torus", ["image.width=48", "image.height=36"]),
+    ("coloured-lights", ["image.width=48", "image.height=36", "render.samples=4"])])
+def test_configs_batch_frames_and_end_on_the_render(name, extra, tmp_path):
+    scene = renderlab.load_scene(ROOT / f"configs/{name}.yaml",
+                                 extra + ["render.visibility=depth_sort"])
+    doc, _ = _check(scene, tmp_path)
+    assert doc["depth_sort"]["pieces_per_frame"] > 1      # hundreds of pieces: batched

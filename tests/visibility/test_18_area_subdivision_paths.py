@@ -1,0 +1,130 @@
+"""Area subdivision's shortcuts against the plain definitions they replace.
+
+* the classifier evaluates two corners per edge (the largest and smallest of the monotone
+  edge function) instead of counting all four: compared with a four-corner count written
+  here in Python on the same edge functions;
+* the top levels are visited breadth first with parallel classification, one-pixel
+  children are visited without a stack entry (with one sample, by their sample alone), and
+  surfaces surrounding a parent are carried to its children unclassified: compared with a
+  single depth-first descent of the whole image from the root list (``_dfs``), which takes
+  none of the top-level shortcuts, on ids, counters and the recorded quadtree.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from renderlab.raster.samples import sample_offsets
+from renderlab.raster.triangles import triangle_list
+from renderlab.visibility import area_subdivision as asd
+from tests.helpers import look_at, mesh, pixel_ortho, raster_square, stack
+
+
+def _edge_in(E, TL, t, k, px, py):
+    e = E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2])
+    return e > 0.0 or (e == 0.0 and TL[t, k])
+
+
+def _classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
+    """The course's test as first written: count the area's extreme samples inside each
+    edge (0: separated by that edge, 4 on every edge: surrounding if the box holds it)."""
+    bi0, bi1, bj0, bj1 = box[t]
+    if bj1 < j0 or bj0 > j1 or bi1 < i0 or bi0 > i1:
+        return asd.OUTSIDE
+    allin = True
+    for k in range(3):
+        c = sum(_edge_in(E, TL, t, k, x, y) for x in (cx0, cx1) for y in (cy0, cy1))
+        if c == 0:
+            return asd.OUTSIDE
+        allin &= c == 4
+    if allin and bi0 <= i0 and bi1 >= i1 and bj0 <= j0 and bj1 >= j1:
+        return asd.SURROUNDING
+    if bi0 >= i0 and bi1 <= i1 and bj0 >= j0 and bj1 <= j1:
+        return asd.INSIDE
+    return asd.OVERLAPPING
+
+
+_C = st.one_of(st.floats(-6.0, 40.0), st.sampled_from([k / 2.0 for k in range(-4, 76)]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
+       st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
+def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
+    w = h = 32
+    xy = np.ascontiguousarray(np.array(tris, np.float64).reshape(-1, 3, 2))
+    off = np.ascontiguousarray(sample_offsets(samples), np.float64)
+    m = len(xy)
+    E, TL = np.zeros((m, 3, 4)), np.zeros((m, 3), np.bool_)
+    inva, zmin, zerr, plane = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((m, 5))
+    box, valid = np.zeros((m, 4), np.int64), np.zeros(m, np.bool_)
+    asd._setup(xy, np.zeros((m, 3)), off, w, h, E, TL, inva, box, plane, zmin, zerr, valid)
+    i0, i1 = sorted(area[:2])
+    j0, j1 = sorted(area[2:])
+    got = np.zeros(m, np.int8)
+    asd._classify_all(E, TL, box, valid, off, i0, i1, j0, j1, got)
+    cx0, cx1 = j0 + off[:, 0].min(), j1 + off[:, 0].max()
+    cy0, cy1 = i0 + off[:, 1].min(), i1 + off[:, 1].max()
+    want = [_classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1)
+            if valid[t] else asd.OUTSIDE for t in range(m)]
+    assert got.tolist() == want
+    if samples == 1 and i0 == i1 and j0 == j1:       # a pixel sees its sample only
+        assert set(want) <= {asd.OUTSIDE, asd.SURROUNDING}
+
+
+def _plain_descent(tris, record):
+    """ids, counters and record of one depth-first descent from the whole image."""
+    E, TL, inva, box, plane, zmin, zerr, valid = asd._prepare(tris)
+    h, w, s = tris.height, tris.width, len(tris.offsets)
+    ids = np.full((h, w, s), -1, np.int32)
+    counters = np.zeros(6, np.int64)
+    shape = (h, w) if record else (0, 0)
+    leaf_at, leaf_cond = np.full(shape, -1, np.int32), np.full(shape, -1, np.int8)
+    root_t, root_r = asd._candidates(E, TL, box, valid, tris.offsets, 0, h - 1, 0, w - 1,
+                                     np.arange(len(tris), dtype=np.int32))
+    asd._dfs(E, TL, inva, np.ascontiguousarray(tris.z), box, plane, zmin, zerr,
+             tris.offsets, 0, h - 1, 0, w - 1, root_t, root_r, ids, counters, leaf_at,
+             leaf_cond)
+    return ids, counters, leaf_at, leaf_cond
+
+
+def _compare(g, cam, samples):
+    rec = {}
+    fb = asd.area_subdivision(g, cam, None, samples, rec)
+    tris = triangle_list(g, cam, None, samples)
+    ids, counters, leaf_at, leaf_cond = _plain_descent(tris, True)
+    face = np.append(tris.face, -1)          # ids of -1 (background) pick the -1
+    assert np.array_equal(fb.prim, face[ids])
+    by = fb.stats["areas_by_stop_condition"]
+    assert [fb.stats["areas_visited"]] + [by[k] for k in asd.STOP_CONDITIONS] + \
+        [fb.stats["areas_subdivided"]] == counters.tolist()
+    assert np.array_equal(rec["leaf_at"], leaf_at)
+    assert np.array_equal(rec["leaf_cond"], leaf_cond)
+    return fb
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-3.0, 3.0)] * 9), min_size=1, max_size=30),
+       st.sampled_from([1, 4]), st.sampled_from([(40, 32), (73, 19), (1, 9), (128, 96)]))
+def test_parallel_top_levels_equal_one_descent(tris, samples, size):
+    v = np.array(tris, float).reshape(-1, 3)
+    v[:, 2] -= 2.0
+    g = mesh(v, np.arange(len(v)).reshape(-1, 3))
+    cam = look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), width=size[0], height=size[1], near=0.5)
+    _compare(g, cam, samples)
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_stacked_squares_equal_one_descent(samples):
+    # large surrounding squares at the top levels: condition 3 high in the tree, and
+    # surrounding surfaces carried down
+    w, h = 256, 192
+    rng = np.random.default_rng(3)
+    sq = []
+    for k in range(40):
+        x0, y0 = rng.uniform(-60, 250, 2)
+        x1, y1 = x0 + rng.uniform(4, 200), y0 + rng.uniform(4, 200)
+        sq.append(raster_square(x0, y0, x1, y1, -1.0 - 0.11 * k, w, h))
+    fb = _compare(mesh(*stack(*sq)), pixel_ortho(w, h), samples)
+    assert fb.stats["areas_by_stop_condition"]["surrounding_obscures"] > 0
