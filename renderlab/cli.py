@@ -23,6 +23,8 @@ _EPILOG = """examples:
   renderlab batch configs/ image.width=160 --jobs 2
   renderlab report configs/ --out reports/ --check
   renderlab color rgb 0 0 255
+  renderlab lab configs/ --port 8765
+  renderlab explain configs/coloured-lights.yaml render.visibility=area_subdivision
 
 Options and overrides may come in any order: renderlab render SCENE --out DIR key=value.
 """
@@ -89,6 +91,19 @@ OUT/<name>/<point-id>/), makes its reference when missing (--root) and compares;
 written last, records its inputs. A job whose inputs are unchanged and whose outputs are
 complete is skipped. A failing job prints its error and the others finish; exit 1 if any
 failed. With --jobs above 1 each worker runs numba on one thread (NUMBA_NUM_THREADS=1).
+""",
+    "lab": """examples:
+  renderlab lab                                  the scenes of configs/, on port 8765
+  renderlab lab configs/ configs/experiments/ --port 8800
+  renderlab lab configs/spheres-shading.yaml image.width=160 image.height=120   (any order)
+  renderlab lab --port 0 configs/              any free port (the URL is printed)
+
+Open the printed URL (http://127.0.0.1:PORT/): pick a scene, change methods, samples,
+lights and materials; each change renders off the request thread (a newer change
+supersedes one still running) and shows the render, the cached Mitsuba reference (or a
+button to render one), the error heatmap, the metrics, the explain figures and a
+time-against-error plot. Listens on 127.0.0.1 only; serves only the folders given;
+writes only into --out. Ctrl-C stops it.
 """,
 }
 
@@ -221,6 +236,38 @@ def _parser() -> argparse.ArgumentParser:
                     help="skip Mitsuba's 1-256 spp time-error curve on sweep plots")
     rp.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                     help="reference cache folder (default: references)")
+
+    from renderlab.explain.command import DESCRIPTION as _EX_DESC, EXAMPLES as _EX_EXAMPLES
+
+    ex = sub.add_parser("explain", help="draw the chapter's figures from a real run: back-face, "
+                                        "the visibility method at work, shading vs reference",
+                        formatter_class=raw, epilog=_EX_EXAMPLES, description=_EX_DESC)
+    ex.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
+                    help="one scene file, and overrides")
+    ex.add_argument("--out", type=Path, default=None, metavar="DIR",
+                    help="output folder (default: out/<scene name>/explain)")
+    ex.add_argument("--row", type=int, default=None, metavar="N",
+                    help="the scan-line figure's pixel row (default: the middle row)")
+    ex.add_argument("--root", type=Path, default=None, metavar="DIR",
+                    help="reference cache folder: render the Mitsuba reference there when "
+                         "missing (default: a cached one under references/, else a stand-in)")
+
+    lab = sub.add_parser("lab", help="a local web page to change a scene's methods, lights and "
+                                     "materials and see render, reference, error and figures",
+                         formatter_class=raw, epilog=_EXAMPLES["lab"],
+                         description="Serve the lab page on http://127.0.0.1:PORT/ for the "
+                                     "scene files of the folders and files given (default "
+                                     "configs/). Arguments with '=' are overrides applied "
+                                     "to every render before the page's own.")
+    lab.add_argument("targets", nargs="*", metavar="SCENE.yaml | FOLDER | key=value",
+                     help="scene files and folders of scenes (default configs/), overrides")
+    lab.add_argument("--port", type=int, default=8765, metavar="N",
+                     help="port on 127.0.0.1 (default 8765; 0: any free port)")
+    lab.add_argument("--out", type=Path, default=Path("out/lab"), metavar="DIR",
+                     help="the only folder the lab writes into (default out/lab)")
+    lab.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
+                     help="reference cache it reads, never writes (default references); "
+                          "references it renders go into --out's references/")
 
     col = sub.add_parser(
         "color", help="convert one colour between RGB, CMY and CMYK (the chapter's models)",
@@ -573,6 +620,20 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_lab(args) -> int:
+    from renderlab.lab.command import lab_command
+
+    paths, overrides = _split_targets(args.targets)
+    return lab_command(paths or [Path("configs")], overrides, args.port, args.out, args.root)
+
+
+def _cmd_explain(args) -> int:
+    from renderlab.explain.command import explain_command
+
+    scene, overrides = _one_scene(args.targets, "explain")
+    return explain_command(scene, overrides, args.out, args.row, args.root)
+
+
 def _cmd_color(args) -> int:
     from renderlab.color.command import color_command
 
@@ -583,7 +644,7 @@ def _cmd_color(args) -> int:
 #: may come in any order (argparse stops a positional list at the first option).
 _REST = {"render": "targets", "validate": "targets", "reference": "targets",
          "compare": "targets", "sweep": "targets", "batch": "targets", "report": "targets",
-         "color": "values"}
+         "lab": "targets", "explain": "targets", "color": "values"}
 _NUMBER = re.compile(r"^-\d|^-\.\d")
 
 
@@ -619,7 +680,7 @@ def main(argv=None) -> int:
     handler = {"render": _cmd_render, "validate": _cmd_validate,
                "reference": _cmd_reference, "compare": _cmd_compare,
                "sweep": _cmd_sweep, "batch": _cmd_batch, "report": _cmd_report,
-               "color": _cmd_color}[args.command]
+               "lab": _cmd_lab, "explain": _cmd_explain, "color": _cmd_color}[args.command]
     if args.command == "render" and args.print_scene:
         handler = _cmd_print_scene
     try:

@@ -15,7 +15,8 @@ from renderlab.io.images import read_exr
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = str(ROOT / "configs/depth-buffer-s1-s2.yaml")
 TINY = ["image.width=16", "image.height=12"]
-SUBCOMMANDS = ("render", "validate", "reference", "compare", "sweep", "batch", "report", "color")
+SUBCOMMANDS = ("render", "validate", "reference", "compare", "sweep", "batch", "report", "explain",
+               "lab", "color")
 
 
 def _orders(positional: list, options: list) -> list[list]:
@@ -114,6 +115,18 @@ def test_color_in_any_order(capsys):
         assert main(["color", *argv]) == 0, argv
         outs.add(capsys.readouterr().out)
     assert len(outs) == 1 and "C 100 %" in outs.pop()
+
+
+def test_lab_in_any_order(monkeypatch):
+    """``lab`` serves (tests/lab/test_03_command.py); here only what it is handed."""
+    import renderlab.lab.command as command
+
+    seen = []
+    monkeypatch.setattr(command, "lab_command", lambda *a: seen.append(a) or 0)
+    for argv in _orders(["configs", "image.width=48"], ["--port", "0", "--out", "o"]):
+        assert main(["lab", *argv]) == 0, argv
+    assert len(seen) == 4 and all(a == seen[0] for a in seen)
+    assert seen[0] == ([Path("configs")], ["image.width=48"], 0, Path("o"), Path("references"))
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

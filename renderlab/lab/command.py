@@ -1,0 +1,78 @@
+"""``renderlab lab``: serve the lab page on 127.0.0.1 until Ctrl-C."""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+
+from renderlab.errors import RenderlabError
+
+__all__ = ["lab_command", "bind_loopback", "HOST"]
+
+#: The only address the lab listens on.
+HOST = "127.0.0.1"
+
+
+def bind_loopback(port: int) -> socket.socket:
+    """A listening socket on 127.0.0.1:``port`` (0: any free port); one line if taken."""
+    if not 0 <= port <= 65535:
+        raise RenderlabError(f"--port {port}: expected 0 (any free port) to 65535")
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((HOST, port))
+    except OSError as exc:
+        sock.close()
+        raise RenderlabError(f"--port {port}: cannot listen on {HOST}:{port} "
+                             f"({exc.strerror or exc}); pick another with --port N, or "
+                             f"--port 0 for any free one") from None
+    sock.listen(64)
+    return sock
+
+
+def make_app(targets, out, overrides=(), reference_root=Path("references")):
+    """The app for ``targets`` (folders and scene files), writing into ``out``."""
+    from renderlab.lab.app import create_app
+    from renderlab.lab.paths import SceneRoots
+    from renderlab.lab.session import LabSession
+
+    roots = SceneRoots(targets or [Path("configs")])
+    return create_app(LabSession(roots, out, overrides, reference_roots=[reference_root]))
+
+
+def lab_command(targets, overrides, port: int, out, reference_root) -> int:
+    """Serve the lab for ``targets`` on 127.0.0.1:``port``; returns 0 after Ctrl-C.
+
+    Parameters
+    ----------
+    targets : list of Path
+        Scene folders and scene files (default ``configs/``).
+    overrides : list of str
+        Applied to every render before the page's own.
+    port : int
+    out : Path
+        The lab's output folder.
+    reference_root : Path
+        The reference cache read (never written).
+    """
+    import uvicorn
+
+    app = make_app(targets, out, overrides, reference_root)
+    session = app.state.session
+    if not session.roots.scenes():
+        raise RenderlabError(f"no scene file (*.yaml) in {', '.join(map(str, targets))}")
+    sock = bind_loopback(port)
+    url = f"http://{HOST}:{sock.getsockname()[1]}/"
+    print(f"renderlab lab: {len(session.roots.scenes())} scene(s) from "
+          f"{', '.join(str(r.shown) for r in session.roots.roots.values())}; outputs in "
+          f"{out}/; open {url}  (Ctrl-C stops)", flush=True)
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
+    try:
+        server.run(sockets=[sock])
+    except KeyboardInterrupt:   # uvicorn re-raises the Ctrl-C it handled, once stopped
+        pass
+    finally:
+        session.worker.stop()
+        sock.close()
+    print("renderlab lab: stopped")
+    return 0
