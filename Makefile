@@ -35,7 +35,7 @@ validate: $(STAMP) ## validate every scene in configs/
 test: $(STAMP) ## run the test suite
 	$(PY) -m pytest -q
 
-bench: $(STAMP) ## frame times (1024x1024, Phong, 20k/1M spheres) and llvmpipe in the same run (needs the bench extra)
+bench: $(STAMP) ## frame time per method, llvmpipe in the same run, scaling, peak memory -> bench/results.json (BENCH_QUICK=1: short)
 	$(PY) -m benchmarks.frame_time
 
 bench-methods: $(STAMP) ## time all six visible-surface methods against the depth buffer
@@ -46,6 +46,9 @@ bench-fast-phong: $(STAMP) ## fast Phong vs Phong: time and error by subdivision
 
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
+
+stress: $(STAMP) ## numerical stress cases at full strength (STRESS_EXAMPLES=200 per property, 4096^2) and their measurements
+	STRESS=1 STRESS_EXAMPLES=$(or $(STRESS_EXAMPLES),200) $(PY) -m pytest -q -p no:cacheprovider tests/stress
 
 fuzz: $(STAMP) ## fuzz validate + render with thousands of valid and mutated scenes (FUZZ_EXAMPLES=3000)
 	$(PY) -m tests.test_09_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)
@@ -59,4 +62,4 @@ check: $(STAMP) ## run configs/ and exit 1 when any expect: gate fails (reports/
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references fuzz report check clean
+.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references stress fuzz report check clean

@@ -73,8 +73,9 @@ def polygon_problems(vertices, faces):
         vertex-to-centroid distance).
     nonconvex : (p,) bool
         A corner turns the wrong way (reflex, beyond ``TOL.polygon_convexity``), or the
-        boundary winds around more than once (a star). Polygons of zero area are neither:
-        their triangles are all degenerate and the build drops them.
+        boundary winds around more than once (a star), or its lobes cancel (a bow tie:
+        zero net area, real fan triangles). Polygons whose fan triangles all have zero
+        area are neither: the build drops them.
     """
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     flat, lengths, starts = _flatten(faces)
@@ -117,5 +118,10 @@ def polygon_problems(vertices, faces):
     turning = np.bincount(owner, np.arctan2(cr, dt), p)
     wrong = np.bincount(owner, reflex, p) > 0
     wound_twice = turning > 2.0 * np.pi * (1.0 + TOL.polygon_convexity) + TOL.winding_slack
-    nonconvex = flat_enough & (wrong | wound_twice)
+    # A self-intersecting polygon (a bow tie) can have zero net vector area while its fan
+    # triangles are real (the build keeps them): it is not convex, and not degenerate.
+    first = pos[starts][owner]
+    fan = np.bincount(owner, np.linalg.norm(np.cross(pos - first, pos[nxt] - first), axis=1), p)
+    cancelled = ~flat_enough & (fan > TOL.degenerate_area * size ** 2)
+    nonconvex = (flat_enough & (wrong | wound_twice)) | cancelled
     return nonplanar, nonconvex

@@ -1,0 +1,160 @@
+"""One benchmark case in a fresh process: ``python -m benchmarks.bench_child '<case json>'``.
+
+Prints one line ``@@{json}`` on stdout. The case (built by ``benchmarks/frame_time.py``)::
+
+    {"scene": "sphere-20k", "visibility": "zbuffer", "shading": "phong",
+     "width": 1024, "height": 1024, "triangles": null, "rounds": 3,
+     "llvmpipe": false, "slow_s": 8.0}
+
+What it measures, in this order:
+
+1. ``rss_import_mb``: peak RSS after ``import renderlab`` and building the Scene.
+2. A first ``renderlab.render`` (loads the cached kernels, builds the geometry):
+   ``first_s``; then ``rss_peak_mb``: the process's peak RSS after that render (geometry,
+   frame buffers and every temporary of one render; ``resource.getrusage(RUSAGE_SELF)``),
+   taken before llvmpipe is opened so that its buffers are not counted.
+3. ``rounds`` more renders (1 when the first took over ``slow_s``), each followed by one
+   llvmpipe frame when ``llvmpipe`` (interleaved, so both see the same machine load):
+   medians of the whole call (``whole_ms``), of each pipeline stage (``stages_ms``), and of
+   the stages after the geometry build (``render_ms``).
+4. When the plan runs another method than asked (the A-buffer without transparency runs
+   the depth buffer), the asked method's own visibility call is timed too
+   (``direct_visibility_ms``), on the same geometry, camera and back-face mask.
+
+Byte counts beside the RSS: ``mesh_bytes`` (every array of the Geometry) and
+``frame_bytes`` (the FragmentBuffer and the Result's image, alpha, depth and object id).
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import statistics
+import sys
+import time
+
+
+def _rss_mb() -> float:
+    """Peak RSS of this process so far, MB (Linux reports ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _nbytes(obj, names) -> int:
+    import numpy as np
+
+    total = 0
+    for n in names:
+        a = getattr(obj, n, None)
+        if isinstance(a, np.ndarray):
+            total += a.nbytes
+    return total
+
+
+def _front_mask(result):
+    """The back-face mask the pipeline used for ``result`` (None when nothing is culled)."""
+    import numpy as np
+
+    from renderlab.culling import cull_objects
+    from renderlab.visibility.backface import front_facing
+
+    scene, geometry, camera = result.scene, result.geometry, result.camera
+    culled = cull_objects(geometry, camera.eye, result.plan.culling, camera,
+                          np.array([scene.materials[o.material].opacity < 1
+                                    for o in scene.objects]))
+    if not culled.any():
+        return None
+    return front_facing(geometry, camera) | ~culled[geometry.face_object]
+
+
+def run(case: dict) -> dict:
+    import dataclasses
+
+    import numpy as np
+
+    import renderlab
+    from benchmarks.bench_scenes import build
+    from renderlab.registry import VISIBILITY
+
+    scene = build(case["scene"], width=case["width"], height=case["height"],
+                  visibility=case["visibility"], shading=case["shading"],
+                  triangles=case.get("triangles"))
+    out = {"rss_import_mb": _rss_mb()}
+    t0 = time.perf_counter()
+    result = renderlab.render(scene)
+    out["first_s"] = time.perf_counter() - t0
+    out["rss_peak_mb"] = _rss_mb()
+    geo = result.geometry
+    out["faces"] = int(result.stats["faces"])
+    out["faces_culled"] = int(result.stats.get("faces_culled", 0))
+    out["visibility_run"] = result.plan.visibility_run
+    out["mesh_bytes"] = _nbytes(geo, [f.name for f in dataclasses.fields(geo)])
+    out["frame_bytes"] = (_nbytes(result.fragments, ("prim", "depth", "bary"))
+                          + _nbytes(result, ("image", "alpha", "depth", "object_id")))
+    memory = getattr(result.plan, "memory", None)
+    if memory is not None and hasattr(memory, "as_dict"):
+        out["plan_memory"] = memory.as_dict()
+    out["covered"] = int(np.count_nonzero(result.object_id >= 0))
+    rounds = 1 if out["first_s"] > case.get("slow_s", 8.0) else int(case["rounds"])
+    out["rounds"] = rounds
+
+    gl = None
+    if case.get("llvmpipe"):
+        from benchmarks.llvmpipe import LlvmpipeUnavailable, open_llvmpipe
+        from renderlab.scene.lights import light_table, material_table
+
+        try:
+            gl = open_llvmpipe(geo, result.camera,
+                               material_table(scene.materials, geo.material_names),
+                               light_table(scene.lights))
+            gl.time_frame()  # warm-up: shader compile, upload
+            out["llvmpipe_renderer"] = gl.renderer
+        except LlvmpipeUnavailable as e:
+            out["llvmpipe_unavailable"] = str(e)
+
+    whole, stages, gl_frames = [], {}, []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        result = renderlab.render(scene)
+        whole.append(time.perf_counter() - t0)
+        for k, v in result.timings.items():
+            stages.setdefault(k, []).append(v)
+        if gl is not None:
+            gl_frames.append(gl.time_frame())
+    med = {k: 1e3 * statistics.median(v) for k, v in stages.items()}
+    out["whole_ms"] = 1e3 * statistics.median(whole)
+    out["stages_ms"] = med
+    out["render_ms"] = 1e3 * statistics.median(
+        [sum(v[i] for k, v in stages.items() if k != "geometry") for i in range(rounds)])
+    if gl is not None:
+        out["llvmpipe_ms"] = 1e3 * statistics.median(gl_frames)
+        out["llvmpipe_covered"] = gl.covered_pixels()
+        gl.release()
+
+    asked = case["visibility"]
+    if result.plan.visibility_run != asked:
+        meth = VISIBILITY[asked]
+        mask = _front_mask(result)
+        kw = ({"opacity": np.ones(geo.n_faces)} if "face_opacity" in meth.needs else {})
+        times = []
+        for _ in range(max(1, rounds)):
+            t0 = time.perf_counter()
+            meth(geo, result.camera, mask, result.plan.samples, **kw)
+            times.append(time.perf_counter() - t0)
+        out["direct_visibility_ms"] = 1e3 * statistics.median(times)
+    out["rss_end_mb"] = _rss_mb()
+    return out
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    case = json.loads(argv[0])
+    try:
+        out = run(case)
+    except Exception as e:  # noqa: BLE001 - reported as the case's result, one line
+        out = {"error": f"{type(e).__name__}: {e}".splitlines()[0][:300]}
+    print("@@" + json.dumps(out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
