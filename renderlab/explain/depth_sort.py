@@ -66,23 +66,6 @@ def _faces(rec, ids) -> np.ndarray:
     return np.where(ids >= 0, painted[np.maximum(ids, 0)], -1)
 
 
-def _record(ctx) -> tuple[dict, str | None]:
-    """The depth sort's record: the render's, or (when the method's registry entry does not
-    declare ``produces={"record"}``, so the pipeline passed none) one from a second run of
-    the method on the same inputs, with a note saying so."""
-    from renderlab.registry import VISIBILITY
-
-    r = ctx.result
-    if "pieces" in r.record:
-        return r.record, None
-    rec = {"front_mask": r.record.get("front_mask")}
-    opts = r.plan.visibility_options
-    VISIBILITY["depth_sort"].run(r.geometry, r.camera, rec["front_mask"], r.plan.samples,
-                                 **(dict(opts) if opts is not None else {}), record=rec)
-    return rec, ("recorded by a second run of the method on the same inputs (its registry "
-                 "entry does not declare produces={'record'})")
-
-
 def _frame_fragments(ctx, rec, tris, face_row, ids, final_ids):
     """The partial painting as a FragmentBuffer: the render's own fragments wherever the
     sample already shows its final piece, the painted face's plane elsewhere."""
@@ -129,7 +112,7 @@ def explain_part(ctx):
     from renderlab.raster.triangles import triangle_list
 
     r = ctx.result
-    rec, note = _record(ctx)
+    rec = r.record               # depth_sort's entry produces "record": the render's own
     order = np.asarray(rec["order"], np.int64)
     k = len(order)
     h, w = r.image.shape[:2]
@@ -188,7 +171,7 @@ def explain_part(ctx):
                                 "annotated_box": [w * f + 8, 0, w * f, h * f]},
                "reorders": int(reorders), "splits": int(len(events) - reorders),
                "events": events[:_EVENTS_LISTED],
-               "replay_matches_render": replay_ok, "note": note,
+               "replay_matches_render": replay_ok,
                "run_counters": {k_: v for k_, v in r.fragments.stats.items()
                                 if k_ in ("comparisons", "reorders", "splits", "unresolved",
                                           "pieces", "passed_depth", "passed_x", "passed_y",

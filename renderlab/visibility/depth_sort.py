@@ -17,7 +17,8 @@ What renderlab does (Newell, Newell and Sancha's version of it):
    depth extent overlaps its own (the sorted list is walked only as far as that overlap
    goes). ``S`` may be painted before ``S'`` when one of these holds, cheapest first:
 
-   1. the depth extents do not overlap (``S'`` entirely nearer);
+   1. the depth extents do not overlap (``S'`` entirely nearer; touching extents count,
+      except between two triangles of one constant depth, which may be coplanar);
    2. the x extents do not overlap; 3. the y extents do not overlap (both as the pixel
       columns / rows whose samples the triangles may cover, so "no overlap" is exact);
    4. ``S`` is entirely behind the plane of ``S'``;
@@ -28,8 +29,20 @@ What renderlab does (Newell, Newell and Sancha's version of it):
 
    When test 4 or 5 holds only because ``S`` and ``S'`` lie in one plane, the two tie
    wherever they overlap: the test then counts only if ``S`` comes from a later submitted
-   face (or the same one), so that of coincident faces the first submitted is painted last
-   and wins, the depth buffer's tie rule.
+   face (or the same one), so that of coincident faces the first submitted is painted last.
+   The painter's order is undefined for coplanar overlapping surfaces (z-fighting): when
+   test 4 passes so for two triangles that lie in each other's plane (every corner within
+   the tolerance, both ways) and whose projections overlap (test 6 fails), the pair is a
+   *coplanar tie*, and the tie groups (connected sets of such pairs) are settled per
+   sample at paint time (step 4).
+
+   The surfaces ``S'`` are looked up through screen tiles (*binning*): each triangle of the
+   sorted list is entered in the square tiles its sample box touches (side
+   ``_tile_size``, about twice the median triangle), and ``S`` is compared only with the
+   triangles sharing a tile with it, each tile walked in list order as far as the depth
+   overlap goes; any other pair passes test 2 or 3, so the first ``S'`` that fails every
+   test is the one the plain walk of the list would find, with far fewer comparisons
+   (``tile=-1`` of ``_paint_order`` walks the whole list; the tests check they agree).
 
    If every test fails, ``S'`` is moved to the front of the list (a *reorder*) and the
    comparisons start again with it. A triangle that has to be moved a second time shows a
@@ -43,7 +56,12 @@ What renderlab does (Newell, Newell and Sancha's version of it):
    holds: every triangle counts as unmoved again, so only fresh moves detect a cycle.
 4. Paint: every triangle, in the final order, writes its index into every sample it covers
    with the depth buffer's own coverage rule (canonical edges, top-left ties, the helpers of
-   :mod:`renderlab.raster.rasterize`), later ones overwriting earlier ones; then
+   :mod:`renderlab.raster.rasterize`), later ones overwriting earlier ones, except on a
+   sample already painted by a member of its own tie group: there it wins only if its
+   source triangle's NDC z at the sample, computed with the depth buffer's own float64
+   expression, is smaller, or equal and submitted first (the depth buffer's strict ``<``
+   in submission order). So coplanar overlaps give the depth buffer's z-fighting pattern
+   bit for bit, deterministically (``tests/stress/test_05_coplanar.py``). Then
    :func:`~renderlab.raster.triangles.fragments_from_ids` gives the exact depth and
    perspective-correct barycentrics of the winner at each sample.
 
@@ -63,7 +81,9 @@ in the order it stands (counted as ``unresolved``), which shows the failure case
 Tolerances (:data:`renderlab.tolerances.TOL`): plane tests accept a corner within ``plane_side``
 (relative to the magnitudes in the plane evaluation) of the plane, so triangles that share
 corners (every mesh) are still ordered by tests 4 and 5; a wrong call inside that tolerance
-only swaps surfaces whose depths at a sample agree to ~1e-10, a tie in practice. Test 6
+only swaps surfaces whose depths at a sample agree to ~1e-10, a tie in practice (one
+that lies in the other's plane but not the other way round, a triangle ~1e6 times
+smaller than the other, is left to tests 4 and 5, not settled per sample). Test 6
 accepts a corner within ``split_line`` (pixels) of the separating line, the tolerance below
 which an edge-line split cuts nothing off: the corners pieces of different splits share are
 computed separately and may differ by round-off, and such touching pieces would otherwise
@@ -93,7 +113,16 @@ _PLANE_EPS = TOL.plane_side
 _LINE_EPS = TOL.split_line
 #: Counter slots filled by the sorting kernel.
 _C_CMP, _C_REORD, _C_SPLIT, _C_UNRES, _C_GUARD, _C_PIECES, _C_PASS = 0, 1, 2, 3, 4, 5, 6
-_NCOUNT = 12
+_C_TILE, _C_SORTED = 12, 13
+_NCOUNT = 14
+#: Event log of the sorting kernel (``record``): columns, kinds, and the cut of a split.
+_NEV = 8
+_EV_REORDER, _EV_SPLIT = 0, 1
+_CUT_PLANE, _CUT_EDGE = 1, 2
+#: The course's tests, in the order they are tried (``passed_*`` stats, events' "test").
+TEST_NAMES = ("depth", "x", "y", "behind", "front", "projection")
+#: ``_compare``'s result for test 4 passed by a coplanar overlapping pair (a tie).
+_TIE = 7
 #: Rows per band of the parallel paint.
 _BAND_H = 8
 
@@ -102,8 +131,15 @@ _BAND_H = 8
 def _derive(T, D, B, t, oxmin, oxmax, oymin, oymax, width, height):
     """Depth extent, plane gradient and sample box of triangle ``t``; False if it covers
     no sample (zero canonical area, as the rasterizer skips, or nothing on screen)."""
-    x0, y0, x1, y1, x2, y2 = T[t, 0], T[t, 1], T[t, 2], T[t, 3], T[t, 4], T[t, 5]
-    z0, z1, z2 = T[t, _Z], T[t, _Z + 1], T[t, _Z + 2]
+    return _derive_corners(T[t, 0], T[t, 1], T[t, 2], T[t, 3], T[t, 4], T[t, 5],
+                           T[t, _Z], T[t, _Z + 1], T[t, _Z + 2], D, B, t,
+                           oxmin, oxmax, oymin, oymax, width, height)
+
+
+@njit(cache=True, inline="always")
+def _derive_corners(x0, y0, x1, y1, x2, y2, z0, z1, z2, D, B, t, oxmin, oxmax, oymin, oymax,
+                    width, height):
+    """:func:`_derive` from the corners' raster x, y and NDC z, into row ``t`` of D, B."""
     area = canonical_area2(x0, y0, x1, y1, x2, y2)
     D[t, 0] = min(z0, min(z1, z2))
     D[t, 1] = max(z0, max(z1, z2))
@@ -155,15 +191,32 @@ def _separated(T, a, b):
 
 
 @njit(cache=True)
-def _compare(T, D, B, face, p, q):
-    """Which of the course's tests shows ``p`` may be painted before ``q`` (1..6); 0: none.
+def _coplanar_overlap(T, D, p, q):
+    """True if ``q`` lies in the plane of ``p`` too (every corner within the tolerance; the
+    caller knows ``p`` lies in ``q``'s) and their projections overlap (test 6 fails)."""
+    for k in range(3):
+        d, eps = _plane_dist(T, D, p, T[q, 2 * k], T[q, 2 * k + 1], T[q, _Z + k])
+        if abs(d) > eps:
+            return False
+    return not (_separated(T, p, q) or _separated(T, q, p))
 
-    Tests 4 and 5 passed only because one triangle lies in the other's plane (every corner
-    within the tolerance) mean a tie wherever the two overlap: the depth buffer keeps the
-    first submitted face there, so ``p`` goes first only if its face came later (or is the
-    same face: pieces of one face never overlap); otherwise only test 6 can pass.
+
+@njit(cache=True)
+def _compare(T, D, B, face, p, q):
+    """Which of the course's tests shows ``p`` may be painted before ``q`` (1..6; 0: none;
+    ``_TIE``: test 4, and the two are a coplanar tie).
+
+    Test 1 passes on touching depth extents too, except for two triangles of one constant
+    depth (a plane facing the eye): those go on to the other tests. Tests 4 and 5 passed
+    only because one triangle lies in the other's plane (every corner within the
+    tolerance) mean a tie wherever the two overlap: ``p`` goes first only if its face came
+    later (or is the same face: pieces of one face never overlap), so that the first
+    submitted is painted last; otherwise only test 6 can pass. When such a pass (test 4)
+    finds the two in one plane both ways and overlapping on screen, it returns ``_TIE``:
+    the painter's order is undefined there, and ``_paint`` settles their common samples
+    with the depth buffer's own depths (a *tie group*).
     """
-    if D[q, 1] <= D[p, 0]:
+    if D[q, 1] < D[p, 0] or (D[q, 1] == D[p, 0] and D[q, 0] < D[p, 1]):
         return 1
     if B[p, 3] < B[q, 2] or B[q, 3] < B[p, 2]:
         return 2
@@ -178,8 +231,10 @@ def _compare(T, D, B, face, p, q):
             ok = False
             break
         on = on and d <= eps
-    if ok and (later or not on):
+    if ok and not on:
         return 4
+    if ok and later:
+        return _TIE if _coplanar_overlap(T, D, p, q) else 4
     ok = True
     on = True
     for k in range(3):
@@ -310,74 +365,223 @@ def _split_pair(T, D, face, p, q, n, s, eps):
     strictly crosses); when neither plane crosses the other (as in a cycle of three), along
     the line of an edge of the other in the image plane. Pieces go to rows ``n``, ...
 
-    Returns (number of pieces, the triangle split), or (0, -1) if neither can be split.
+    Returns (number of pieces, the triangle split, the cut: ``_CUT_PLANE`` or
+    ``_CUT_EDGE``), or (0, -1, -1) if neither can be split.
     """
     _plane_values(T, D, p, q, s, eps)
     m = _split(T, face, q, s, eps, n)
     if m > 0:
-        return m, q
+        return m, q, _CUT_PLANE
     _plane_values(T, D, q, p, s, eps)
     m = _split(T, face, p, s, eps, n)
     if m > 0:
-        return m, p
+        return m, p, _CUT_PLANE
     for e in range(3):
         _line_values(T, q, e, p, s, eps)
         m = _split(T, face, p, s, eps, n)
         if m > 0:
-            return m, p
+            return m, p, _CUT_EDGE
     for e in range(3):
         _line_values(T, p, e, q, s, eps)
         m = _split(T, face, q, s, eps, n)
         if m > 0:
-            return m, q
-    return 0, -1
+            return m, q, _CUT_EDGE
+    return 0, -1, -1
 
 
 @njit(cache=True)
-def _paint_order(T0, face0, offsets, width, height, split, counters):
+def _tile_size(B, nR):
+    """Tile side (pixels): the power of two in 8..256 nearest above twice the median
+    sample-box side of the sorted triangles ``0 .. nR - 1`` (timed on UV spheres of 20k
+    and 1M triangles at 1024x1024: smaller tiles list a triangle in more tiles, larger
+    ones compare more pairs that do not overlap)."""
+    if nR == 0:
+        return 8
+    side = np.empty(nR, np.int64)
+    for t in range(nR):
+        side[t] = max(B[t, 1] - B[t, 0], B[t, 3] - B[t, 2]) + 1
+    med = np.sort(side)[nR // 2]
+    ts = 8
+    while ts < 2 * med and ts < 256:
+        ts *= 2
+    return ts
+
+
+@njit(cache=True)
+def _bin(D, B, nR, ts, width, height):
+    """Screen tiles of side ``ts``: which of the sorted triangles ``0 .. nR - 1`` have sample
+    boxes that touch each, with what the walk of a tile reads first, stored per entry so
+    that the walk reads memory in order.
+
+    Returns
+    -------
+    ntx : int
+        Tiles per row.
+    start : (ntiles + 1,) int64
+        Tile ``k`` has entries ``start[k]:start[k + 1]``.
+    ranks : (e,) int64
+        The triangle (its position in the sorted list), increasing within a tile.
+    zmax : (e,) float64
+        Its greatest depth (``D[:, 1]``).
+    box : (e, 4) int64
+        Its sample box (``B``: rows i0, i1, columns j0, j1).
+    """
+    ntx = (width + ts - 1) // ts
+    nty = (height + ts - 1) // ts
+    start = np.zeros(ntx * nty + 1, np.int64)
+    for t in range(nR):
+        for ty in range(B[t, 0] // ts, B[t, 1] // ts + 1):
+            for tx in range(B[t, 2] // ts, B[t, 3] // ts + 1):
+                start[ty * ntx + tx + 1] += 1
+    for k in range(ntx * nty):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    e = start[-1]
+    ranks = np.empty(e, np.int64)
+    zmax = np.empty(e)
+    box = np.empty((e, 4), np.int64)
+    for t in range(nR):
+        for ty in range(B[t, 0] // ts, B[t, 1] // ts + 1):
+            for tx in range(B[t, 2] // ts, B[t, 3] // ts + 1):
+                k = ty * ntx + tx
+                f = fill[k]
+                ranks[f] = t
+                zmax[f] = D[t, 1]
+                for c in range(4):
+                    box[f, c] = B[t, c]
+                fill[k] = f + 1
+    return ntx, start, ranks, zmax, box
+
+
+@njit(cache=True)
+def _event(ev, ne, step, kind, test, p, q, target, first, count):
+    """Append one row to the event log ``ev`` (grown by doubling); returns (ev, ne + 1)."""
+    if ne >= ev.shape[0]:
+        ev2 = np.empty((2 * ev.shape[0] + 64, _NEV), np.int64)
+        ev2[:ne] = ev[:ne]
+        ev = ev2
+    ev[ne, 0], ev[ne, 1], ev[ne, 2], ev[ne, 3] = step, kind, test, p
+    ev[ne, 4], ev[ne, 5], ev[ne, 6], ev[ne, 7] = q, target, first, count
+    return ev, ne + 1
+
+
+@njit(cache=True, parallel=True)
+def _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width, height):
+    """Sort by greatest depth: records (T, face, D, B; see ``_derive``) of the triangles
+    that cover a sample, row ``r`` = position ``r`` in the sorted list (surfaces of similar
+    depth are near in memory), with 64 spare rows for pieces.
+
+    Equal farthest depths keep the submission order (ties between coincident faces are
+    settled by ``_compare``, whatever the order). ``src`` (cap,) int64: the input row
+    (submission order) of each record.
+    """
+    n0 = face0.shape[0]
+    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
+    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    D0 = np.zeros((n0, 4))
+    B0 = np.zeros((n0, 4), np.int64)
+    valid = np.zeros(n0, np.bool_)
+    for t in prange(n0):
+        valid[t] = _derive_corners(xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0], xy[t, 1, 1],
+                                   xy[t, 2, 0], xy[t, 2, 1], z[t, 0], z[t, 1], z[t, 2],
+                                   D0, B0, t, oxmin, oxmax, oymin, oymax, width, height)
+    R = np.nonzero(valid)[0]
+    R = R[np.argsort(-D0[R, 1], kind="mergesort")]
+    nR = R.shape[0]
+    cap = nR + 64
+    T = np.empty((cap, _NC))
+    face = np.empty(cap, np.int32)
+    src = np.empty(cap, np.int64)
+    D = np.zeros((cap, 4))
+    B = np.zeros((cap, 4), np.int64)
+    for r in prange(nR):
+        t = R[r]
+        for k in range(3):
+            T[r, 2 * k] = xy[t, k, 0]
+            T[r, 2 * k + 1] = xy[t, k, 1]
+            T[r, _Z + k] = z[t, k]
+            T[r, _W + k] = invw[t, k]
+            T[r, _D + k] = depth[t, k]
+            for c in range(3):
+                T[r, _B + 3 * k + c] = bary[t, k, c]
+        face[r] = face0[t]
+        src[r] = t
+        for c in range(4):
+            D[r, c] = D0[t, c]
+            B[r, c] = B0[t, c]
+    return T, face, D, B, src
+
+
+@njit(cache=True)
+def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split, counters,
+                 record, tile):
     """The painter's order: sort, compare, reorder, split.
 
     Parameters
     ----------
-    T0 : (m, 24) float64
-        Triangle records (see ``_Z`` ...).
-    face0 : (m,) int32
+    xy, z, invw, depth, bary, face0
+        The triangles (:class:`~renderlab.raster.triangles.TriangleList` fields, (m, 3, 2),
+        (m, 3), (m, 3), (m, 3), (m, 3, 3), (m,) int32).
     offsets : (S, 2) float64
     width, height : int
     split : bool
     counters : (_NCOUNT,) int64
-        Out: comparisons, reorders, splits, unresolved, guard, pieces, passes of tests 1..6.
+        Out: comparisons, reorders, splits, unresolved, guard, pieces, passes of tests 1..6,
+        tile side (0 unbinned), triangles sorted.
+    record : bool
+        Log every reorder and split (``events``); False logs nothing.
+    tile : int
+        Side (pixels) of the screen tiles: the surfaces that may not follow the front one
+        are looked for only among those sharing a tile with it (any other pair passes test
+        2 or 3). 0: chosen from the triangle sizes (``_tile_size``); -1: no tiles, walk the
+        whole depth-overlapping part of the sorted list. The order found is the same.
 
     Returns
     -------
     T : (n, 24) float64
-        Records of the original triangles and every piece made.
+        Records of the triangles that cover a sample, in sorted order (their number is
+        ``counters[_C_SORTED]``), then every piece made.
     face : (n,) int32
     order : (k,) int64
         Rows of ``T`` to paint, first to last.
+    events : (e, _NEV) int64
+        With ``record``: step (triangles painted before), kind (``_EV_*``), test, p, q, the
+        triangle split (-1 for a reorder), its first piece row, number of pieces;
+        else (0, _NEV).
+    ties : (t, 2) int64
+        Pairs of rows of ``T`` found coplanar and overlapping (``_compare``), and each
+        piece of a split row in such a pair with that row, as found (a pair may appear
+        more than once); always kept: the paint needs them.
+    src : (n,) int64
+        Input row (``xy``, ...; submission order) each row of ``T`` comes from (a piece:
+        the triangle it was cut from).
     """
-    n0 = T0.shape[0]
-    cap = 2 * n0 + 16
-    T = np.empty((cap, _NC))
-    T[:n0] = T0
-    face = np.empty(cap, np.int32)
-    face[:n0] = face0
-    D = np.zeros((cap, 4))
-    B = np.zeros((cap, 4), np.int64)
+    n0 = face0.shape[0]
+    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
+    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    T, face, D, B, src = _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width,
+                                      height)
+    nR = T.shape[0] - 64
+    cap = T.shape[0]
+    R = np.arange(nR)
+    tied = np.zeros(cap, np.bool_)
+    counters[_C_SORTED] = nR
     moved = np.zeros(cap, np.bool_)
     gone = np.zeros(cap, np.bool_)
     stack = np.empty(cap, np.int64)
     order = np.empty(cap, np.int64)
-    oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
-    oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
-    valid = np.zeros(n0, np.bool_)
-    for t in range(n0):
-        valid[t] = _derive(T, D, B, t, oxmin, oxmax, oymin, oymax, width, height)
-    # (equal farthest depths keep the submission order: ties between coincident faces are
-    # settled by _compare, whatever the order)
-    R = np.nonzero(valid)[0]
-    R = R[np.argsort(-D[R, 1], kind="mergesort")]
-    nR = R.shape[0]
+    ev = np.empty((64 if record else 0, _NEV), np.int64)
+    ne = 0
+    # coplanar pairs (a list: growing an array here, in the loop, slows the whole walk)
+    ties = [(np.int64(0), np.int64(0)) for _ in range(0)]
+    # screen tiles of the sorted list (pieces of splits live on the stack, never in R)
+    binned = tile >= 0
+    ts = (tile if tile > 0 else _tile_size(B, nR)) if binned else 1
+    counters[_C_TILE] = ts if binned else 0
+    ntx, tstart, tranks, tzmax, tbox = _bin(D, B, nR if binned else 0, ts, width, height)
+    tcur = tstart[:-1].copy()
+    seen = np.zeros(nR, np.int64)
+    stamp = 0
     n = n0
     ns = 0
     no = 0
@@ -419,23 +623,86 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
         for k in range(top):
             c = stack[k]
             res = _compare(T, D, B, face, p, c)
+            if res == _TIE:
+                ties.append((p, c))
+                tied[p] = True
+                tied[c] = True
+                res = 4
             counters[_C_CMP] += 1
             counters[_C_PASS + res - 1] += res > 0
             if res == 0:
                 q = c
                 qk = k
                 break
-        if q < 0:
+        if q < 0 and binned:
+            # the first surface of the sorted list (from pos on) that p may not precede:
+            # the earliest of the first such surfaces of p's tiles
+            stamp += 1
+            best = nR
+            zmin = D[p, 0]
+            pflat = D[p, 0] == D[p, 1]
+            pi0, pi1, pj0, pj1 = B[p, 0], B[p, 1], B[p, 2], B[p, 3]
+            for ty in range(B[p, 0] // ts, B[p, 1] // ts + 1):
+                for tx in range(B[p, 2] // ts, B[p, 3] // ts + 1):
+                    tj = ty * ntx + tx
+                    k = tcur[tj]
+                    end = tstart[tj + 1]
+                    while k < end and tranks[k] < pos:
+                        k += 1
+                    tcur[tj] = k
+                    while k < end:
+                        r = tranks[k]
+                        if r >= best:
+                            break
+                        if tzmax[k] < zmin or (tzmax[k] == zmin and not pflat):
+                            # sorted by greatest depth: the rest of the tile is nearer
+                            counters[_C_CMP] += 1
+                            counters[_C_PASS] += 1
+                            break
+                        if tbox[k, 3] < pj0 or pj1 < tbox[k, 2]:
+                            counters[_C_CMP] += 1
+                            counters[_C_PASS + 1] += 1
+                            k += 1
+                            continue
+                        if tbox[k, 1] < pi0 or pi1 < tbox[k, 0]:
+                            counters[_C_CMP] += 1
+                            counters[_C_PASS + 2] += 1
+                            k += 1
+                            continue
+                        k += 1
+                        c = R[r]
+                        if c == p or gone[c] or seen[c] == stamp:
+                            continue
+                        seen[c] = stamp
+                        counters[_C_CMP] += 1
+                        res = _compare(T, D, B, face, p, c)
+                        if res == _TIE:
+                            ties.append((p, c))
+                            tied[p] = True
+                            tied[c] = True
+                            res = 4
+                        counters[_C_PASS + res - 1] += res > 0
+                        if res == 0:
+                            best = r
+                            break
+            if best < nR:
+                q = R[best]
+        elif q < 0:
             for r in range(pos if p_in_stack else pos + 1, nR):
                 c = R[r]
                 if gone[c]:
                     continue
                 counters[_C_CMP] += 1
-                if D[c, 1] <= D[p, 0]:
+                if D[c, 1] < D[p, 0] or (D[c, 1] == D[p, 0] and D[p, 0] < D[p, 1]):
                     # sorted by greatest depth: the rest are all entirely nearer (test 1)
                     counters[_C_PASS] += 1
                     break
                 res = _compare(T, D, B, face, p, c)
+                if res == _TIE:
+                    ties.append((p, c))
+                    tied[p] = True
+                    tied[c] = True
+                    res = 4
                 counters[_C_PASS + res - 1] += res > 0
                 if res == 0:
                     q = c
@@ -445,6 +712,8 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
             # reorder: q goes to the front of the list
             moved[q] = True
             counters[_C_REORD] += 1
+            if record:
+                ev, ne = _event(ev, ne, no, _EV_REORDER, 0, p, q, -1, -1, 0)
             if qk >= 0:
                 for k in range(qk, ns - 1):
                     stack[k] = stack[k + 1]
@@ -458,6 +727,8 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
             # q was moved before (since the last split): a cycle q <- ... <- p
             m = 0
             target = -1
+            cut = -1
+            sp, sq = p, q
             tk = -1
             if split and counters[_C_SPLIT] < max_splits:
                 if n + 3 > cap:
@@ -468,6 +739,12 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                     f2 = np.empty(cap2, np.int32)
                     f2[:n] = face[:n]
                     face = f2
+                    r2 = np.empty(cap2, np.int64)
+                    r2[:n] = src[:n]
+                    src = r2
+                    t2 = np.zeros(cap2, np.bool_)
+                    t2[:n] = tied[:n]
+                    tied = t2
                     D2 = np.zeros((cap2, 4))
                     D2[:n] = D[:n]
                     D = D2
@@ -487,7 +764,7 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                     o2[:no] = order[:no]
                     order = o2
                     cap = cap2
-                m, target = _split_pair(T, D, face, p, q, n, s, eps)
+                m, target, cut = _split_pair(T, D, face, p, q, n, s, eps)
                 if m > 0:
                     tk = qk if target == q else (ns - 1 if p_in_stack else -1)
                 # Neither of p, q can be split (neither plane crosses the other and no edge
@@ -497,7 +774,8 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                 # triangles (stack[k] may not be painted before stack[k + 1]).
                 k = qk
                 while m == 0 and k < ns - 1:
-                    m, target = _split_pair(T, D, face, stack[k], stack[k + 1], n, s, eps)
+                    sp, sq = stack[k], stack[k + 1]
+                    m, target, cut = _split_pair(T, D, face, sp, sq, n, s, eps)
                     if m > 0:
                         tk = k if target == stack[k] else k + 1
                     k += 1
@@ -506,6 +784,14 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                 paint = True
             else:
                 counters[_C_SPLIT] += 1
+                for k in range(m):
+                    src[n + k] = src[target]
+                    if tied[target]:
+                        # the pieces take the place of the row in its tie group
+                        ties.append((target, n + k))
+                        tied[n + k] = True
+                if record:
+                    ev, ne = _event(ev, ne, no, _EV_SPLIT, cut, sp, sq, target, n, m)
                 if tk >= 0:
                     for k in range(tk, ns - 1):
                         stack[k] = stack[k + 1]
@@ -535,52 +821,180 @@ def _paint_order(T0, face0, offsets, width, height, split, counters):
                 gone[p] = True
                 pos += 1
     counters[_C_PIECES] = no
-    return T[:n], face[:n], order[:no]
+    tie_arr = np.empty((len(ties), 2), np.int64)
+    for k in range(len(ties)):
+        tie_arr[k, 0], tie_arr[k, 1] = ties[k]
+    return T[:n], face[:n], order[:no], ev[:ne], tie_arr, src[:n]
 
 
-@njit(cache=True, parallel=True)
-def _paint(xy, offsets, band_h, ids):
-    """Paint triangles in index order: each writes its index into the samples it covers.
+@njit(cache=True, inline="always")
+def _ndc_z(coef, m, px, py):
+    """The depth buffer's NDC z of tie member ``m`` at sample (px, py), bit for bit: the
+    expression of :func:`renderlab.raster.rasterize.raster_bands` (canonical edge functions
+    from ``edge_setup``, ``(e0 z0 + e1 z1 + e2 z2) / (2 area)``) on its source triangle."""
+    e0 = coef[m, 0] * (py - coef[m, 3]) - coef[m, 1] * (px - coef[m, 2])
+    e1 = coef[m, 4] * (py - coef[m, 7]) - coef[m, 5] * (px - coef[m, 6])
+    e2 = coef[m, 8] * (py - coef[m, 11]) - coef[m, 9] * (px - coef[m, 10])
+    return (e0 * coef[m, 12] + e1 * coef[m, 13] + e2 * coef[m, 14]) * coef[m, 15]
+
+
+@njit(cache=True)
+def _depth_planes(corners):
+    """(nm, 16) float64: per tie member, the depth buffer's depth setup of its source
+    triangle (edges 0, 1, 2 as A, B, ox, oy; z0, z1, z2; 1 / (2 |area|)) from its raster
+    x, y, NDC z corners ``corners`` (nm, 3, 3), as ``raster_bands`` computes it."""
+    nm = corners.shape[0]
+    coef = np.empty((nm, 16))
+    for m in range(nm):
+        x0, y0, z0 = corners[m, 0, 0], corners[m, 0, 1], corners[m, 0, 2]
+        x1, y1, z1 = corners[m, 1, 0], corners[m, 1, 1], corners[m, 1, 2]
+        x2, y2, z2 = corners[m, 2, 0], corners[m, 2, 1], corners[m, 2, 2]
+        area = canonical_area2(x0, y0, x1, y1, x2, y2)
+        sign = 1.0 if area > 0.0 else -1.0
+        coef[m, 0], coef[m, 1], coef[m, 2], coef[m, 3], _ = edge_setup(x1, y1, x2, y2, sign)
+        coef[m, 4], coef[m, 5], coef[m, 6], coef[m, 7], _ = edge_setup(x2, y2, x0, y0, sign)
+        coef[m, 8], coef[m, 9], coef[m, 10], coef[m, 11], _ = edge_setup(x0, y0, x1, y1, sign)
+        coef[m, 12], coef[m, 13], coef[m, 14] = z0, z1, z2
+        coef[m, 15] = 1.0 / (sign * area)
+    return coef
+
+
+@njit(cache=True)
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def _tie_tables(order, ties, src, xy, z):
+    """Tie groups (connected components of the coplanar pairs ``ties``), as ``_paint``
+    reads them.
 
     Parameters
     ----------
+    order : (k,) int64
+        Rows painted, in order.
+    ties : (t, 2) int64
+        Coplanar overlapping pairs of rows.
+    src : (n,) int64
+        Source triangle (row of ``xy``, ``z``; submission order) of each row.
     xy : (m, 3, 2) float64
-        Raster corners, in painting order.
-    offsets : (S, 2) float64
-    band_h : int
-    ids : (H, W, S) int32
-        In: -1. Out: index of the last triangle covering each sample.
+    z : (m, 3) float64
+        The triangle list's raster corners and NDC z.
 
     Returns
     -------
-    int
-        Samples written (covered, counted once per triangle).
+    row_group : (n,) int64
+        Smallest row of each row's group; -1 for a row in no pair.
+    member : (k,) int64
+        Per painting position, its index in the tables below; -1 for none. (0,) when there
+        are no ties.
+    group : (nm,) int64
+        The member's group (``row_group``).
+    source : (nm,) int64
+        The member's source triangle: the depth buffer's tie rule (first submitted wins).
+    corners : (nm, 3, 3) float64
+        Raster x, y and NDC z of the source triangle's corners.
+    """
+    n = src.shape[0]
+    parent = np.full(n, -1, np.int64)
+    for e in range(ties.shape[0]):
+        a, b = ties[e, 0], ties[e, 1]
+        if parent[a] < 0:
+            parent[a] = a
+        if parent[b] < 0:
+            parent[b] = b
+        ra = _find(parent, a)
+        rb = _find(parent, b)
+        if ra != rb:
+            # the smaller root stays: every root is the smallest row of its group
+            parent[max(ra, rb)] = min(ra, rb)
+    row_group = np.full(n, -1, np.int64)
+    for r in range(n):
+        if parent[r] >= 0:
+            row_group[r] = _find(parent, r)
+    k = order.shape[0]
+    nm = 0
+    for i in range(k):
+        nm += row_group[order[i]] >= 0
+    member = np.full(k if nm > 0 else 0, -1, np.int64)
+    group = np.empty(nm, np.int64)
+    source = np.empty(nm, np.int64)
+    corners = np.empty((nm, 3, 3))
+    m = 0
+    for i in range(k):
+        r = order[i]
+        if row_group[r] >= 0:
+            member[i] = m
+            group[m] = row_group[r]
+            t = src[r]
+            source[m] = t
+            for c in range(3):
+                corners[m, c, 0] = xy[t, c, 0]
+                corners[m, c, 1] = xy[t, c, 1]
+                corners[m, c, 2] = z[t, c]
+            m += 1
+    return row_group, member, group, source, corners
+
+
+@njit(cache=True, parallel=True)
+def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
+    """Paint triangles in index order (see :func:`_paint`), settling tie groups per sample.
+
+    Returns (samples written, samples where two members of a tie group were compared).
     """
     h, w, S = ids.shape
     m = xy.shape[0]
     nb = (h + band_h - 1) // band_h
+    has_ties = member.shape[0] > 0
     oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    box = np.empty((m, 4), np.int64)
+    start = np.zeros(nb + 1, np.int64)
+    for t in range(m):
+        x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
+        x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
+        x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
+        i0, i1, j0, j1 = sample_bbox(
+            min(x0, min(x1, x2)), max(x0, max(x1, x2)),
+            min(y0, min(y1, y2)), max(y0, max(y1, y2)),
+            oxmin, oxmax, oymin, oymax, w, h)
+        if i0 > i1 or j0 > j1 or canonical_area2(x0, y0, x1, y1, x2, y2) == 0.0:
+            i0, i1 = 0, -1
+        box[t, 0], box[t, 1], box[t, 2], box[t, 3] = i0, i1, j0, j1
+        if i0 <= i1:
+            for b in range(i0 // band_h, i1 // band_h + 1):
+                start[b + 1] += 1
+    for b in range(nb):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
+    lst = np.empty(start[-1], np.int64)
+    for t in range(m):
+        if box[t, 0] <= box[t, 1]:
+            for b in range(box[t, 0] // band_h, box[t, 1] // band_h + 1):
+                lst[fill[b]] = t
+                fill[b] += 1
     written = np.zeros(nb, np.int64)
+    settled = np.zeros(nb, np.int64)
     for band in prange(nb):
         r0 = band * band_h
         r1 = min(h, r0 + band_h) - 1
         cnt = 0
-        for t in range(m):
+        cmp_ = 0
+        for k in range(start[band], start[band + 1]):
+            t = lst[k]
+            at = first + t
+            mt = member[at] if has_ties else -1
+            gt = group[mt] if mt >= 0 else -1
             x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
             x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
             x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
-            i0, i1, j0, j1 = sample_bbox(
-                min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-                min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-                oxmin, oxmax, oymin, oymax, w, h)
-            i0 = max(i0, r0)
-            i1 = min(i1, r1)
-            if i0 > i1 or j0 > j1:
-                continue
+            i0 = max(box[t, 0], r0)
+            i1 = min(box[t, 1], r1)
+            j0, j1 = box[t, 2], box[t, 3]
             area = canonical_area2(x0, y0, x1, y1, x2, y2)
-            if area == 0.0:
-                continue
             sign = 1.0 if area > 0.0 else -1.0
             a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
             a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
@@ -592,6 +1006,18 @@ def _paint(xy, offsets, band_h, ids):
                     e0r = a0 * (py - oy0)
                     e1r = a1 * (py - oy1)
                     e2r = a2 * (py - oy2)
+                    if mt < 0:
+                        for j in range(j0, j1 + 1):
+                            px = j + dxs
+                            e0 = e0r - b0 * (px - ox0)
+                            e1 = e1r - b1 * (px - ox1)
+                            e2 = e2r - b2 * (px - ox2)
+                            if (((e0 > 0.0) or ((e0 == 0.0) and t0))
+                                    and ((e1 > 0.0) or ((e1 == 0.0) and t1))
+                                    and ((e2 > 0.0) or ((e2 == 0.0) and t2))):
+                                ids[i, j, s] = at
+                                cnt += 1
+                        continue
                     for j in range(j0, j1 + 1):
                         px = j + dxs
                         e0 = e0r - b0 * (px - ox0)
@@ -600,10 +1026,103 @@ def _paint(xy, offsets, band_h, ids):
                         if (((e0 > 0.0) or ((e0 == 0.0) and t0))
                                 and ((e1 > 0.0) or ((e1 == 0.0) and t1))
                                 and ((e2 > 0.0) or ((e2 == 0.0) and t2))):
-                            ids[i, j, s] = t
+                            u = ids[i, j, s]
+                            mu = member[u] if u >= 0 else -1
+                            if mu >= 0 and group[mu] == gt:
+                                # coplanar and overlapping: the depth buffer's test (the
+                                # nearer NDC z, the first submitted on exact ties)
+                                cmp_ += 1
+                                zt = _ndc_z(coef, mt, px, py)
+                                zu = _ndc_z(coef, mu, px, py)
+                                if not (zt < zu or (zt == zu and source[mt] < source[mu])):
+                                    continue
+                            ids[i, j, s] = at
                             cnt += 1
         written[band] = cnt
-    return written.sum()
+        settled[band] = cmp_
+    return written.sum(), settled.sum()
+
+
+_NO_MEMBER = np.zeros(0, np.int64)
+_NO_COEF = np.zeros((0, 16))
+
+
+def _paint_ties(xy, offsets, band_h, ids, ties=None, first=0):
+    """:func:`_paint`, returning (samples written, samples settled by a tie group)."""
+    if ties is None or not len(ties["group"]):
+        member, group, source, coef = _NO_MEMBER, _NO_MEMBER, _NO_MEMBER, _NO_COEF
+    else:
+        member = np.ascontiguousarray(ties["member"], np.int64)
+        group = np.ascontiguousarray(ties["group"], np.int64)
+        source = np.ascontiguousarray(ties["source"], np.int64)
+        coef = _depth_planes(np.ascontiguousarray(ties["corners"], np.float64))
+        if len(member) < first + len(xy):
+            raise ValueError("ties: 'member' must cover every painting position")
+    w, c = _paint_kernel(xy, offsets, int(band_h), ids, member, group, source, coef,
+                         int(first))
+    return int(w), int(c)
+
+
+def _paint(xy, offsets, band_h, ids, ties=None, first=0):
+    """Paint triangles in index order: each writes its painting position into the samples
+    it covers, except where a tie group decides otherwise.
+
+    Parameters
+    ----------
+    xy : (m, 3, 2) float64
+        Raster corners, in painting order (positions ``first .. first + m - 1``).
+    offsets : (S, 2) float64
+    band_h : int
+    ids : (H, W, S) int32
+        In: -1 (or an earlier painting, positions below ``first``, which later triangles
+        paint over). Out: position of the last triangle covering each sample.
+    ties : dict or None
+        The depth sort's ``record["ties"]``: ``member`` (k,) int64 (per painting
+        position: its row in the tables, -1 for none), ``group``, ``source`` (nm,) int64,
+        ``corners`` (nm, 3, 3) float64 (see ``_tie_tables``). Where a triangle of a tie
+        group covers a sample painted by a member of the same group, it takes the sample
+        only if its source triangle's depth there, the depth buffer's own float64 NDC z,
+        is nearer, or equal and submitted first: the depth buffer's result on coplanar
+        overlaps. None: a plain painting (later ones overwrite earlier ones).
+    first : int
+        Painting position of ``xy[0]``.
+
+    Returns
+    -------
+    int
+        Samples written (counted once per triangle).
+
+    Notes
+    -----
+    Each band of ``band_h`` rows paints, in index order, only the triangles whose sample
+    rows reach it (bucketed first), so a band does not look at every triangle.
+    """
+    return _paint_ties(xy, offsets, band_h, ids, ties, first)[0]
+
+
+@njit(cache=True)
+def _gather(T, face, order):
+    """The painted rows ``order`` of ``T`` / ``face`` as TriangleList fields (xy, z, invw,
+    depth, bary, face), contiguous."""
+    k = order.shape[0]
+    xy = np.empty((k, 3, 2))
+    z = np.empty((k, 3))
+    invw = np.empty((k, 3))
+    depth = np.empty((k, 3))
+    bary = np.empty((k, 3, 3))
+    f = np.empty(k, np.int32)
+    for i in range(k):
+        t = order[i]
+        f[i] = face[t]
+        for c in range(3):
+            xy[i, c, 0] = T[t, 2 * c]
+            xy[i, c, 1] = T[t, 2 * c + 1]
+            z[i, c] = T[t, _Z + c]
+            invw[i, c] = T[t, _W + c]
+            depth[i, c] = T[t, _D + c]
+            for e in range(3):
+                bary[i, c, e] = T[t, _B + 3 * c + e]
+    return xy, z, invw, depth, bary, f
 
 
 def _records(tris: TriangleList) -> np.ndarray:
@@ -619,7 +1138,7 @@ def _records(tris: TriangleList) -> np.ndarray:
 
 
 def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
-               split: bool = True) -> FragmentBuffer:
+               split: bool = True, record: dict | None = None) -> FragmentBuffer:
     """Render visibility with the depth-sorting (painter's) method.
 
     Parameters
@@ -634,6 +1153,48 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
     split : bool
         Split triangles to break cycles (cyclic overlap, interpenetration). False: reorder
         only, and paint a detected cycle as it stands (the naive method's failure).
+    record : dict or None
+        When a dict, filled with how the order came about (for explain figures); None
+        records nothing and costs nothing. Keys, with ``n`` triangles (the culled and
+        clipped ones that cover a sample, farthest first, then every split piece in the
+        order made) of which ``k`` are painted:
+
+        ``pieces`` : (n, 3, 2) float64
+            Raster corners of every triangle, the input of ``_paint``:
+            ``_paint(np.ascontiguousarray(pieces[order[:j]]), offsets, band_h, ids, ties)``
+            on ``ids`` full of -1 paints the first ``j`` of them as the method does; at
+            ``j = k`` ``ids`` are the method's (positions in ``order``). A later batch
+            ``order[j:j2]`` paints over that with ``first=j``.
+        ``order`` : (k,) int64
+            Rows of ``pieces`` as painted, back to front.
+        ``piece_face`` : (n,) int32
+            Source face (``Geometry.faces`` row) of each piece.
+        ``piece_split`` : (n,) bool
+            Made by a split (not a triangle of the clipped input).
+        ``offsets`` : (S, 2) float64, ``band_h`` : int
+            The other arguments of ``_paint``.
+        ``events`` : list of dict
+            Every reorder and split, in the order they happened: ``step`` (triangles
+            painted before it: it happened before ``order[step]`` was painted), ``kind``
+            (``"reorder"`` or ``"split"``), ``test``, ``p``, ``q`` (rows of ``pieces``).
+            A reorder: ``p`` is the surface at the front of the list (the course's ``S``)
+            and ``q`` a surface ``S'`` that overlaps it in depth for which none of the tests
+            ``TEST_NAMES`` passed (``test`` is ``"none"``); ``q`` moves to the front.
+            A split: ``q`` was moved before and again may not follow ``p``, a cycle
+            (``test`` is ``"cycle"``); it also has ``cut`` (``"plane"``: by the other's
+            plane, ``"edge"``: by the line of an edge of the other in the image plane),
+            ``target`` (the row split) and ``new`` (the rows of its pieces).
+        ``tie_pairs`` : (t, 2) int64
+            Pairs of rows of ``pieces`` found coplanar and overlapping (the course's
+            test 4 passed only by their lying in one plane), and each piece of a split
+            row in such a pair with that row (it takes its place), each once, sorted.
+        ``tie_group`` : (n,) int64
+            Tie group of each row (the smallest row of the group), -1 for none.
+        ``ties`` : dict or None
+            The ``ties`` argument of ``_paint`` (None without tie pairs): per painting
+            position ``member`` (k,) int64 (-1, or a row of these tables), and per member
+            ``group``, ``source`` (the triangle it comes from, in submission order) and
+            ``corners`` (nm, 3, 3) float64 (that triangle's raster x, y, NDC z).
 
     Returns
     -------
@@ -643,24 +1204,38 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
         ``splits``, ``unresolved`` (cycles painted unsplit), ``pieces`` (triangles painted),
         ``passed_depth`` / ``passed_x`` / ``passed_y`` / ``passed_behind`` /
         ``passed_front`` / ``passed_projection`` (which test settled each comparison),
-        ``samples_written``, ``guard_hit``.
+        ``samples_written``, ``guard_hit``, ``tile`` (side of the screen tiles, pixels),
+        ``coplanar_pairs`` (``tie_pairs`` above), ``tie_groups``, ``tie_samples`` (samples
+        where two members of a tie group were compared by depth).
     """
+    return _depth_sort(geometry, camera, front_mask, samples, split, record)
+
+
+def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
+    """:func:`depth_sort` with the tile side of ``_paint_order``: ``tile=-1`` compares the
+    front surface with every surface that overlaps it in depth instead of only those
+    sharing a screen tile (the same order, more comparisons: kept for the test that
+    binning changes nothing)."""
     tris = triangle_list(geometry, camera, front_mask, samples)
     counters = np.zeros(_NCOUNT, np.int64)
-    T, face, order = _paint_order(_records(tris), tris.face, tris.offsets, tris.width,
-                                  tris.height, bool(split), counters)
-    P = T[order]
+    T, face, order, ev, tie_pairs, src = _paint_order(
+        tris.xy, tris.z, tris.invw, tris.depth, tris.bary, tris.face, tris.offsets,
+        tris.width, tris.height, bool(split), counters, record is not None, int(tile))
     k = len(order)
-    pieces = TriangleList(face=np.ascontiguousarray(face[order]),
-                          xy=np.ascontiguousarray(P[:, 0:6].reshape(k, 3, 2)),
-                          z=np.ascontiguousarray(P[:, _Z:_Z + 3]),
-                          invw=np.ascontiguousarray(P[:, _W:_W + 3]),
-                          depth=np.ascontiguousarray(P[:, _D:_D + 3]),
-                          bary=np.ascontiguousarray(P[:, _B:_NC].reshape(k, 3, 3)),
+    ties = None
+    row_group = None
+    if len(tie_pairs):
+        row_group, member, group, source, corners = _tie_tables(order, tie_pairs, src,
+                                                                tris.xy, tris.z)
+        tie_pairs = np.unique(np.sort(tie_pairs, axis=1), axis=0)
+        ties = {"member": member, "group": group, "source": source, "corners": corners}
+    pxy, pz, pinvw, pdepth, pbary, pface = _gather(T, face, order)
+    pieces = TriangleList(face=pface, xy=pxy, z=pz, invw=pinvw, depth=pdepth, bary=pbary,
                           width=tris.width, height=tris.height, offsets=tris.offsets,
                           stats=tris.stats)
     ids = np.full((tris.height, tris.width, len(tris.offsets)), -1, np.int32)
-    written = int(_paint(pieces.xy, tris.offsets, _BAND_H, ids)) if k and ids.size else 0
+    written, settled = (_paint_ties(pieces.xy, tris.offsets, _BAND_H, ids, ties)
+                        if k and ids.size else (0, 0))
     c = [int(v) for v in counters]
     stats = {"method": "depth_sort", "split": bool(split), "comparisons": c[_C_CMP],
              "reorders": c[_C_REORD], "splits": c[_C_SPLIT], "unresolved": c[_C_UNRES],
@@ -668,8 +1243,37 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
              "passed_depth": c[_C_PASS], "passed_x": c[_C_PASS + 1],
              "passed_y": c[_C_PASS + 2], "passed_behind": c[_C_PASS + 3],
              "passed_front": c[_C_PASS + 4], "passed_projection": c[_C_PASS + 5],
-             "samples_written": written}
+             "samples_written": written, "tile": c[_C_TILE],
+             "coplanar_pairs": len(tie_pairs),
+             "tie_groups": 0 if ties is None else len(np.unique(ties["group"])),
+             "tie_samples": settled}
+    if record is not None:
+        _fill_record(record, T, face, order, ev, c[_C_SORTED], tris.offsets, tie_pairs,
+                     row_group, ties)
     return fragments_from_ids(pieces, ids, stats)
+
+
+def _fill_record(record, T, face, order, ev, n0, offsets, tie_pairs, row_group, ties):
+    n = len(T)
+    record["pieces"] = np.ascontiguousarray(T[:, 0:6].reshape(n, 3, 2))
+    record["order"] = np.asarray(order, np.int64)
+    record["piece_face"] = np.asarray(face, np.int32)
+    record["piece_split"] = np.arange(n) >= n0
+    record["offsets"] = offsets
+    record["band_h"] = _BAND_H
+    events = []
+    for step, kind, test, p, q, target, first, count in ev.tolist():
+        e = {"step": step, "kind": "reorder" if kind == _EV_REORDER else "split",
+             "test": "none" if kind == _EV_REORDER else "cycle", "p": p, "q": q}
+        if kind == _EV_SPLIT:
+            e.update(cut="plane" if test == _CUT_PLANE else "edge", target=target,
+                     new=list(range(first, first + count)))
+        events.append(e)
+    record["events"] = events
+    record["tie_pairs"] = np.asarray(tie_pairs, np.int64).reshape(-1, 2)
+    record["tie_group"] = (np.full(n, -1, np.int64) if row_group is None
+                           else np.asarray(row_group, np.int64))
+    record["ties"] = ties
 
 
 class DepthSortOptions(MethodOptions):
@@ -687,7 +1291,7 @@ def _note(options) -> str:
 METHOD = Method("depth_sort", "visibility", depth_sort,
                 "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
                 "reorder and split (section 5.1.5)",
-                options=DepthSortOptions, note=_note)
+                options=DepthSortOptions, note=_note, produces=frozenset({"record"}))
 
 
 def _refresh_caches():
