@@ -40,12 +40,15 @@ def _rss_mb() -> float:
 
 
 def _nbytes(obj, names) -> int:
+    """Bytes of the named arrays, an array that shares memory with one already counted
+    (the geometry's face and polygon normals can be one array) counted once."""
     import numpy as np
 
-    total = 0
+    total, seen = 0, []
     for n in names:
         a = getattr(obj, n, None)
-        if isinstance(a, np.ndarray):
+        if isinstance(a, np.ndarray) and not any(np.shares_memory(a, b) for b in seen):
+            seen.append(a)
             total += a.nbytes
     return total
 

@@ -23,9 +23,9 @@ def new_figure(width_in: float, height_in: float, ncols: int = 1, nrows: int = 1
 
 
 def png_bytes(fig, dpi: int = 100) -> bytes:
-    """The figure as PNG bytes."""
+    """The figure as PNG bytes, trimmed to what is drawn (colour-bar labels included)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight", pad_inches=0.05)
     return buf.getvalue()
 
 

@@ -117,6 +117,8 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
     matrix = transform_matrix(obj.transform)
     with np.errstate(all="ignore"):
         world, faces = transform_mesh(matrix, shape.vertices, shape.faces)
+    polygon = shape.face_polygon
+    del shape                    # the object-space vertices and faces are not needed again
     if len(world) and not np.abs(world).max() <= _WORLD_LIMIT:     # also NaN
         raise RenderlabError(f"{where}.transform: the object's world-space coordinates reach "
                              f"{np.abs(world).max():.3g}, beyond {_WORLD_LIMIT:.0e}, where the "
@@ -125,10 +127,11 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
 
     merged_of, representative = merge_vertices(world)
     positions = world[representative]
+    del world, representative
     faces = merged_of[faces]
+    del merged_of
     cross, area2, bad = face_geometry(positions, faces)
     n_bad = int(bad.sum())
-    polygon = shape.face_polygon
     if n_bad:
         keep = ~bad
         faces, cross, area2, polygon = faces[keep], cross[keep], area2[keep], polygon[keep]
@@ -152,7 +155,6 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
                             f"backface_culling: auto keeps its faces: reverse the face "
                             f"winding in the file")
 
-    fnormals = cross / area2[:, None]            # no zero areas left
     pnormals, pcentroids = polygon_normals_centroids(positions, faces, polygon, n_poly,
                                                      cross, area2)
     if obj.smooth:
@@ -182,10 +184,28 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
         # One vertex per (source polygon, merged vertex) pair, carrying the polygon normal.
         source, owner, out_f = split_by_polygon(faces, polygon, len(positions))
         out_v, out_n = positions[source], pnormals[owner]
-    return ObjectMesh(vertices=out_v, normals=out_n, faces=out_f.astype(np.int64),
+    # Face normals in place of the cross products (their last use was above): no zero
+    # areas are left; the same quotients as ``cross / area2[:, None]``. Where every polygon
+    # is one triangle with area (icospheres, mesh files), the polygon normals are already
+    # those quotients (``_triangle_polygons``): one array serves both (never written to).
+    if (len(pnormals) == len(faces) and len(faces) and area2.min() > 0
+            and polygon[-1] == len(faces) - 1 and _is_identity(polygon)):
+        fnormals = pnormals
+    else:
+        fnormals = np.divide(cross, area2[:, None], out=cross)
+    return ObjectMesh(vertices=out_v, normals=out_n, faces=out_f.astype(np.int64, copy=False),
                       face_normals=fnormals, face_polygon=polygon,
                       polygon_normals=pnormals, polygon_centroids=pcentroids,
                       closed=bool(closed), degenerate=n_bad)
+
+
+@njit(cache=True)
+def _is_identity(index):
+    """True when ``index[i] == i`` for every i (no temporary ``arange``)."""
+    for i in range(index.shape[0]):
+        if index[i] != i:
+            return False
+    return True
 
 
 def _cached_object(obj, index, base_dir, warnings, vertex_normals, sources, cache):
