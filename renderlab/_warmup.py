@@ -116,6 +116,10 @@ def main(argv=None) -> int:
         sheet_v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
         sheet_f = np.array([[0, 1, 2], [0, 2, 1]])
         split_against_face(sheet_v, sheet_f, vertex_normals(sheet_v, sheet_f))
+        label = "fragments from ids, both set-ups"   # chosen by triangles per sample
+        from renderlab.raster.triangles import _warm_kernels
+
+        _warm_kernels()
         label = "depth sort tie groups"   # only coplanar overlapping faces reach them
         decal = tiny_scene("depth_sort")
         decal["objects"].append({"name": "decal", "shape": {"type": "plane", "size": [2, 2]},

@@ -130,6 +130,67 @@ def _flatten(order, drawn, faces, scr, attr, sub, sub_scr, sub_attr, sub_bary, x
                     bary[r, c, e] = sub_bary[q, c, e]
 
 
+# Per-triangle set-up of :func:`_resolve_rows`, one row of ``_NSETUP`` float64 per triangle:
+# x0, y0, x1 - x0, y1 - y0, x2 - x0, y2 - y0, doubled area, invw (3), depth (3), bary
+# column 1 of the three corners (3), bary column 2 (3). The same operations on the same
+# operands as :func:`_resolve_ids` computes per sample, so the results are bitwise equal.
+_NSETUP = 19
+
+
+@njit(cache=True, parallel=True)
+def _setup_rows(xy, invw, depth, bary, rows):
+    for t in prange(xy.shape[0]):
+        x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
+        x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
+        x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
+        rows[t, 0] = x0
+        rows[t, 1] = y0
+        rows[t, 2] = x1 - x0
+        rows[t, 3] = y1 - y0
+        rows[t, 4] = x2 - x0
+        rows[t, 5] = y2 - y0
+        rows[t, 6] = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
+        for c in range(3):
+            rows[t, 7 + c] = invw[t, c]
+            rows[t, 10 + c] = depth[t, c]
+            rows[t, 13 + c] = bary[t, c, 1]
+            rows[t, 16 + c] = bary[t, c, 2]
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _resolve_rows(ids, rows, face, offsets, prim, zout, bout):
+    """:func:`_resolve_ids` from the set-up rows of :func:`_setup_rows` (one contiguous
+    row per triangle, no per-sample set-up; bitwise the same results). Numpy's error
+    model: no zero-division check per division (the areas of drawable triangles and the
+    perspective weights of their samples are never zero)."""
+    h, w, s = ids.shape
+    for i in prange(h):
+        for j in range(w):
+            for k in range(s):
+                t = ids[i, j, k]
+                if t < 0:
+                    prim[i, j, k] = -1
+                    zout[i, j, k] = np.inf
+                    bout[i, j, k, 0] = 0.0
+                    bout[i, j, k, 1] = 0.0
+                    continue
+                px = j + offsets[k, 0]
+                py = i + offsets[k, 1]
+                r = rows[t]
+                x0, y0 = r[0], r[1]
+                area = r[6]
+                l1 = ((px - x0) * r[5] - (py - y0) * r[4]) / area
+                l2 = (r[2] * (py - y0) - r[3] * (px - x0)) / area
+                l0 = 1.0 - l1 - l2
+                m0, m1, m2 = l0 * r[7], l1 * r[8], l2 * r[9]
+                norm = m0 + m1 + m2
+                m0, m1, m2 = m0 / norm, m1 / norm, m2 / norm
+                prim[i, j, k] = face[t]
+                zout[i, j, k] = m0 * r[10] + m1 * r[11] + m2 * r[12]
+                bout[i, j, k, 0] = m0 * r[13] + m1 * r[14] + m2 * r[15]
+                bout[i, j, k, 1] = m0 * r[16] + m1 * r[17] + m2 * r[18]
+
+
 @njit(cache=True, parallel=True)
 def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
     h, w, s = ids.shape
@@ -163,7 +224,7 @@ def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
 
 
 def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,
-                       lists=None) -> FragmentBuffer:
+                       lists=None, *, reuse_ids: bool = False) -> FragmentBuffer:
     """FragmentBuffer from the visible triangle of every sample.
 
     Parameters
@@ -175,6 +236,10 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
         Method counters, merged over the setup's.
     lists : FragmentLists, optional
         Per-pixel fragment lists, from a method that produces them (the A-buffer).
+    reuse_ids : bool
+        ``ids`` is the caller's scratch: when it is C-contiguous int32 its storage becomes
+        ``prim`` (overwritten in place; each sample's id is read before its face is
+        written), which saves a fresh (H, W, S) allocation and its first-touch page faults.
 
     Returns
     -------
@@ -183,11 +248,24 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
         face, perspective-correct.
     """
     h, w, s = ids.shape
-    prim = np.empty((h, w, s), np.int32)
+    if reuse_ids and ids.dtype == np.int32 and ids.flags.c_contiguous and ids.flags.writeable:
+        prim = ids
+    else:
+        ids = np.ascontiguousarray(ids, np.int32)
+        prim = np.empty((h, w, s), np.int32)
     zout = np.empty((h, w, s), np.float32)
     bout = np.empty((h, w, s, 2), np.float32)
-    if len(tris):
-        _resolve_ids(np.ascontiguousarray(ids, np.int32), tris.face, tris.xy, tris.invw,
+    m = len(tris)
+    if m and m * _NSETUP <= 2 * ids.size:
+        # set-up rows at most about the size of the outputs (19 float64 per triangle): the
+        # per-triangle set-up once, and one contiguous row per sample's triangle
+        rows = np.empty((m, _NSETUP), np.float64)
+        _setup_rows(tris.xy, tris.invw, tris.depth, tris.bary, rows)
+        _resolve_rows(ids, rows, tris.face, tris.offsets, prim, zout, bout)
+    elif m:
+        # many triangles per sample (the 1M sphere): set-up rows would cost more than the
+        # per-sample set-up they save
+        _resolve_ids(ids, tris.face, tris.xy, tris.invw,
                      tris.depth, tris.bary, tris.offsets, prim, zout, bout)
     else:
         prim.fill(-1)
@@ -197,3 +275,15 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
     all_stats.update(stats or {})
     return FragmentBuffer(prim=prim, depth=zout, bary=bout, offsets=tris.offsets,
                           stats=all_stats, lists=lists)
+
+
+def _warm_kernels() -> None:
+    """Compile both set-ups of :func:`fragments_from_ids` (for ``renderlab._warmup``: which
+    one a render takes depends on its triangles per sample)."""
+    xy = np.array([[[0.0, 0.0], [4.0, 0.0], [0.0, 4.0]]])
+    one = np.ones((1, 3))
+    tris = TriangleList(face=np.zeros(1, np.int32), xy=xy, z=one * 0.5, invw=one.copy(),
+                        depth=one * 2.0, bary=np.eye(3)[None].copy(), width=4, height=4,
+                        offsets=np.full((1, 2), 0.5), stats={})
+    fragments_from_ids(tris, np.zeros((1, 1, 1), np.int32))     # per-sample set-up
+    fragments_from_ids(tris, np.zeros((4, 4, 1), np.int32))     # set-up rows

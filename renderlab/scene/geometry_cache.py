@@ -164,6 +164,8 @@ def _remember(key: str, mesh, warnings: list) -> None:
     n = _nbytes(mesh)
     if n > MEMORY_CACHE_BYTES:
         return
+    for a in _ARRAYS:      # shared by every later render: an in-place write would leak
+        getattr(mesh, a).flags.writeable = False
     with _LOCK:                          # batch jobs may build in several threads
         if key in _MEMORY:
             _MEMORY_BYTES[0] -= _MEMORY.pop(key)[2]

@@ -889,7 +889,7 @@ def _abuffer(geometry, camera, front_mask, samples, opacity, prune_early):
                  samples_visible=visible,
                  transparent_triangles=int(np.count_nonzero(~tri_opaque)),
                  fragments_pruned=n_built - n, peak_fragments=peak, **extra)
-    return fragments_from_ids(tris, ids, stats, lists)
+    return fragments_from_ids(tris, ids, stats, lists, reuse_ids=True)  # ids: scratch
 
 
 def _build_pruned(coef, flags, bbox, band_ptr, items, offsets, w, h, nthreads, tri_opaque,
