@@ -162,12 +162,16 @@ class Printer:
                          _f(r["rss_import_mb"], "{:.0f}"), _f(r["rss_peak_mb"], "{:.0f}"),
                          _f(_mb(r["mesh_bytes"]), "{:.0f}"), _f(_mb(r["frame_bytes"]), "{:.0f}"),
                          _ratio(r["rss_vs_buffers"]), _ratio(r["rss_above_import_vs_buffers"])])
-        goal_rows = [r for r in cases if r["status"] == "ok" and r["scene"] == "sphere-1m"
-                     and r["visibility"] == "zbuffer" and r["shading"] == "phong"]
+        # the sphere is the 1,002,000-face UV sphere; the 1.3M icosphere beside it
+        goal_rows = [r for r in cases if r["status"] == "ok" and r["visibility"] == "zbuffer"
+                     and r["shading"] == "phong" and r["width"] == 1024
+                     and (r["scene"] == "sphere-1m" or (r["scene"] == "uv-sphere"
+                                                        and r["faces"] > 900_000))]
         footer = []
         for r in goal_rows:
             ok = r["rss_vs_buffers"] <= goal
-            footer.append(f"goal: peak RSS of the 1M sphere at 1024x1024 <= {goal:g}x mesh + "
+            footer.append(f"goal: peak RSS of the {r['scene']} ({r['faces']:,} faces) at "
+                          f"1024x1024 <= {goal:g}x mesh + "
                           f"frame buffers: {r['rss_vs_buffers']:.2f}x "
                           f"({'met' if ok else 'not met'}; above the import baseline "
                           f"{r['rss_above_import_vs_buffers']:.2f}x)")

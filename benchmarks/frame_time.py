@@ -221,7 +221,7 @@ def main(argv=None) -> int:
                     help="run only these sections (repeatable)")
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
-    rounds = args.rounds or (1 if args.quick else 3)
+    rounds = args.rounds or (1 if args.quick else 7)
     timeout = args.timeout or (60.0 if args.quick else 150.0)
     sections = tuple(args.only or SECTIONS)
 
