@@ -59,7 +59,13 @@ report: $(STAMP) ## run configs/*.yaml and configs/experiments/*.yaml, write rep
 check: $(STAMP) ## run configs/ and exit 1 when any expect: gate fails (reports/check/)
 	$(VENV)/bin/renderlab report configs --check --out reports/check --no-mitsuba-curve
 
+explain: $(STAMP) ## figures of the algorithms at work: make explain SCENE=configs/coloured-lights.yaml [METHOD=scanline]
+	$(VENV)/bin/renderlab explain $(or $(SCENE),configs/coloured-lights.yaml) $(if $(METHOD),render.visibility=$(METHOD))
+
+lab: $(STAMP) ## the lab page on http://127.0.0.1:8765/ for the scenes in configs/ (Ctrl-C stops it)
+	$(VENV)/bin/renderlab lab configs/
+
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references stress fuzz report check clean
+.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references stress fuzz report check explain lab clean
