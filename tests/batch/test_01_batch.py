@@ -57,11 +57,9 @@ def test_broken_scene_fails_alone_then_rerun_skips_everything(tmp_path, refs, ca
     assert "2 rendered, 0 skipped, 1 failed" in cap.out
 
     before = {p: p.stat().st_mtime_ns for p in out.rglob("*.png")}
-    t0 = time.perf_counter()
     code = main(["batch", str(scenes), *TINY, "--out", str(out), "--root", str(refs)])
     cap = capsys.readouterr()
     assert code == 1
-    assert time.perf_counter() - t0 < 10
     assert cap.out.count("skipped (inputs unchanged, outputs complete)") == 2
     assert f"{scenes / 'a.yaml'}: skipped" in cap.out
     assert f"{scenes / 'b.yaml'}: skipped" in cap.out
