@@ -23,6 +23,10 @@ What it measures, in this order:
 
 Byte counts beside the RSS: ``mesh_bytes`` (every array of the Geometry) and
 ``frame_bytes`` (the FragmentBuffer and the Result's image, alpha, depth and object id).
+
+A case with ``"probe": "memory"`` measures instead what one render needs over the running
+renderlab (:func:`memory_probe`): a tiny scene of the same kind first loads every kernel,
+then the peak RSS is reset (Linux ``/proc/self/clear_refs``) and the scene rendered once.
 """
 
 from __future__ import annotations
@@ -148,11 +152,67 @@ def run(case: dict) -> dict:
     return out
 
 
+def _status_mb(*fields) -> list:
+    """Fields of /proc/self/status (VmHWM, VmRSS, RssFile...) in MB; None if unreadable."""
+    try:
+        with open("/proc/self/status") as fh:
+            rows = dict(line.split(":", 1) for line in fh if ":" in line)
+        return [int(rows[f].split()[0]) / 1024.0 for f in fields]
+    except (OSError, KeyError, ValueError):
+        return [None] * len(fields)
+
+
+def memory_probe(case: dict) -> dict:
+    """Peak RSS of one render over the running renderlab (see the module docstring).
+
+    ``rss_import_mb``: after import and the Scene; ``rss_runtime_mb``: after the tiny
+    render loaded the kernels (numba, LLVM, their code pages; ``shared_mb`` of it is
+    file-backed, mostly libllvmlite's code); ``rss_peak_mb``: peak RSS during the scene's
+    render; ``render_peak_mb``: that peak less ``rss_runtime_mb``. The geometry comes from
+    the disk cache when it holds it (``geometry_source``), as in a second run.
+    """
+    import dataclasses
+    import gc
+
+    import renderlab
+    from benchmarks.bench_scenes import build
+    from renderlab.scene import geometry_cache
+
+    scene = build(case["scene"], width=case["width"], height=case["height"],
+                  visibility=case["visibility"], shading=case["shading"],
+                  triangles=case.get("triangles"))
+    out = {"rss_import_mb": _rss_mb()}
+    # same shape kinds and methods, a few thousand faces: loads the same kernels
+    tiny = build("uv-sphere" if case["scene"] == "uv-sphere" else "sphere-20k", width=16,
+                 height=16, visibility=case["visibility"], shading=case["shading"],
+                 triangles=2_000)
+    renderlab.render(tiny)
+    geometry_cache.clear_memory()
+    gc.collect()
+    runtime, shared = _status_mb("VmRSS", "RssFile")
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")  # resets VmHWM to the current RSS
+    except OSError as e:
+        return {**out, "error": f"cannot reset the peak RSS: {e}"}
+    result = renderlab.render(scene)
+    peak, shared_end = _status_mb("VmHWM", "RssFile")
+    geo = result.geometry
+    out.update(rss_runtime_mb=runtime, shared_mb=shared, shared_end_mb=shared_end,
+               rss_peak_mb=peak, render_peak_mb=peak - runtime, faces=int(geo.n_faces),
+               geometry_source=next((st.why for st in result.plan.steps
+                                     if st.stage == "geometry"), None),
+               mesh_bytes=_nbytes(geo, [f.name for f in dataclasses.fields(geo)]),
+               frame_bytes=_nbytes(result.fragments, ("prim", "depth", "bary"))
+               + _nbytes(result, ("image", "alpha", "depth", "object_id")))
+    return out
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     case = json.loads(argv[0])
     try:
-        out = run(case)
+        out = memory_probe(case) if case.get("probe") == "memory" else run(case)
     except Exception as e:  # noqa: BLE001 - reported as the case's result, one line
         out = {"error": f"{type(e).__name__}: {e}".splitlines()[0][:300]}
     print("@@" + json.dumps(out), flush=True)

@@ -45,8 +45,11 @@ class Printer:
     def progress(self, i, n, r) -> None:
         size = f"{r['width']}x{r['height']}"
         what = r["scene"] + (f" {r['triangles']:,}" if r.get("triangles") else "")
-        status = r["status"] if r["status"] != "ok" else f"{r['whole_ms']:.0f} ms"
-        self.note(f"  [{i}/{n}] {what} {size} {r['visibility']}+{r['shading']}: {status} "
+        status = (r["status"] if r["status"] != "ok" else
+                  f"peak {r['rss_peak_mb']:.0f} MB" if r.get("probe") else
+                  f"{r['whole_ms']:.0f} ms")
+        probe = " memory probe" if r.get("probe") else ""
+        self.note(f"  [{i}/{n}] {what} {size} {r['visibility']}+{r['shading']}{probe}: {status} "
                   f"({r['wall_s']:.1f} s)")
 
     # ------------------------------------------------------------------ tables
@@ -155,27 +158,43 @@ class Printer:
     def _memory(self, cases, goal):
         rows = []
         for r in cases:
-            if r["status"] != "ok" or r["visibility"] != "zbuffer" or r["shading"] != "phong":
+            if (r["status"] != "ok" or r["visibility"] != "zbuffer" or r["shading"] != "phong"
+                    or r.get("probe")):
                 continue
             rows.append([f"{r['scene']}" + (f" {r['triangles']:,}" if r.get("triangles") else "")
                          + f" {r['width']}x{r['height']}", f"{r['faces']:,}",
                          _f(r["rss_import_mb"], "{:.0f}"), _f(r["rss_peak_mb"], "{:.0f}"),
                          _f(_mb(r["mesh_bytes"]), "{:.0f}"), _f(_mb(r["frame_bytes"]), "{:.0f}"),
                          _ratio(r["rss_vs_buffers"]), _ratio(r["rss_above_import_vs_buffers"])])
-        # the sphere is the 1,002,000-face UV sphere; the 1.3M icosphere beside it
-        goal_rows = [r for r in cases if r["status"] == "ok" and r["visibility"] == "zbuffer"
-                     and r["shading"] == "phong" and r["width"] == 1024
-                     and (r["scene"] == "sphere-1m" or (r["scene"] == "uv-sphere"
-                                                        and r["faces"] > 900_000))]
-        footer = []
-        for r in goal_rows:
-            ok = r["rss_vs_buffers"] <= goal
-            footer.append(f"goal: peak RSS of the {r['scene']} ({r['faces']:,} faces) at "
-                          f"1024x1024 <= {goal:g}x mesh + "
-                          f"frame buffers: {r['rss_vs_buffers']:.2f}x "
-                          f"({'met' if ok else 'not met'}; above the import baseline "
-                          f"{r['rss_above_import_vs_buffers']:.2f}x)")
         if rows:
             self.table("Peak memory (fresh process per case; depth buffer + Phong)",
                        ["case", "faces", "RSS after import MB", "peak RSS MB", "mesh MB",
-                        "frame MB", "peak/buffers", "(peak-import)/buffers"], rows, footer)
+                        "frame MB", "peak/buffers", "(peak-import)/buffers"], rows)
+        probes = [r for r in cases if r.get("probe") == "memory"]
+        rows, footer = [], []
+        for r in probes:
+            what = (f"{r['scene']}" + (f" {r['triangles']:,}" if r.get("triangles") else "")
+                    + f" {r['width']}x{r['height']}")
+            if r["status"] != "ok":
+                rows.append([what] + ["-"] * 8 + [r["status"]])
+                continue
+            rows.append([what, f"{r['faces']:,}", _f(r["rss_import_mb"], "{:.0f}"),
+                         _f(r["rss_runtime_mb"], "{:.0f}"), _f(r["shared_mb"], "{:.0f}"),
+                         _f(r["rss_peak_mb"], "{:.0f}"),
+                         _f(_mb(r["mesh_bytes"] + r["frame_bytes"]), "{:.0f}"),
+                         _ratio(r["rss_vs_buffers"]), _ratio(r["render_peak_vs_buffers"]),
+                         r.get("geometry_source") or "-"])
+            ok = r["rss_vs_buffers"] <= goal
+            footer.append(
+                ("" if r["faces"] > 900_000 else "(the goal is for the 1M spheres) ") +
+                f"goal: peak RSS of the {r['scene']} ({r['faces']:,} faces) at "
+                f"{r['width']}x{r['height']} <= {goal:g}x mesh + frame buffers: "
+                f"{r['rss_vs_buffers']:.2f}x ({'met' if ok else 'not met'}); the render's "
+                f"own peak over the {r['rss_runtime_mb']:.0f} MB runtime: "
+                f"{r['render_peak_vs_buffers']:.2f}x")
+        if probes:
+            self.table("Memory probe (kernels loaded by a tiny scene first, then peak RSS "
+                       "reset and the scene rendered once; depth buffer + Phong)",
+                       ["case", "faces", "import MB", "runtime MB", "of it shared MB",
+                        "peak RSS MB", "mesh+frame MB", "peak/buffers",
+                        "(peak-runtime)/buffers", "geometry"], rows, footer)

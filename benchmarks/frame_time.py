@@ -14,7 +14,10 @@ Sections (all at 1024x1024 unless said):
   "llvmpipe not available (reason)"; no remembered figure, ever;
 * scaling: UV spheres of 10k..1M triangles, and the 20k sphere at 256^2..2048^2, with the
   log-log slope (``np.polyfit`` on the logs) of time against triangles and pixels;
-* memory: every case's peak RSS beside its mesh and frame-buffer bytes;
+* memory: every case's peak RSS beside its mesh and frame-buffer bytes; and, for the 1M
+  spheres (the 20k one with ``--quick``), a probe (``bench_child.memory_probe``) that
+  separates what renderlab's runtime holds before the scene (Python, numba, LLVM and the
+  loaded kernels) from the peak of the scene's own render;
 * cold start: ``benchmarks/cold_start.py`` run as part of ``make bench`` (its JSON is
   embedded).
 
@@ -43,7 +46,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "bench" / "results.json"
-SECTIONS = ("methods", "scaling", "cold_start")
+SECTIONS = ("methods", "scaling", "memory", "cold_start")
 
 TRIANGLES = (10_000, 30_000, 100_000, 300_000, 1_000_000)
 PIXELS = (256, 512, 1024, 2048)
@@ -63,7 +66,7 @@ def _case(scene, visibility="zbuffer", shading="phong", size=1024, triangles=Non
 
 def _key(case) -> tuple:
     return (case["scene"], case["visibility"], case["shading"], case["width"],
-            case["triangles"])
+            case["triangles"], case.get("probe"))
 
 
 def plan_cases(quick: bool, rounds: int, sections) -> list[dict]:
@@ -86,6 +89,13 @@ def plan_cases(quick: bool, rounds: int, sections) -> list[dict]:
                                section="scaling-triangles"))
         for p in QUICK_PIXELS if quick else PIXELS:
             cases.append(_case("sphere-20k", size=p, rounds=rounds, section="scaling-pixels"))
+    if "memory" in sections:
+        probes = ((("sphere-20k", None),) if quick
+                  else (("sphere-1m", None), ("uv-sphere", 1_002_000)))
+        for scene, t in probes:
+            c = _case(scene, triangles=t, rounds=1, section="memory")
+            c.update(probe="memory", llvmpipe=False)
+            cases.append(c)
     seen, unique = {}, []
     for c in cases:
         k = _key(c)
@@ -125,9 +135,17 @@ def _ok(r) -> bool:
 
 def add_ratios(results: list[dict]) -> None:
     """Ratios to the depth buffer + Phong case of the same scene and size, same run."""
-    base = {(r["scene"], r["width"], r["triangles"]): r for r in results
-            if r["visibility"] == "zbuffer" and r["shading"] == "phong" and _ok(r)}
     for r in results:
+        if _ok(r) and r.get("probe") == "memory":
+            mem = r["mesh_bytes"] + r["frame_bytes"]
+            r["rss_vs_buffers"] = r["rss_peak_mb"] * 2 ** 20 / mem
+            r["render_peak_vs_buffers"] = r["render_peak_mb"] * 2 ** 20 / mem
+    base = {(r["scene"], r["width"], r["triangles"]): r for r in results
+            if r["visibility"] == "zbuffer" and r["shading"] == "phong" and _ok(r)
+            and not r.get("probe")}
+    for r in results:
+        if r.get("probe"):
+            continue
         b = base.get((r["scene"], r["width"], r["triangles"]))
         if not _ok(r) or b is None:
             continue
@@ -161,7 +179,8 @@ def scaling(results: list[dict]) -> dict:
     out = {}
     for name, section, x in (("triangles", "scaling-triangles", "faces"),
                              ("pixels", "scaling-pixels", "pixels")):
-        rows = [r for r in results if section in r["sections"] and _ok(r)]
+        rows = [r for r in results if section in r["sections"] and _ok(r)
+                and not r.get("probe")]
         for r in rows:
             r["pixels"] = r["width"] * r["height"]
         rows.sort(key=lambda r: r[x])

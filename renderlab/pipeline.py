@@ -127,6 +127,9 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     renderlab.errors.RenderlabError
         Unavailable features, unreadable meshes: one line naming the place and the fix.
     """
+    from renderlab._jit import light_cache_loads
+
+    light_cache_loads()  # before the first kernel loads: ~50 MB and 0.4 s less per process
     from renderlab.culling import (cull_objects, describe_culling, outside_frustum,
                                    reachable_lights, seen_faces)
     from renderlab.raster.resolve import resolve

@@ -25,7 +25,8 @@ def test_cases_cover_every_method_and_scene_once():
         assert vis == set(VISIBILITY.names()) and sh == set(SHADING.names())
     shared = [c for c in cases if len(c["sections"]) > 1]
     assert shared and all(c["llvmpipe"] == (c["visibility"] == "zbuffer" and
-                                            c["shading"] == "phong") for c in cases)
+                                            c["shading"] == "phong" and not c.get("probe"))
+                          for c in cases)
 
 
 def test_slope_is_the_log_log_exponent():
@@ -67,3 +68,24 @@ def test_report_tables_and_json(child_result, tmp_path):
     assert "Frame time per method: sphere-20k, 48x48" in text
     assert "Peak memory" in text
     assert ("render/llvmpipe" in text) or ("llvmpipe not available" in text)
+
+
+def test_memory_probe_separates_the_runtime_from_the_render():
+    cases = frame_time.plan_cases(False, 3, ("memory",))
+    assert {(c["scene"], c["triangles"]) for c in cases} == {("sphere-1m", None),
+                                                               ("uv-sphere", 1_002_000)}
+    case = frame_time._case("sphere-20k", size=64, rounds=1, section="memory")
+    case.update(probe="memory", llvmpipe=False, sections=[case.pop("section")])
+    r = dict(case, **frame_time.run_case(case, timeout=300))
+    assert r["status"] == "ok", r
+    assert r["rss_runtime_mb"] > r["rss_import_mb"] > 0   # the tiny render loaded kernels
+    assert 0 < r["shared_mb"] < r["rss_runtime_mb"]
+    # the peak was reset to the runtime, then grew by at least the frame buffers' pages
+    # that the render wrote (the geometry may come from the disk cache)
+    assert r["render_peak_mb"] == pytest.approx(r["rss_peak_mb"] - r["rss_runtime_mb"])
+    assert r["frame_bytes"] == 64 * 64 * (4 + 4 + 8 + 12 + 4 + 4 + 4)
+    assert r["rss_peak_mb"] >= r["rss_runtime_mb"]
+    frame_time.add_ratios([r])
+    out = io.StringIO()
+    Printer(out).report({"cases": [r], "memory_goal": 2.0})
+    assert "Memory probe" in out.getvalue() and "the goal is for the 1M spheres" in out.getvalue()
