@@ -27,7 +27,7 @@ prints tables (rich on a terminal, plain lines when piped). Asserts nothing.
     python -m benchmarks.frame_time [--quick] [--rounds N] [--timeout S] [--only SECTION]
 
 Environment: ``BENCH_QUICK=1`` (methods on the 20k sphere only, short scaling, 1 round,
-no cold start: 14 cases, about a minute on an idle machine), ``BENCH_ROUNDS``,
+no cold start: 15 cases, about a minute on an idle machine), ``BENCH_ROUNDS``,
 ``BENCH_TIMEOUT`` (seconds per case).
 """
 
