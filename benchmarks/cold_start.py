@@ -6,7 +6,7 @@ each visibility method (with Phong) and then each shading method (with the depth
 each the first call of that method in the process, so it includes loading (or, without the
 warm-up, compiling) its kernels, and (c) the median of later tiny renders in the same
 process. Prints a table, writes bench/cold_start.json. Goal: no first render above 0.5 s
-after ``make venv``; later tiny renders under 50 ms. Asserts nothing.
+after ``make venv``; every later tiny render under 50 ms (the line counts those over). Asserts nothing.
 
     python -m benchmarks.cold_start [--repeat N]
 
@@ -37,6 +37,7 @@ from renderlab.config.loader import scene_from_dict
 from renderlab.pipeline import render
 from renderlab.registry import SHADING, VISIBILITY
 repeat = int(sys.argv[1])
+LATER_MS = float(sys.argv[2])
 
 def timed(**kw):
     scene = scene_from_dict(tiny_scene(**kw))
@@ -55,7 +56,8 @@ later = [timed(visibility=v, shading=s) for _ in range(repeat)
          for v in VISIBILITY.names() for s in SHADING.names()]
 print("@@" + json.dumps({"import_s": import_s, "first": first,
                          "later_median_s": statistics.median(later),
-                         "later_max_s": max(later), "later_n": len(later)}))
+                         "later_max_s": max(later), "later_n": len(later),
+                         "later_over": sum(t * 1e3 >= LATER_MS for t in later)}))
 """
 
 
@@ -65,7 +67,8 @@ def main(argv=None) -> int:
                     help="rounds of later renders (every method pair each round)")
     args = ap.parse_args(argv)
     env = dict(os.environ)
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(args.repeat)], cwd=ROOT, env=env,
+    proc = subprocess.run([sys.executable, "-c", CHILD, str(args.repeat), str(LATER_MS)],
+                          cwd=ROOT, env=env,
                           stdout=subprocess.PIPE, text=True)
     line = None
     for ln in proc.stdout.splitlines():  # numba's [cache] lines go to stdout: pass them on
@@ -86,13 +89,17 @@ def main(argv=None) -> int:
             pauses.append(f"{stage} {name}")
         print(f"  {stage + ' ' + name:<42} {s * 1e3:9.1f}{flag}")
     med = data["later_median_s"] * 1e3
+    over = data["later_over"]
     print(f"later tiny renders: median {med:.1f} ms, max {data['later_max_s'] * 1e3:.1f} ms "
-          f"over {data['later_n']} ({'under' if med < LATER_MS else 'OVER'} {LATER_MS:.0f} ms)")
+          f"over {data['later_n']}; " + (f"every one under {LATER_MS:.0f} ms" if not over else
+                                          f"{over} at or over {LATER_MS:.0f} ms"))
     print("compile pauses (> 0.5 s): " + (", ".join(pauses) if pauses else "none"))
+    from renderlab.io.atomic import write_text_atomic
+
     out = ROOT / "bench" / "cold_start.json"
     out.parent.mkdir(exist_ok=True)
     data.update(pause_threshold_s=PAUSE_S, pauses=pauses, python=sys.version.split()[0])
-    out.write_text(json.dumps(data, indent=2) + "\n")
+    write_text_atomic(out, json.dumps(data, indent=2) + "\n")
     print(f"wrote {out.relative_to(ROOT)}")
     return 0
 
