@@ -32,7 +32,13 @@ each pixel's list; so peak storage is the kept lists plus one band's lists per t
 following the visible layers rather than the depth complexity. The counters (fragments
 built per pixel, list lengths, visible samples) are summed per band in the same pass, and
 each band's list offsets are written straight into ``pixel_start`` (no per-pixel count
-arrays). (The unpruned path,
+arrays). A band whose triangles are all opaque keeps no scratch lists at all
+(:func:`_arrive_opaque`, :func:`_emit_opaque`): with nothing to see through, a pixel keeps
+exactly the nearest opaque fragment of each of its samples, so the band is a depth buffer
+(the rasterizer's branch-free loop, ties to the smaller triangle index) and its lists are
+read off it, with the counters of the general path (a fragment is dropped on arrival when
+it is nearest at none of the samples it covers); a NaN depth sends the band to the
+general path. (The unpruned path,
 :func:`build_lists`, :func:`sort_lists`, :func:`prune_lists`, :func:`compact_lists`, builds
 every fragment first; it gives the same lists and is kept for the tests.) Per-sample
 visibility is decided from exact per-sample depths (each fragment's plane evaluated at the
@@ -566,18 +572,310 @@ def _emit(r0, r1, coef, offsets, width, mode, all_opaque, bcnt, loc, cursor, fra
 
 
 @njit(cache=True)
+def _arrive_opaque(t, r0, r1, coef, flags, bbox, offsets, width, bcnt, oz, ot, cov, tk):
+    """:func:`_arrive` for a band of opaque triangles only, keeping no scratch lists: the
+    nearest opaque fragment of each sample and the counters, all that :func:`_emit_opaque`
+    needs.
+
+    ``oz``, ``ot`` (band rows * S * W,) float64 / int32: depth and triangle of the nearest
+    opaque fragment of each sample, laid out (row, sample, column) as the depth buffer's
+    (start at +inf, none); ``bcnt`` (band pixels,) int32; ``cov``, ``tk`` (W,) uint8
+    scratch: per column, covered at some sample, nearest at some sample. Row by row and
+    sample by sample, branch-free: the depth buffer's loop with :func:`_arrive`'s tests.
+    Returns (samples covered, fragments dropped on arrival, fragments stored, True if a
+    covered sample's depth is NaN: the band must then take the general path, which this
+    one does not reproduce there).
+    """
+    S = offsets.shape[0]
+    WS = width * S
+    fl = flags[t]
+    t0 = (fl & 1) != 0
+    t1 = (fl & 2) != 0
+    t2 = (fl & 4) != 0
+    tt = np.int32(t)
+    a0, b0, ox0, oy0 = coef[t, 0], coef[t, 1], coef[t, 2], coef[t, 3]
+    a1, b1, ox1, oy1 = coef[t, 4], coef[t, 5], coef[t, 6], coef[t, 7]
+    a2, b2, ox2, oy2 = coef[t, 8], coef[t, 9], coef[t, 10], coef[t, 11]
+    z0, z1, z2, inva = coef[t, 12], coef[t, 13], coef[t, 14], coef[t, 15]
+    covered = 0
+    stored = 0
+    nan = 0
+    i0 = max(bbox[t, 0], r0)
+    i1 = min(bbox[t, 1], r1)
+    j0, j1 = bbox[t, 2], bbox[t, 3]
+    wide = j1 - j0 + 1 >= _SPAN_MIN_WIDTH
+    built = 0
+    for i in range(i0, i1 + 1):
+        lp0 = (i - r0) * width
+        if S > 1:
+            for j in range(j0, j1 + 1):
+                cov[j] = 0
+                tk[j] = 0
+        for s in range(S):
+            # the expressions of _arrive (edge_values, sample_z), bitwise the same
+            py = i + offsets[s, 1]
+            dxs = offsets[s, 0]
+            e0r = a0 * (py - oy0)
+            e1r = a1 * (py - oy1)
+            e2r = a2 * (py - oy2)
+            jl, jr = j0, j1
+            if wide:
+                jl, jr = _span(e0r, a0, b0, ox0, dxs, jl, jr)
+                jl, jr = _span(e1r, a1, b1, ox1, dxs, jl, jr)
+                jl, jr = _span(e2r, a2, b2, ox2, dxs, jl, jr)
+            lbase = (i - r0) * WS + s * width
+            for j in range(jl, jr + 1):
+                px = j + dxs
+                e0 = e0r - b0 * (px - ox0)
+                e1 = e1r - b1 * (px - ox1)
+                e2 = e2r - b2 * (px - ox2)
+                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
+                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
+                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+                z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
+                k = np.uint64(lbase + j)
+                old = oz[k]
+                o = ot[k]
+                # _arrive's hidden test and update in one (t never equals o: a triangle
+                # meets a pixel once; NaN is caught below)
+                take = ins & ((z < old) | ((z == old) & (tt < o)))
+                oz[k] = z if take else old
+                ot[k] = tt if take else o
+                nan |= ins & (z != z)
+                covered += ins
+                if S == 1:
+                    bcnt[np.uint64(lp0 + j)] += ins
+                    stored += take
+                else:
+                    cov[np.uint64(j)] |= ins
+                    tk[np.uint64(j)] |= take
+        if S > 1:
+            for j in range(j0, j1 + 1):
+                c = cov[j]
+                bcnt[lp0 + j] += c
+                stored += tk[j]
+                built += c
+    if S == 1:
+        built = covered
+    # a fragment is dropped on arrival when it covers some sample and is nearest at none
+    return covered, built - stored, stored, nan != 0
+
+
+@njit(cache=True)
+def _emit_opaque1(r0, r1, width, mode, bcnt, loc, cursor, frag_tri, frag_z, frag_mask, ids,
+                  oz, ot, wpos, wend, out):
+    """:func:`_emit_opaque` for one sample at the pixel centre: a pixel keeps at most one
+    fragment, its depth the sample's. ``oz``, ``ot`` (band pixels,): flat. Returns
+    (fragments kept, the next free slot, True if mode 2 ran out of room)."""
+    none = 2147483647
+    npb = (r1 - r0 + 1) * width
+    p0 = r0 * width
+    idf = ids.reshape(-1)
+    nloc = 0
+    n_built = 0
+    max_built = 0
+    multi = 0
+    visible = 0
+    for lp in range(npb):
+        p = p0 + lp
+        c = bcnt[lp]
+        n_built += c
+        max_built = max(max_built, c)
+        multi += c > 1
+        if mode != 1:
+            loc[p] = nloc
+        t = ot[lp]
+        kept = t != none
+        b = t if kept and oz[lp] < np.inf else -1
+        if mode != 0:
+            idf[p] = b
+        visible += b >= 0
+        if kept:
+            q = cursor[p] if mode == 1 else wpos + nloc
+            if mode == 1 or q < wend:
+                frag_tri[q] = t
+                frag_z[q] = oz[lp]
+                frag_mask[q] = np.uint64(1)
+            nloc += 1
+    out[0] = n_built
+    out[1] = max_built
+    out[2] = multi
+    out[3] = nloc
+    out[4] = 1 if nloc > 0 else 0
+    out[5] = visible
+    # one fragment per pixel: mode 2 fits if and only if the last one did
+    return nloc, wpos + nloc, wpos + nloc > wend
+
+
+@njit(cache=True)
+def _emit_opaque(r0, r1, coef, flags, offsets, width, mode, bcnt, loc, cursor, frag_tri,
+                 frag_z, frag_mask, ids, oz, ot, g_t, g_z, g_m, wpos, wend, out):
+    """:func:`_emit` for a band :func:`_arrive_opaque` built. With only opaque fragments
+    and no NaN depth, a pixel keeps exactly the nearest opaque fragment of each of its
+    samples (``ot``; every other stored one is hidden wherever it covers), so its list is
+    those distinct triangles, sorted by (centre z, triangle) with their centre depths from
+    :func:`sample_z`: the lists :func:`_emit` writes. A triangle covers the samples it is
+    nearest at, none of those nothing is nearest at (it would be), and the inside test
+    decides the samples another one is nearest at (so a pixel inside one triangle needs
+    no test). ``g_t``, ``g_z``, ``g_m`` (at least S,) int64 / float64 / uint64: scratch.
+    Returns (fragments kept, the next free slot, True if mode 2 ran out of room, True if
+    a centre depth is NaN: the band must take the general path then, which rewrites all
+    this one wrote). ``oz``, ``ot``: flat, laid out as :func:`_arrive_opaque`'s."""
+    S = offsets.shape[0]
+    WS = width * S
+    none = 2147483647
+    full = False
+    nloc = 0
+    n_built = 0
+    max_built = 0
+    multi = 0
+    max_kept = 0
+    visible = 0
+    for i in range(r0, r1 + 1):
+        for j in range(width):
+            lp = (i - r0) * width + j
+            p = i * width + j
+            c = bcnt[lp]
+            n_built += c
+            max_built = max(max_built, c)
+            multi += c > 1
+            if mode != 1:
+                loc[p] = nloc
+            n = 0
+            owned = np.uint64(0)
+            for s in range(S):
+                k = (i - r0) * WS + s * width + j
+                t = ot[k]
+                b = -1
+                if t != none:
+                    if oz[k] < np.inf:
+                        b = t
+                    a = 0
+                    while a < n and g_t[a] != t:
+                        a += 1
+                    if a == n:
+                        g_t[n] = t
+                        g_m[n] = 0
+                        n += 1
+                    # t covers s (it is the nearest there)
+                    g_m[a] |= np.uint64(1) << np.uint64(s)
+                    owned |= np.uint64(1) << np.uint64(s)
+                if mode != 0:
+                    ids[i, j, s] = b
+                visible += b >= 0
+            if n == 0:
+                continue
+            nloc += n
+            max_kept = max(max_kept, n)
+            if mode == 0:
+                continue
+            if mode == 1:
+                q = cursor[p]
+            else:
+                q = wpos
+                if wpos + n > wend:
+                    full = True
+                else:
+                    wpos += n
+            for a in range(n):
+                t = g_t[a]
+                z = sample_z(coef, t, j + 0.5, i + 0.5)
+                if not (z == z):
+                    return nloc, wpos, full, True
+                mk = g_m[a]
+                q2 = a - 1
+                while q2 >= 0 and (g_z[q2] > z or (g_z[q2] == z and g_t[q2] > t)):
+                    g_z[q2 + 1] = g_z[q2]
+                    g_t[q2 + 1] = g_t[q2]
+                    g_m[q2 + 1] = g_m[q2]
+                    q2 -= 1
+                g_z[q2 + 1] = z
+                g_t[q2 + 1] = t
+                g_m[q2 + 1] = mk
+            if full:
+                continue
+            for a in range(n):
+                t = g_t[a]
+                mk = g_m[a]
+                if n > 1:
+                    # the samples another triangle is nearest at: covered by t too?
+                    fl = flags[t]
+                    for s in range(S):
+                        bit = np.uint64(1) << np.uint64(s)
+                        if (owned & bit) and not (mk & bit):
+                            e0, e1, e2 = _edges(coef, t, j + offsets[s, 0],
+                                                i + offsets[s, 1])
+                            if _inside(e0, e1, e2, fl):
+                                mk |= bit
+                frag_tri[q + a] = t
+                frag_z[q + a] = g_z[a]
+                frag_mask[q + a] = mk
+    out[0] = n_built
+    out[1] = max_built
+    out[2] = multi
+    out[3] = nloc
+    out[4] = max_kept
+    out[5] = visible
+    return nloc, wpos, full, False
+
+
+@njit(cache=True)
 def _pruned_band(band, coef, flags, bbox, band_ptr, items, offsets, width, height, band_h,
                  tri_opaque, mode, csamp, loc, cursor, frag_tri, frag_z, frag_mask,
                  band_stats, ids, s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, g_k,
-                 bcnt, out, wpos, wend):
+                 bcnt, cov, tk, g_m, out, wpos, wend):
     """One band of :func:`build_pruned_lists` (``mode`` of :func:`_emit`), with the
     thread's scratch arrays (returned, grown when a triangle might not fit), then the next
-    free slot and whether mode 2 ran out of room."""
+    free slot and whether mode 2 ran out of room. A band of opaque triangles only takes
+    :func:`_arrive_opaque` and :func:`_emit_opaque` (``_emit_opaque1`` for one sample at
+    the pixel centre), unless a depth is NaN. ``cov``, ``tk`` (W,) uint8 and ``g_m``
+    (S,) uint64: their scratch."""
     S = offsets.shape[0]
     none = 2147483647
     r0 = band * band_h
     r1 = min(height, r0 + band_h) - 1
     npb = (r1 - r0 + 1) * width
+    all_opaque = True
+    for it in range(band_ptr[band], band_ptr[band + 1]):
+        all_opaque = all_opaque and tri_opaque[items[it]]
+    if all_opaque:
+        # no scratch lists: the nearest opaque fragment of each sample is the list
+        covered = 0
+        dropped = 0
+        ns = 0
+        nan = False
+        bcnt[:npb] = 0
+        ot1 = ot.reshape(-1)
+        oz1 = oz.reshape(-1)
+        ot1[:npb * S] = none
+        oz1[:npb * S] = np.inf
+        for it in range(band_ptr[band], band_ptr[band + 1]):
+            c, d, k, nan = _arrive_opaque(items[it], r0, r1, coef, flags, bbox, offsets,
+                                          width, bcnt, oz1, ot1, cov, tk)
+            covered += c
+            dropped += d
+            ns += k
+            if nan:
+                break
+        if not nan:
+            if S == 1 and offsets[0, 0] == 0.5 and offsets[0, 1] == 0.5:
+                kept, wnext, full = _emit_opaque1(r0, r1, width, mode, bcnt, loc, cursor,
+                                                  frag_tri, frag_z, frag_mask, ids, oz1,
+                                                  ot1, wpos, wend, out)
+            else:
+                kept, wnext, full, nan = _emit_opaque(r0, r1, coef, flags, offsets, width,
+                                                      mode, bcnt, loc, cursor, frag_tri,
+                                                      frag_z, frag_mask, ids, oz1, ot1, g_k,
+                                                      zs, g_m, wpos, wend, out)
+        if not nan:
+            band_stats[band, 0] = covered
+            band_stats[band, 1] = dropped
+            band_stats[band, 2] = ns - kept
+            band_stats[band, 3] = ns
+            for c in range(6):
+                band_stats[band, 4 + c] = out[c]
+            return s_tri, s_z, s_mask, s_next, g_k, wnext, full
+        # a NaN depth: the general path below, from a clean band
     for lp in range(npb):
         # tail and oz are read only where head and ot are set
         head[lp] = -1
@@ -587,7 +885,6 @@ def _pruned_band(band, coef, flags, bbox, band_ptr, items, offsets, width, heigh
     ns = 0
     covered = 0
     dropped = 0
-    all_opaque = True
     for it in range(band_ptr[band], band_ptr[band + 1]):
         t = items[it]
         need = ns + ((min(bbox[t, 1], r1) - max(bbox[t, 0], r0) + 1)
@@ -607,7 +904,6 @@ def _pruned_band(band, coef, flags, bbox, band_ptr, items, offsets, width, heigh
             a4[:ns] = s_next[:ns]
             s_next = a4
         op = tri_opaque[t]
-        all_opaque = all_opaque and op
         ns, c, d = _arrive(t, r0, r1, coef, flags, bbox, offsets, width, op, csamp, bcnt,
                            s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, ns)
         covered += c
@@ -642,7 +938,8 @@ def build_pruned_lists(coef, flags, bbox, band_ptr, items, offsets, width, heigh
     :func:`prune_lists`'s (a dropped fragment is never the nearest opaque one at any of
     its samples), so the lists equal those of :func:`build_lists` + :func:`sort_lists` +
     :func:`prune_lists` + :func:`compact_lists`, while only one band per thread is ever
-    held unpruned.
+    held unpruned. A band of opaque triangles only stores no fragment: its nearest opaque
+    fragments are its lists (:func:`_arrive_opaque`, :func:`_emit_opaque`).
 
     Parameters
     ----------
@@ -692,10 +989,13 @@ def build_pruned_lists(coef, flags, bbox, band_ptr, items, offsets, width, heigh
         head = np.empty(band_h * width, np.int64)
         tail = np.empty(band_h * width, np.int64)
         oz = np.empty((band_h * width, S))
-        ot = np.empty((band_h * width, S), np.int64)
+        ot = np.empty((band_h * width, S), np.int32)
         zs = np.empty(S)
         g_k = np.empty(64, np.int64)
-        bcnt = np.empty(band_h * width, np.int64)
+        bcnt = np.empty(band_h * width, np.int32)
+        cov = np.empty(width, np.uint8)
+        tk = np.empty(width, np.uint8)
+        g_m = np.empty(S, np.uint64)
         out = np.zeros(6, np.int64)
         wpos = th * share
         wend = wpos + share
@@ -705,7 +1005,7 @@ def build_pruned_lists(coef, flags, bbox, band_ptr, items, offsets, width, heigh
                 band, coef, flags, bbox, band_ptr, items, offsets, width, height, band_h,
                 tri_opaque, mode, csamp, loc, cursor, frag_tri, frag_z, frag_mask,
                 band_stats, ids, s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, g_k,
-                bcnt, out, wpos, wend)
+                bcnt, cov, tk, g_m, out, wpos, wend)
             if mode == 2:
                 band_off[band] = -1 if full else wpos
                 if not full:
