@@ -105,9 +105,14 @@ def main(argv=None) -> int:
         label = "metrics"
         import renderlab.metrics  # noqa: F401  (no numba kernels today; import only)
         label = "shape builders"  # compiled builders the tiny scene does not use
+        from renderlab.scene.build import build_geometry
         from renderlab.scene.shapes import uv_sphere
 
         uv_sphere(3, 4)
+        balls = tiny_scene()      # the UV sphere's merged mesh: the kernels on int32 faces
+        balls["objects"] = [{"shape": {"type": "uv_sphere", "stacks": 3, "slices": 4},
+                             "material": "red", "smooth": smooth} for smooth in (True, False)]
+        build_geometry(scene_from_dict(balls))
         label = "split of corners against their face"   # only meshes wound both ways
         import numpy as np
 

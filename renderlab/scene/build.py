@@ -7,11 +7,16 @@ Per object, in order:
    a mirror so faces stay counter-clockwise seen from outside;
 3. merge coincident vertices (``TOL.merge_vertices`` of the object's bounding-box
    diagonal): a UV sphere's seam, a mesh file's split vertices, an STL's unshared
-   triangles all become one vertex;
+   triangles all become one vertex. A builder may hand over its mesh already merged
+   (``shapes.Weld``: the UV sphere); where the transform provably keeps its vertices
+   further apart than the merge distance and its seam within it
+   (``normals.merges_only_seam``), the merge is skipped, else the canonical form is merged;
 4. drop zero-area faces (``TOL.degenerate_area``, including faces that merging collapsed)
    and count them; source polygons left without faces are dropped and the rest renumbered;
-5. closedness: every merged edge shared by two oppositely oriented faces, and not inside
-   out (signed volume not negative);
+5. closedness: every merged edge shared by two oppositely oriented faces (a builder's
+   merged mesh says so itself, where no face was dropped), and not inside out (signed
+   volume not negative: ``normals.volume_surely_positive`` decides most without the
+   volume's temporaries);
 6. normals, from world-space positions: face normals by the right-hand rule (for an
    affine map this equals the inverse-transpose map of the object-space normals); polygon
    normals and area-weighted centroids; for a smooth object, the merged vertices carry
@@ -36,16 +41,18 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from renderlab._threads import threads_for as _threads
 from renderlab.errors import RenderlabError
 from renderlab.scene.geometry import Geometry
-from renderlab.scene.normals import (face_geometry, is_closed, merge_vertices,
-                                     polygon_normals_centroids, signed_volume,
-                                     split_against_face, split_by_polygon)
+from renderlab.scene.normals import (bounds, face_geometry, is_closed, merge_vertices,
+                                     merges_only_seam, polygon_normals_centroids, signed_volume,
+                                     split_against_face, split_by_polygon,
+                                     volume_surely_positive)
 from renderlab.scene.normals import vertex_normals as _vertex_normals
 from renderlab.scene.shapes import ShapeContext, build_shape
-from renderlab.scene.transform import transform_matrix, transform_mesh
+from renderlab.scene.transform import flips_winding, transform_matrix, transform_points
 from renderlab.tolerances import TOL
 
 __all__ = ["build_geometry", "build_geometry_report", "geometry_key", "ObjectMesh",
@@ -65,9 +72,9 @@ class ObjectMesh:
     Attributes
     ----------
     vertices, normals : (nv, 3) float64
-    faces : (nf, 3) int64
+    faces : (nf, 3) int32
     face_normals : (nf, 3) float64
-    face_polygon : (nf,) int64
+    face_polygon : (nf,) int32
         Local polygon ids ``0 .. npoly - 1``, every id used.
     polygon_normals, polygon_centroids : (npoly, 3) float64
     closed : bool
@@ -115,21 +122,30 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
                        warnings=warnings)
     shape = build_shape(obj.shape, ctx)
     matrix = transform_matrix(obj.transform)
+    weld = shape.weld
     with np.errstate(all="ignore"):
-        world, faces = transform_mesh(matrix, shape.vertices, shape.faces)
+        # a merged mesh is built afresh for this object (Weld): transformed in place
+        world, faces = _to_world(matrix, shape.vertices, shape.faces, weld is not None)
+        seam = None if weld is None else transform_points(matrix, weld.seam_vertices)
+    _check_world(world, where)
+    if seam is not None:
+        _check_world(seam, where)
+    if weld is not None and not _weld_holds(matrix, world, seam, weld):
+        shape, weld = weld.canonical(), None        # not shown in world space: merge it
+        with np.errstate(all="ignore"):
+            world, faces = _to_world(matrix, shape.vertices, shape.faces)
     polygon = shape.face_polygon
-    del shape                    # the object-space vertices and faces are not needed again
-    if len(world) and not np.abs(world).max() <= _WORLD_LIMIT:     # also NaN
-        raise RenderlabError(f"{where}.transform: the object's world-space coordinates reach "
-                             f"{np.abs(world).max():.3g}, beyond {_WORLD_LIMIT:.0e}, where the "
-                             f"renderer's products overflow; scale it down (every scene number "
-                             f"must be within +-{TOL.max_magnitude:.0e})")
+    del shape, seam              # the object-space vertices and faces are not needed again
 
-    merged_of, representative = merge_vertices(world)
-    positions = world[representative]
-    del world, representative
-    faces = merged_of[faces]
-    del merged_of
+    if weld is not None:
+        positions = world        # merging would join the seam and nothing else (checked)
+    else:
+        merged_of, representative = merge_vertices(world)
+        positions = world[representative]
+        del representative
+        faces = merged_of[faces]
+        del merged_of
+    del world
     cross, area2, bad = face_geometry(positions, faces)
     n_bad = int(bad.sum())
     if n_bad:
@@ -145,8 +161,9 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
         n_poly = len(used_polygons)
         polygon = polygon.astype(np.int64).ravel()
 
-    closed = is_closed(faces)
-    if closed:
+    # A builder's merged mesh is closed by construction where nothing was dropped.
+    closed = weld.closed if weld is not None and not n_bad else is_closed(faces)
+    if closed and not volume_surely_positive(positions, faces, cross):
         volume = signed_volume(positions, faces, cross)
         if volume < 0:
             closed = False
@@ -158,7 +175,7 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
     pnormals, pcentroids = polygon_normals_centroids(positions, faces, polygon, n_poly,
                                                      cross, area2)
     if obj.smooth:
-        corners = faces
+        corners, n_split = faces, 0
         if vertex_normals:
             vnormals = _vertex_normals(positions, faces, obj.normal_weighting, cross, area2)
             source, extra, corners, n_split = split_against_face(
@@ -173,9 +190,11 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
                     f"on their side")
         else:
             vnormals = np.zeros_like(positions)
-        used = np.zeros(len(positions), bool)
-        used[corners.ravel()] = True
-        if used.all():
+        if weld is not None and weld.closed and not n_bad and not n_split:
+            used = np.zeros(0, bool)                  # Weld.closed: every vertex used
+        else:
+            used = _used_vertices(corners, len(positions))
+        if len(used) == 0:                            # every vertex used
             out_v, out_n, out_f = positions, vnormals, corners
         else:
             new_id = np.cumsum(used) - 1
@@ -193,10 +212,89 @@ def build_object(obj, index: int, base_dir=None, warnings: Optional[list] = None
         fnormals = pnormals
     else:
         fnormals = np.divide(cross, area2[:, None], out=cross)
-    return ObjectMesh(vertices=out_v, normals=out_n, faces=out_f.astype(np.int64, copy=False),
-                      face_normals=fnormals, face_polygon=polygon,
+    if len(out_v) > _INT32_MAX or len(out_f) > _INT32_MAX:
+        raise RenderlabError(f"{where}: the object has {len(out_v)} vertices and {len(out_f)} "
+                             f"faces, more than int32 indices allow; lower the subdivision "
+                             f"or mesh resolution")
+    # int32, as the Geometry holds them: one object's arrays are the Geometry's own.
+    return ObjectMesh(vertices=out_v, normals=out_n, faces=out_f.astype(np.int32, copy=False),
+                      face_normals=fnormals,
+                      face_polygon=polygon.astype(np.int32, copy=False),
                       polygon_normals=pnormals, polygon_centroids=pcentroids,
                       closed=bool(closed), degenerate=n_bad)
+
+
+@njit(cache=True)
+def _used_vertices(faces, n):
+    """(n,) bool: the vertices ``faces`` uses; a zero-length array when it uses all."""
+    used = np.zeros(n, np.bool_)
+    count = 0
+    for i in range(faces.shape[0]):
+        for k in range(3):
+            p = faces[i, k]
+            if not used[p]:
+                used[p] = True
+                count += 1
+    if count == n:
+        return np.zeros(0, np.bool_)
+    return used
+
+
+@njit(cache=True, parallel=True)
+def _affine_kernel(m, p, out):
+    """``transform.transform_points``' arithmetic, row by row: the same numbers (``out``
+    may be ``p``: each row is read before it is written)."""
+    for i in prange(p.shape[0]):
+        x, y, z = p[i, 0], p[i, 1], p[i, 2]
+        for r in range(3):
+            out[i, r] = x * m[r, 0] + y * m[r, 1] + z * m[r, 2] + m[r, 3]
+
+
+def _to_world(matrix, vertices, faces, in_place=False):
+    """``transform.transform_mesh`` in one compiled pass over the vertices; ``in_place``:
+    into ``vertices`` itself (a builder's fresh array that nothing else holds)."""
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    world = v if in_place and np.may_share_memory(v, vertices) else np.empty_like(v)
+    with _threads(len(v)):
+        _affine_kernel(np.ascontiguousarray(matrix, dtype=np.float64), v, world)
+    if flips_winding(matrix):
+        faces = np.asarray(faces)[:, [0, 2, 1]]
+    return world, faces
+
+
+def _check_world(world, where):
+    """Refuse world-space coordinates beyond :data:`_WORLD_LIMIT` (or NaN)."""
+    if len(world) and not np.abs(bounds(world)).max() <= _WORLD_LIMIT:     # also NaN
+        raise RenderlabError(f"{where}.transform: the object's world-space coordinates reach "
+                             f"{np.abs(world).max():.3g}, beyond {_WORLD_LIMIT:.0e}, where the "
+                             f"renderer's products overflow; scale it down (every scene number "
+                             f"must be within +-{TOL.max_magnitude:.0e})")
+
+
+#: Unit round-off of float64.
+_U = 2.0 ** -53
+
+
+def _weld_holds(matrix, world, seam, weld) -> bool:
+    """True when merging the canonical form's world-space vertices would leave the
+    builder's merged mesh (``Weld``): ``normals.merges_only_seam`` with a lower bound on
+    the distance between two world-space vertices.
+
+    Two object-space vertices at least ``weld.separation`` apart map at least
+    ``sigma_min * separation`` apart (``sigma_min``: the linear part's smallest singular
+    value, less the SVD's error of about u sigma_max); each stored world coordinate is
+    within ``err`` of the exact image (three products and three sums, each rounded:
+    ``4 u`` times the terms' magnitudes, bounded here with a factor 4 to spare).
+    """
+    lin = matrix[:3, :3]
+    sv = np.linalg.svd(lin, compute_uv=False)
+    sigma = float(sv[-1] - 1e-12 * sv[0])
+    if not sigma > 0.0:
+        return False
+    err = 16.0 * _U * float(np.abs(lin).sum(1).max() * weld.extent
+                            + np.abs(matrix[:3, 3]).max())
+    min_distance = sigma * weld.separation * (1.0 - 1e-9) - 4.0 * 3.0 ** 0.5 * err
+    return merges_only_seam(world, seam, weld.seam_partner, min_distance)
 
 
 @njit(cache=True)

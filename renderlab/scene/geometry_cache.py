@@ -191,7 +191,7 @@ def cache_dir() -> Path | None:
 #: header (JSON: key, closed, degenerate, warnings, and each array's name, dtype, shape and
 #: offset), then the arrays' raw bytes at 64-byte aligned offsets, read by mapping the
 #: file copy-on-write (no archive layer, no copy: pages load as they are used).
-_MAGIC = b"renderlab-geometry 1\n"
+_MAGIC = b"renderlab-geometry 2\n"        # 2: faces and face_polygon int32 (1: int64)
 _ALIGN = 64
 SUFFIX = ".geom"
 
@@ -236,7 +236,7 @@ def _read_disk(path: Path, key: str):
                   "face_normals": (nf, 3), "face_polygon": (nf,),
                   "polygon_normals": (npoly, 3), "polygon_centroids": (npoly, 3)}
         for a, shape in shapes.items():
-            want = np.int64 if a in ("faces", "face_polygon") else np.float64
+            want = np.int32 if a in ("faces", "face_polygon") else np.float64
             if arrays[a].shape != shape or arrays[a].dtype != want:
                 raise ValueError(f"{a}: {arrays[a].shape} {arrays[a].dtype}")
         if nf and not (0 <= arrays["faces"].min() and arrays["faces"].max() < nv

@@ -19,12 +19,22 @@ from renderlab._threads import threads_for as _threads
 from renderlab.tolerances import TOL
 
 __all__ = ["bounds", "face_geometry", "face_cross", "face_normals", "degenerate_faces",
-           "merge_vertices", "vertex_normals", "split_against_face", "is_closed",
-           "signed_volume", "polygon_normals_centroids", "split_by_polygon"]
+           "merge_vertices", "merges_only_seam", "vertex_normals", "split_against_face",
+           "is_closed", "signed_volume", "volume_surely_positive", "polygon_normals_centroids",
+           "split_by_polygon"]
 
 #: Sweep direction for :func:`merge_vertices`: generic (irrational ratios), so that grid-
 #: aligned vertices (a plane, a cube, a voxel mesh) do not share projections.
 _SWEEP = np.array([1.0, 2.0 ** 0.5, 3.0 ** 0.5]) / 6.0 ** 0.5
+
+
+def _indices(a) -> np.ndarray:
+    """An index array for the kernels: C-contiguous int32 or int64 as given (no copy;
+    the kernels are compiled for both), anything else as int64."""
+    a = np.asarray(a)
+    if a.dtype in (np.int32, np.int64) and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 @njit(cache=True, parallel=True)
@@ -82,13 +92,13 @@ def bounds(vertices: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _face_kernel(v, f, rel_tol):
     m = f.shape[0]
     cross = np.empty((m, 3))
     area2 = np.empty(m)
     degenerate = np.empty(m, np.bool_)
-    for i in range(m):
+    for i in prange(m):
         a, b, c = f[i, 0], f[i, 1], f[i, 2]
         ux, uy, uz = v[b, 0] - v[a, 0], v[b, 1] - v[a, 1], v[b, 2] - v[a, 2]
         wx, wy, wz = v[c, 0] - v[a, 0], v[c, 1] - v[a, 1], v[c, 2] - v[a, 2]
@@ -128,8 +138,9 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray,
     degenerate : (m,) bool
     """
     v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
-    return _face_kernel(v, f, float(rel_tol))
+    f = _indices(faces).reshape(-1, 3)
+    with _threads(len(f)):
+        return _face_kernel(v, f, float(rel_tol))
 
 
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -255,6 +266,61 @@ def merge_vertices(vertices: np.ndarray, rel_tol: float = TOL.merge_vertices):
     return index, representative[:k].copy()
 
 
+def merges_only_seam(vertices: np.ndarray, seam_vertices: np.ndarray,
+                     seam_partner: np.ndarray, min_distance: float,
+                     rel_tol: float = TOL.merge_vertices) -> bool:
+    """Would :func:`merge_vertices` join each seam vertex to its partner and nothing else?
+
+    For a mesh ``vertices`` whose canonical form also holds ``seam_vertices`` (each after
+    its partner ``vertices[seam_partner[q]]``, the others in the same order), True means
+    that merging the canonical form gives ``index`` = each vertex's position in
+    ``vertices`` (a seam vertex its partner's) and ``vertices`` as the merged positions,
+    bit for bit. Decided with the merge's own numbers (its ``eps`` from the canonical
+    form's bounds, its sweep coordinate ``t``, its two tests per pair) for the seam pairs,
+    and from ``min_distance`` for the rest: no other pair is closer than ``3 eps`` (so no
+    pair passes the distance test, and a seam vertex joins no one else). False: not shown.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    seam_vertices : (k, 3) float64
+    seam_partner : (k,) int
+    min_distance : float
+        A lower bound on the distance between two of ``vertices`` (as stored).
+    rel_tol : float
+
+    Returns
+    -------
+    bool
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    sv = np.ascontiguousarray(seam_vertices, dtype=np.float64).reshape(-1, 3)
+    if len(v) == 0:
+        return False
+    lo, hi = bounds(v)
+    if len(sv):                               # min / max are exact: the canonical bounds
+        lo = np.minimum(lo, sv.min(0))
+        hi = np.maximum(hi, sv.max(0))
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        return False
+    eps = rel_tol * float(np.linalg.norm(hi - lo))
+    if not min_distance > 3.0 * eps:
+        return False
+    if len(sv) == 0:
+        return True
+    c = 0.5 * (lo + hi)
+    pv = v[np.asarray(seam_partner, dtype=np.int64)]
+
+    def sweep(x):                             # merge_vertices' t, element by element
+        return ((x[:, 0] - c[0]) * _SWEEP[0] + (x[:, 1] - c[1]) * _SWEEP[1]
+                + (x[:, 2] - c[2]) * _SWEEP[2])
+
+    d = sv - pv
+    close = (np.abs(sweep(sv) - sweep(pv)) <= eps) & (
+        d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2] <= eps * eps)
+    return bool(close.all())
+
+
 @njit(cache=True, parallel=True)
 def _corner_weight_kernel(v, f, area2, by_angle, weight):
     """The weight of each corner of each face (m, 3): its angle, or the face's area."""
@@ -294,22 +360,24 @@ def _vertex_normal_scatter(f, cross, area2, weight, c0, acc, total, best):
                 best[p] = i
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _vertex_normal_finish(cross, area2, acc, total, best, cancel):
-    """Normalize the sums; where they cancel, the largest incident face's normal."""
+    """Normalize the sums in place; where they cancel, the largest incident face's normal
+    (zero where no face with area adds to the vertex: its sum is zero)."""
     n = acc.shape[0]
-    out = np.zeros((n, 3))
-    for p in range(n):
+    for p in prange(n):
         ax, ay, az = acc[p, 0], acc[p, 1], acc[p, 2]
         length = math.sqrt(ax * ax + ay * ay + az * az)
         if length > cancel * total[p]:
-            out[p, 0], out[p, 1], out[p, 2] = ax / length, ay / length, az / length
+            acc[p, 0], acc[p, 1], acc[p, 2] = ax / length, ay / length, az / length
         elif best[p] >= 0:
             b = best[p]
-            out[p, 0] = cross[b, 0] / area2[b]
-            out[p, 1] = cross[b, 1] / area2[b]
-            out[p, 2] = cross[b, 2] / area2[b]
-    return out
+            acc[p, 0] = cross[b, 0] / area2[b]
+            acc[p, 1] = cross[b, 1] / area2[b]
+            acc[p, 2] = cross[b, 2] / area2[b]
+        else:
+            acc[p, 0], acc[p, 1], acc[p, 2] = 0.0, 0.0, 0.0
+    return acc
 
 
 #: Faces per chunk of corner weights in :func:`vertex_normals` (bounds its scratch memory:
@@ -344,7 +412,7 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "an
     if weighting not in ("angle", "area"):
         raise ValueError(f"unknown normal weighting {weighting!r} (angle | area)")
     v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
     if cross is None or area2 is None:
         cross, area2, _ = face_geometry(v, f)
     cross = np.ascontiguousarray(cross, dtype=np.float64).reshape(-1, 3)
@@ -360,7 +428,10 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, weighting: str = "an
         with _threads(c1 - c0):
             _corner_weight_kernel(v, f[c0:c1], area2[c0:c1], weighting == "angle", w)
         _vertex_normal_scatter(f, cross, area2, w, c0, acc, total, best)
-    return _vertex_normal_finish(cross, area2, acc, total, best, float(TOL.cancelling_normals))
+    del weight
+    with _threads(n):
+        return _vertex_normal_finish(cross, area2, acc, total, best,
+                                     float(TOL.cancelling_normals))
 
 
 @njit(cache=True, parallel=True)
@@ -504,7 +575,7 @@ def split_against_face(vertices: np.ndarray, faces: np.ndarray, normals: np.ndar
     if weighting not in ("angle", "area"):
         raise ValueError(f"unknown normal weighting {weighting!r} (angle | area)")
     v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
     vn = np.ascontiguousarray(normals, dtype=np.float64).reshape(-1, 3)
     if cross is None or area2 is None:
         cross, area2, _ = face_geometry(v, f)
@@ -594,7 +665,7 @@ def is_closed(faces: np.ndarray) -> bool:
     bool
         False for an empty mesh.
     """
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
     if len(f) == 0:
         return False
     return bool(_closed_kernel(f, int(f.max()) + 1))
@@ -651,10 +722,67 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray, cross=None) -> float:
     if cross is None:
         cross = face_cross(vertices, faces)
     v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
     with _threads(len(f)):
         q0 = _first_corner_offsets(v, f, v.mean(0))
     return float(np.einsum("ij,ij->", q0, cross) / 6.0)
+
+
+@njit(cache=True, parallel=True)
+def _volume_kernel(v, f, cross, c):
+    """``sum(q0 . cross)`` with ``q0 = v[f[:, 0]] - c`` (as :func:`signed_volume`'s
+    terms), and the sum of the terms' magnitudes, in 64 chunks added in order."""
+    m = f.shape[0]
+    nt = max(1, min(m, 64))
+    part = np.zeros((nt, 2))
+    c0, c1, c2 = c[0], c[1], c[2]
+    for t in prange(nt):
+        t0 = t1 = t2 = 0.0                   # one sum per coordinate: three chains
+        s0 = s1 = s2 = 0.0
+        for i in range(t * m // nt, (t + 1) * m // nt):
+            a = f[i, 0]
+            x = (v[a, 0] - c0) * cross[i, 0]
+            y = (v[a, 1] - c1) * cross[i, 1]
+            z = (v[a, 2] - c2) * cross[i, 2]
+            t0 += x
+            t1 += y
+            t2 += z
+            s0 += abs(x)
+            s1 += abs(y)
+            s2 += abs(z)
+        part[t, 0] = t0 + t1 + t2
+        part[t, 1] = s0 + s1 + s2
+    total = 0.0
+    size = 0.0
+    for t in range(nt):
+        total += part[t, 0]
+        size += part[t, 1]
+    return total, size
+
+
+def volume_surely_positive(vertices: np.ndarray, faces: np.ndarray, cross) -> bool:
+    """True when :func:`signed_volume` would return a positive number, decided without
+    its (m, 3) temporary: the same terms, summed in another order, are above twice the
+    round-off bound ``gamma_n sum |term|`` (n = 3 m + 3 terms, ``gamma_n`` ~ n u) that
+    holds for any order of summation, so both sums have the exact sum's sign. False: not
+    shown (call :func:`signed_volume`).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int
+    cross : (m, 3) float64
+        From :func:`face_geometry`.
+    """
+    if len(faces) == 0:
+        return False
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
+    cr = np.ascontiguousarray(cross, dtype=np.float64).reshape(-1, 3)
+    with _threads(len(f)):
+        total, size = _volume_kernel(v, f, cr, v.mean(0))
+    gamma = 1.01 * (3 * len(f) + 3) * 2.0 ** -53
+    return bool(total > 2.0 * gamma * size * 1.01 and math.isfinite(size))
 
 
 @njit(cache=True)
@@ -708,6 +836,90 @@ def _polygon_kernel(v, f, fp, cross, area2, npoly, cancel):
     return normal, centroid
 
 
+@njit(cache=True)
+def _run_starts(fp, npoly):
+    """(npoly + 1,) int64 start of each polygon's faces when ``fp`` is non-decreasing and
+    within ``0 .. npoly - 1`` (polygon ``p``'s faces are ``start[p] .. start[p + 1] - 1``, in
+    face order); a zero-length array otherwise."""
+    m = fp.shape[0]
+    start = np.zeros(npoly + 1, np.int64)
+    prev = 0
+    for i in range(m):
+        p = fp[i]
+        if p < prev or p >= npoly:
+            return np.zeros(0, np.int64)
+        prev = p
+        start[p + 1] += 1
+    for p in range(npoly):
+        start[p + 1] += start[p]
+    return start
+
+
+@njit(cache=True, parallel=True)
+def _polygon_runs_kernel(v, f, cross, area2, start, cancel):
+    """:func:`_polygon_kernel` for polygons whose faces are contiguous runs (``start``):
+    the same sums in the same (face) order, kept in registers, one polygon per iteration;
+    no per-polygon scratch arrays. Bit for bit the same results."""
+    npoly = start.shape[0] - 1
+    normal = np.zeros((npoly, 3))
+    centroid = np.zeros((npoly, 3))
+    for p in prange(npoly):
+        lo, hi = start[p], start[p + 1]
+        if lo == hi:
+            continue
+        s0 = s1 = s2 = 0.0
+        total = 0.0
+        best = -1
+        for i in range(lo, hi):
+            s0 += cross[i, 0]
+            s1 += cross[i, 1]
+            s2 += cross[i, 2]
+            total += area2[i]
+            if best < 0 or area2[i] > area2[best]:
+                best = i
+        n0 = n1 = n2 = 0.0
+        s = math.sqrt(s0 ** 2 + s1 ** 2 + s2 ** 2)
+        if s > cancel * total:
+            n0, n1, n2 = s0 / s, s1 / s, s2 / s
+        elif area2[best] > 0.0:
+            n0 = cross[best, 0] / area2[best]
+            n1 = cross[best, 1] / area2[best]
+            n2 = cross[best, 2] / area2[best]
+        normal[p, 0], normal[p, 1], normal[p, 2] = n0, n1, n2
+        w_signed = 0.0
+        w_count = 0.0
+        cs0 = cs1 = cs2 = 0.0
+        ca0 = ca1 = ca2 = 0.0
+        cm0 = cm1 = cm2 = 0.0
+        for i in range(lo, hi):
+            sa = cross[i, 0] * n0 + cross[i, 1] * n1 + cross[i, 2] * n2
+            w_signed += sa
+            w_count += 1.0
+            a, b, c = f[i, 0], f[i, 1], f[i, 2]
+            e0 = (v[a, 0] + v[b, 0] + v[c, 0]) / 3.0
+            e1 = (v[a, 1] + v[b, 1] + v[c, 1]) / 3.0
+            e2 = (v[a, 2] + v[b, 2] + v[c, 2]) / 3.0
+            cs0 += sa * e0
+            cs1 += sa * e1
+            cs2 += sa * e2
+            t = area2[i]
+            ca0 += t * e0
+            ca1 += t * e1
+            ca2 += t * e2
+            cm0 += e0
+            cm1 += e1
+            cm2 += e2
+        if w_signed > 0.0:
+            centroid[p, 0], centroid[p, 1], centroid[p, 2] = (cs0 / w_signed, cs1 / w_signed,
+                                                              cs2 / w_signed)
+        elif total > 0.0:
+            centroid[p, 0], centroid[p, 1], centroid[p, 2] = ca0 / total, ca1 / total, ca2 / total
+        else:
+            centroid[p, 0], centroid[p, 1], centroid[p, 2] = (cm0 / w_count, cm1 / w_count,
+                                                              cm2 / w_count)
+    return normal, centroid
+
+
 def polygon_normals_centroids(vertices: np.ndarray, faces: np.ndarray,
                               face_polygon: np.ndarray, n_polygons: int,
                               cross=None, area2=None):
@@ -737,7 +949,7 @@ def polygon_normals_centroids(vertices: np.ndarray, faces: np.ndarray,
     centroids : (n_polygons, 3) float64
     """
     v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+    f = _indices(faces).reshape(-1, 3)
     if cross is None or area2 is None:
         cross, area2, _ = face_geometry(v, f)
     fp = np.asarray(face_polygon)
@@ -746,9 +958,15 @@ def polygon_normals_centroids(vertices: np.ndarray, faces: np.ndarray,
         with _threads(len(f)):
             return _triangle_polygons(v, f, np.ascontiguousarray(cross, dtype=np.float64),
                                       np.ascontiguousarray(area2, dtype=np.float64))
-    return _polygon_kernel(v, f, np.ascontiguousarray(face_polygon, dtype=np.int64),
-                           np.ascontiguousarray(cross), np.ascontiguousarray(area2),
-                           int(n_polygons), TOL.cancelling_normals)
+    fp = _indices(face_polygon)
+    cross, area2 = np.ascontiguousarray(cross), np.ascontiguousarray(area2)
+    start = _run_starts(fp, int(n_polygons))
+    if len(start):
+        # Each polygon's faces contiguous (primitives' quads and caps): per-polygon sums in
+        # registers, in parallel, instead of ~22 scratch numbers per polygon.
+        with _threads(len(f)):
+            return _polygon_runs_kernel(v, f, cross, area2, start, TOL.cancelling_normals)
+    return _polygon_kernel(v, f, fp, cross, area2, int(n_polygons), TOL.cancelling_normals)
 
 
 @njit(cache=True)
@@ -795,8 +1013,8 @@ def split_by_polygon(faces: np.ndarray, face_polygon: np.ndarray, n_vertices: in
     faces : (m, 3) int64
         The faces on the new vertices.
     """
-    f = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
-    fp = np.ascontiguousarray(face_polygon, dtype=np.int64)
+    f = _indices(faces).reshape(-1, 3)
+    fp = _indices(face_polygon)
     m = len(f)
     if (np.array_equal(fp, np.arange(m)) and (f[:, 0] != f[:, 1]).all()
             and (f[:, 1] != f[:, 2]).all() and (f[:, 2] != f[:, 0]).all()):

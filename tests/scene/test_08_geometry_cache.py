@@ -222,3 +222,50 @@ def test_a_new_process_hits_the_disk_cache(tmp_path, cache):
     assert out == ["2", "0"]
     np.testing.assert_array_equal(np.load(tmp_path / "v.npy"), first.vertices)
 
+
+@pytest.mark.parametrize("old", ["version_1", "int64_indices"])
+def test_a_file_of_the_old_format_is_rebuilt(tmp_path, cache, monkeypatch, old):
+    """Format 2 holds faces and face_polygon as int32 (the Geometry's own arrays); a file
+    of format 1 (int64 indices), or int64 indices under the new magic, is not read."""
+    import dataclasses
+
+    scene = _scene(tmp_path)
+    fresh, _ = build_geometry_report(scene, scene.base_dir, cache=False)
+    build_geometry_report(scene, scene.base_dir)
+    gc.wait()
+    for path in cache.glob("*.geom"):                 # rewrite each file the old way
+        key = path.stem
+        mesh, warnings = gc._read_disk(path, key)
+        assert mesh.faces.dtype == np.int32 and mesh.face_polygon.dtype == np.int32
+        wide = dataclasses.replace(mesh, faces=mesh.faces.astype(np.int64),
+                                   face_polygon=mesh.face_polygon.astype(np.int64))
+        with monkeypatch.context() as m:
+            if old == "version_1":
+                m.setattr(gc, "_MAGIC", b"renderlab-geometry 1\n")
+            gc._write_disk(cache, key, wide, warnings)
+        assert gc._read_disk(path, key) is None
+    gc.clear_memory()
+    before = _counts()
+    got, _ = build_geometry_report(scene, scene.base_dir)
+    assert _delta(before) == {"disk_rejected": 2, "misses": 2, "disk_writes": 2}
+    _same_geometry(got, fresh)
+    gc.clear_memory()
+    before = _counts()
+    again, _ = build_geometry_report(scene, scene.base_dir)
+    assert _delta(before) == {"disk_hits": 2}
+    _same_geometry(again, fresh)
+
+
+def test_one_object_shares_its_cached_index_arrays(tmp_path, cache):
+    """The Geometry of a one-object scene holds the cached build's int32 arrays themselves
+    (no int64 copies kept beside them)."""
+    scene = renderlab.load_scene(_write(tmp_path, {
+        "image": {"width": 8, "height": 8}, "camera": {"origin": [0, 0, 5], "target": [0, 0, 0]},
+        "materials": {"m": {}},
+        "objects": [{"shape": {"type": "uv_sphere", "stacks": 8, "slices": 12},
+                     "material": "m", "smooth": True}]}))
+    g, _ = build_geometry_report(scene, scene.base_dir)
+    mesh = next(iter(gc._MEMORY.values()))[0]
+    assert np.shares_memory(g.faces, mesh.faces)
+    assert np.shares_memory(g.face_polygon, mesh.face_polygon)
+    assert g.faces.dtype == np.int32 and g.face_polygon.dtype == np.int32
