@@ -11,7 +11,7 @@ What it measures, in this order:
 1. ``rss_import_mb``: peak RSS after ``import renderlab`` and building the Scene.
 2. A first ``renderlab.render`` (loads the cached kernels, builds the geometry):
    ``first_s``; then ``rss_peak_mb``: the process's peak RSS after that render (geometry,
-   frame buffers and every temporary of one render; ``resource.getrusage(RUSAGE_SELF)``),
+   frame buffers and every temporary of one render; Linux's VmHWM, see :func:`_rss_mb`),
    taken before llvmpipe is opened so that its buffers are not counted.
 3. ``rounds`` more renders (1 when the first took over ``slow_s``), each followed by one
    llvmpipe frame when ``llvmpipe`` (interleaved, so both see the same machine load):
@@ -39,7 +39,13 @@ import time
 
 
 def _rss_mb() -> float:
-    """Peak RSS of this process so far, MB (Linux reports ru_maxrss in KiB)."""
+    """Peak RSS of this process so far, MB: Linux's VmHWM, which starts afresh at exec
+    (``ru_maxrss`` keeps the forking parent's peak across exec, so a child of a big
+    process, pytest say, would report the parent's); ``ru_maxrss`` where there is no
+    /proc."""
+    hwm, = _status_mb("VmHWM")
+    if hwm is not None:
+        return hwm
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 

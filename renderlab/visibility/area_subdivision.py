@@ -43,13 +43,20 @@ result's ``prim`` therefore equals the depth buffer's on every sample.
 The first ``_PAR_LEVEL`` levels are visited breadth first, the candidates of each level
 classified against the children in parallel; the areas left at that level cover disjoint
 pixels and are subdivided in parallel (``prange``), each depth first with an explicit stack
-and one pool of candidate lists used as a stack too: children's lists are appended in the
-order the children are pushed, so the area on top of the stack always owns the topmost list
-and popping it frees everything above. Shortcuts that leave every relation as defined above
-(tested against the plain forms in ``tests/visibility/test_18_area_subdivision_paths.py``):
-a surface surrounding an area surrounds its children, so it is carried down unclassified;
-each edge is evaluated at two corners (the largest and smallest of the monotone edge
-function) instead of four; a one-pixel area with one sample is classified by its sample.
+and one pool of candidate lists used as a stack too: children's lists go above the parent's
+in the order the children are pushed, so the area on top of the stack always owns the
+topmost list and popping it frees everything above. Shortcuts that leave every relation as
+defined above (tested against the plain forms in
+``tests/visibility/test_18_area_subdivision_paths.py``): a surface surrounding an area
+surrounds its children, so it is carried down unclassified; each edge is evaluated at two
+corners (the largest and smallest of the monotone edge function) instead of four; a
+one-pixel area with one sample is classified by its sample; each candidate is classified
+against the four children at once, the loads and edge products shared (the same
+floating-point values, so the same relations), only against the child its sample box meets
+when it meets one; a child that stops at once (no surface, one, or a one-sample pixel) is
+visited without a stack entry; condition 3 is only tried where a surface surrounds the
+area. The quadtree, and so the explain record and the counters, is the one the plain
+definitions give.
 """
 
 from __future__ import annotations
@@ -345,6 +352,138 @@ def _child_rect(c, i0, i1, j0, j1):
     return a0, a1, b0, b1
 
 
+@njit(cache=True, inline="always")
+def _edge_in_children(a, b, ox, oy, tl, xs, ys):
+    """One edge ``a (py - oy) - b (px - ox)`` at the extreme sample corners of an area's
+    four children, the products shared between children (each value is the expression of
+    :func:`_edge_in`, bit for bit).
+
+    ``xs``: the children's extreme sample x, (left min, left max, right min, right max);
+    ``ys`` likewise in y (top, bottom). Returns, for children 0..3 (row-major), whether
+    the largest corner of the edge function is inside the edge and whether the smallest
+    is: (h0, l0, h1, l1, h2, l2, h3, l3).
+    """
+    bx0 = b * (xs[0] - ox)
+    bx1 = b * (xs[1] - ox)
+    bx2 = b * (xs[2] - ox)
+    bx3 = b * (xs[3] - ox)
+    ay0 = a * (ys[0] - oy)
+    ay1 = a * (ys[1] - oy)
+    ay2 = a * (ys[2] - oy)
+    ay3 = a * (ys[3] - oy)
+    # largest at the smallest x when b > 0, at the largest y when a > 0 (as _classify)
+    if b > 0.0:
+        hl, ll, hr, lr = bx0, bx1, bx2, bx3
+    else:
+        hl, ll, hr, lr = bx1, bx0, bx3, bx2
+    if a > 0.0:
+        ht, lt, hb, lb = ay1, ay0, ay3, ay2
+    else:
+        ht, lt, hb, lb = ay0, ay1, ay2, ay3
+    e0h, e0l = ht - hl, lt - ll
+    e1h, e1l = ht - hr, lt - lr
+    e2h, e2l = hb - hl, lb - ll
+    e3h, e3l = hb - hr, lb - lr
+    return ((e0h > 0.0) | ((e0h == 0.0) & tl), (e0l > 0.0) | ((e0l == 0.0) & tl),
+            (e1h > 0.0) | ((e1h == 0.0) & tl), (e1l > 0.0) | ((e1l == 0.0) & tl),
+            (e2h > 0.0) | ((e2h == 0.0) & tl), (e2l > 0.0) | ((e2l == 0.0) & tl),
+            (e3h > 0.0) | ((e3h == 0.0) & tl), (e3l > 0.0) | ((e3l == 0.0) & tl))
+
+
+@njit(cache=True, inline="always")
+def _relation(hit, allin, hold, within):
+    """The relation from :func:`_classify`'s tests: not separated (``hit``), every extreme
+    sample inside every edge (``allin``), the sample box holds the area (``hold``) or lies
+    within it (``within``). Branch-free: OUTSIDE 0, OVERLAPPING 1, INSIDE 2, SURROUNDING 3."""
+    s = allin & hold
+    return np.int8(hit) * (np.int8(1) + np.int8(within | s) + np.int8(s))
+
+
+@njit(cache=True, inline="always")
+def _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys):
+    """Relations of triangle t to the four children of area [i0, i1] x [j0, j1] split at
+    row ``im`` and column ``jm`` (children 0..3 row-major; a child that does not exist
+    gets a meaningless value): :func:`_classify` of each child, with the loads and the
+    edge products shared. t must not be outside the parent (its sample box meets it).
+    ``xs``, ``ys``: as :func:`_edge_in_children`.
+
+    When the sample box meets one child only (small triangles in large areas), the edges
+    are evaluated at that child's two corners per edge alone; otherwise at all four
+    children's, with no early exit (a branch per test costs more than the arithmetic it
+    saves).
+    """
+    bi0, bi1, bj0, bj1 = box[t, 0], box[t, 1], box[t, 2], box[t, 3]
+    # separating axes x and y (the box meets the parent, so one comparison per side)
+    top, bot = bi0 <= im, bi1 > im
+    lef, rig = bj0 <= jm, bj1 > jm
+    h0, h1, h2, h3 = top & lef, top & rig, bot & lef, bot & rig
+    if not ((top & bot) | (lef & rig)):
+        # the box meets one child only: its edges evaluated at that child's corners alone
+        cx0, cx1 = (xs[0], xs[1]) if lef else (xs[2], xs[3])
+        cy0, cy1 = (ys[0], ys[1]) if top else (ys[2], ys[3])
+        hit = True
+        allin = True
+        for k in range(3):
+            a, b, ox, oy, tl = E[t, k, 0], E[t, k, 1], E[t, k, 2], E[t, k, 3], TL[t, k]
+            hx, lx = (cx0, cx1) if b > 0.0 else (cx1, cx0)
+            hy, ly = (cy1, cy0) if a > 0.0 else (cy0, cy1)
+            eh = a * (hy - oy) - b * (hx - ox)
+            el = a * (ly - oy) - b * (lx - ox)
+            hit &= (eh > 0.0) | ((eh == 0.0) & tl)
+            allin &= (el > 0.0) | ((el == 0.0) & tl)
+        a0, a1 = (i0, im) if top else (im + 1, i1)
+        b0, b1 = (j0, jm) if lef else (jm + 1, j1)
+        r = _relation(hit, allin, bi0 <= a0 and bi1 >= a1 and bj0 <= b0 and bj1 >= b1,
+                      bi0 >= a0 and bi1 <= a1 and bj0 >= b0 and bj1 <= b1)
+        o = np.int8(OUTSIDE)
+        return (r if h0 else o, r if h1 else o, r if h2 else o, r if h3 else o)
+    l0 = l1 = l2 = l3 = True
+    # edge normals: every edge evaluated for every child
+    for k in range(3):
+        g0, m0, g1, m1, g2, m2, g3, m3 = _edge_in_children(
+            E[t, k, 0], E[t, k, 1], E[t, k, 2], E[t, k, 3], TL[t, k], xs, ys)
+        h0 &= g0
+        h1 &= g1
+        h2 &= g2
+        h3 &= g3
+        l0 &= m0
+        l1 &= m1
+        l2 &= m2
+        l3 &= m3
+    hold_t, hold_b = bi0 <= i0 and bi1 >= im, bi0 <= im + 1 and bi1 >= i1
+    hold_l, hold_r = bj0 <= j0 and bj1 >= jm, bj0 <= jm + 1 and bj1 >= j1
+    in_t, in_b = bi0 >= i0 and bi1 <= im, bi0 >= im + 1 and bi1 <= i1
+    in_l, in_r = bj0 >= j0 and bj1 <= jm, bj0 >= jm + 1 and bj1 <= j1
+    return (_relation(h0, l0, hold_t and hold_l, in_t and in_l),
+            _relation(h1, l1, hold_t and hold_r, in_t and in_r),
+            _relation(h2, l2, hold_b and hold_l, in_b and in_l),
+            _relation(h3, l3, hold_b and hold_r, in_b and in_r))
+
+
+@njit(cache=True, inline="always")
+def _pixels_in(E, TL, box, t, i0, j0, im, jm, xs, ys):
+    """:func:`_children_relations` where every child is one pixel with one sample (an area
+    of at most 2 x 2 pixels, S = 1): SURROUNDING where the sample is inside, else OUTSIDE,
+    two products per edge and pixel row / column."""
+    bi0, bi1, bj0, bj1 = box[t, 0], box[t, 1], box[t, 2], box[t, 3]
+    top, bot = bi0 <= im, bi1 > im
+    lef, rig = bj0 <= jm, bj1 > jm
+    h0, h1, h2, h3 = top & lef, top & rig, bot & lef, bot & rig
+    for k in range(3):
+        a, b, ox, oy, tl = E[t, k, 0], E[t, k, 1], E[t, k, 2], E[t, k, 3], TL[t, k]
+        bl = b * (xs[0] - ox)
+        br = b * (xs[2] - ox)
+        at = a * (ys[0] - oy)
+        ab = a * (ys[2] - oy)
+        e0, e1, e2, e3 = at - bl, at - br, ab - bl, ab - br
+        h0 &= (e0 > 0.0) | ((e0 == 0.0) & tl)
+        h1 &= (e1 > 0.0) | ((e1 == 0.0) & tl)
+        h2 &= (e2 > 0.0) | ((e2 == 0.0) & tl)
+        h3 &= (e3 > 0.0) | ((e3 == 0.0) & tl)
+    return (np.int8(h0) * np.int8(SURROUNDING), np.int8(h1) * np.int8(SURROUNDING),
+            np.int8(h2) * np.int8(SURROUNDING), np.int8(h3) * np.int8(SURROUNDING))
+
+
 @njit(cache=True)
 def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, cand_t, cand_r,
          ids, counts, leaf_at, leaf_cond):
@@ -376,11 +515,19 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
 
     Notes
     -----
-    With one sample per pixel, one-pixel children are visited as soon as their list is made
-    (a pixel always stops), without a stack entry, and their list space is reused at once;
-    their list is made from the one sample: :func:`_classify` of a one-sample pixel is
-    SURROUNDING when the sample is inside, OUTSIDE otherwise (its four extreme samples
-    coincide, and the box test puts the pixel in the sample box).
+    A subdivided area's candidates are classified against its four children in one pass
+    (:func:`_children_relations`: :func:`_classify` of each child, loads and edge products
+    shared; :func:`_pixels_in` when the children are one-sample pixels), each child's list
+    going to its own slot of n entries above the parent's list (slot 3 - c for child c; the
+    slots of a path take at most 4 n0 per level, as contiguous lists would). A child with fewer than two candidates, or one
+    pixel with one sample, is visited as soon as its list is made (condition 1 or 2, or
+    a pixel always stops), without a stack entry. With one sample, :func:`_classify` of a
+    one-pixel area is SURROUNDING when the sample is inside, OUTSIDE otherwise (its four
+    extreme samples coincide, and the box test puts the pixel in the sample box). Each
+    stack entry carries how many of its list surround it, so condition 3 is only tried
+    where one does. The order in which areas are visited differs from a plain depth-first
+    walk; every area writes its own samples only, so ids, counters and the record do not
+    depend on it.
     """
     S = offsets.shape[0]
     oxmin, oxmax, oymin, oymax = _offset_bounds(offsets)
@@ -400,14 +547,18 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
     pool_r = np.empty(n0 * (4 * levels + 1) + 4, np.int8)
     pool_t[:n0] = cand_t
     pool_r[:n0] = cand_r
-    stack = np.empty((4 * levels + 4, 6), np.int64)     # i0, i1, j0, j1, list start, length
+    # i0, i1, j0, j1, list start, length, how many of the list surround the area
+    stack = np.empty((4 * levels + 4, 7), np.int64)
     stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = i0r, i1r, j0r, j1r
     stack[0, 4], stack[0, 5] = 0, n0
+    stack[0, 6] = 0
+    for q in range(n0):
+        stack[0, 6] += cand_r[q] == SURROUNDING
     sp = 1
     while sp > 0:
         sp -= 1
         i0, i1, j0, j1 = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
-        start, n = stack[sp, 4], stack[sp, 5]
+        start, n, nsur = stack[sp, 4], stack[sp, 5], stack[sp, 6]
         top = start + n
         # the visit, as _visit, written out: a call with these many array arguments costs
         # reference counting on each, more than the visit itself
@@ -415,7 +566,8 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
         # condition 1: all surfaces outside -> background (ids already -1)
         if n == 0:
             counters[1] += 1
-            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 0)
+            if leaf_at.shape[0]:
+                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 0)
             continue
         cx0, cx1 = j0 + ob[0], j1 + ob[1]
         cy0, cy1 = i0 + ob[2], i1 + ob[3]
@@ -434,12 +586,13 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                             if _inside(E, TL, t, j + offsets[k, 0], i + offsets[k, 1]):
                                 ids[i, j, k] = t
             counters[2] += 1
-            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
+            if leaf_at.shape[0]:
+                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
             continue
         # condition 3: a surrounding surface nearer than every other one over the area
         best = -1
         bestz = np.inf
-        for q in range(start, top):
+        for q in range(start, top if nsur > 0 else start):
             if pool_r[q] == SURROUNDING:
                 t = pool_t[q]
                 zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
@@ -462,7 +615,8 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                         for k in range(S):
                             ids[i, j, k] = best
                 counters[3] += 1
-                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
+                if leaf_at.shape[0]:
+                    _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
                 continue
         # a single pixel: resolve each sample by depth, as the depth buffer does
         if i0 == i1 and j0 == j1:
@@ -486,13 +640,56 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                             bt = t
                 ids[i0, j0, k] = bt
             counters[4] += 1
-            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
+            if leaf_at.shape[0]:
+                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
             continue
         counters[5] += 1
-        # subdivide into four (two where a side is one pixel); children pushed last-first,
-        # their lists appended in the same order so the top of the stack owns the top list
+        # subdivide into four (two where a side is one pixel): each candidate is classified
+        # against all four children at once (:func:`_children_relations`), into one list
+        # slot of n entries per child above the parent's list (slot 3 - c for child c);
+        # children are pushed last-first, so the top of the stack owns the topmost list
         im = (i0 + i1) // 2
         jm = (j0 + j1) // 2
+        xs = (j0 + oxmin, jm + oxmax, jm + 1 + oxmin, j1 + oxmax)
+        ys = (i0 + oymin, im + oymax, im + 1 + oymin, i1 + oymax)
+        n0c = n1c = n2c = n3c = 0
+        # children all one-sample pixels: classified by their samples (:func:`_pixels_in`)
+        pix = S == 1 and i1 - i0 <= 1 and j1 - j0 <= 1
+        u0 = u1 = u2 = u3 = 0
+        s3 = top
+        s2 = s3 + n
+        s1 = s2 + n
+        s0 = s1 + n
+        for q in range(start, top):
+            t = pool_t[q]
+            if pool_r[q] == SURROUNDING:
+                # a surface surrounding the parent surrounds the child: the edge functions
+                # are monotone in the sample coordinates, so the child's extreme samples,
+                # within the parent's, are inside every edge too, and the sample box
+                # holds the parent
+                r0 = r1 = r2 = r3 = np.int8(SURROUNDING)
+            elif pix:
+                r0, r1, r2, r3 = _pixels_in(E, TL, box, t, i0, j0, im, jm, xs, ys)
+            else:
+                r0, r1, r2, r3 = _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm,
+                                                     xs, ys)
+            # written unconditionally, kept when not outside (no branch to mispredict)
+            pool_t[s0 + n0c] = t
+            pool_r[s0 + n0c] = r0
+            n0c += r0 != OUTSIDE
+            u0 += r0 == SURROUNDING
+            pool_t[s1 + n1c] = t
+            pool_r[s1 + n1c] = r1
+            n1c += r1 != OUTSIDE
+            u1 += r1 == SURROUNDING
+            pool_t[s2 + n2c] = t
+            pool_r[s2 + n2c] = r2
+            n2c += r2 != OUTSIDE
+            u2 += r2 == SURROUNDING
+            pool_t[s3 + n3c] = t
+            pool_r[s3 + n3c] = r3
+            n3c += r3 != OUTSIDE
+            u3 += r3 == SURROUNDING
         for c in range(3, -1, -1):
             a0 = i0 if c < 2 else im + 1
             a1 = im if c < 2 else i1
@@ -500,53 +697,58 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
             b1 = jm if c % 2 == 0 else j1
             if a0 > a1 or b0 > b1:
                 continue
-            cstart = top
+            if c == 0:
+                cstart, nc, ns = s0, n0c, u0
+            elif c == 1:
+                cstart, nc, ns = s1, n1c, u1
+            elif c == 2:
+                cstart, nc, ns = s2, n2c, u2
+            else:
+                cstart, nc, ns = s3, n3c, u3
             if a0 == a1 and b0 == b1 and S == 1:
                 # a one-pixel child with one sample: the four extreme samples coincide, so
-                # _classify gives SURROUNDING when the sample is inside, else OUTSIDE
-                px = b0 + oxmin
-                py = a0 + oymin
-                for q in range(start, start + n):
-                    t = pool_t[q]
-                    if pool_r[q] == SURROUNDING or (
-                            box[t, 0] <= a0 and box[t, 1] >= a0 and box[t, 2] <= b0
-                            and box[t, 3] >= b0 and _inside(E, TL, t, px, py)):
-                        pool_t[top] = t
-                        pool_r[top] = SURROUNDING
-                        top += 1
-                # visited at once (a pixel always stops), its list space reused
-                nc = top - cstart
-                if nc == 0:
+                # its relations are SURROUNDING (sample inside) or OUTSIDE; visited at once
+                # (a pixel always stops), without a stack entry
+                if nc < 2:
+                    # condition 1 or 2, without a branch on which: the slot's first entry
+                    # is written (the parent has candidates), ids hold -1 already
                     counters[0] += 1
-                    counters[1] += 1
-                    _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 0)
-                elif nc == 1:
-                    counters[0] += 1
-                    counters[2] += 1
-                    ids[a0, b0, 0] = pool_t[cstart]
-                    _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 1)
+                    counters[1] += nc == 0
+                    counters[2] += nc == 1
+                    v = pool_t[cstart]
+                    ids[a0, b0, 0] = v if nc == 1 else -1
+                    if leaf_at.shape[0]:
+                        _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 1 - (nc == 0))
                 else:
                     _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, a0, a1, b0,
                            b1, pool_t, pool_r, cstart, nc, ids, counters, leaf_at, leaf_cond)
-                top = cstart
                 continue
-            dx0, dx1 = b0 + oxmin, b1 + oxmax
-            dy0, dy1 = a0 + oymin, a1 + oymax
-            for q in range(start, start + n):
-                t = pool_t[q]
-                r = pool_r[q]
-                # a surface surrounding the parent surrounds the child: the edge functions
-                # are monotone in the sample coordinates, so the child's extreme samples,
-                # within the parent's, are inside every edge too, and the sample box
-                # holds the parent
-                if r != SURROUNDING:
-                    r = _classify(E, TL, box, t, a0, a1, b0, b1, dx0, dx1, dy0, dy1)
-                if r != OUTSIDE:
-                    pool_t[top] = t
-                    pool_r[top] = r
-                    top += 1
+            if nc < 2:
+                # conditions 1 and 2 at once, without a stack entry
+                counters[0] += 1
+                if nc == 0:
+                    counters[1] += 1
+                    if leaf_at.shape[0]:
+                        _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 0)
+                    continue
+                t = pool_t[cstart]
+                if ns:
+                    for i in range(a0, a1 + 1):
+                        for j in range(b0, b1 + 1):
+                            for k in range(S):
+                                ids[i, j, k] = t
+                else:
+                    for i in range(max(a0, box[t, 0]), min(a1, box[t, 1]) + 1):
+                        for j in range(max(b0, box[t, 2]), min(b1, box[t, 3]) + 1):
+                            for k in range(S):
+                                if _inside(E, TL, t, j + offsets[k, 0], i + offsets[k, 1]):
+                                    ids[i, j, k] = t
+                counters[2] += 1
+                if leaf_at.shape[0]:
+                    _mark_leaf(leaf_at, leaf_cond, a0, a1, b0, b1, 1)
+                continue
             stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = a0, a1, b0, b1
-            stack[sp, 4], stack[sp, 5] = cstart, top - cstart
+            stack[sp, 4], stack[sp, 5], stack[sp, 6] = cstart, nc, ns
             sp += 1
     for c in range(6):
         counts[c] += counters[c]
@@ -656,16 +858,21 @@ def _warnock(E, TL, inva, z, box, plane, zmin, zerr, valid, offsets, width, heig
             a = own[q]
             r0 = pool_r[src[q]]
             t = pool_t[src[q]]
-            for c in range(4):
-                a0, a1, b0, b1 = _child_rect(c, areas[a, 0], areas[a, 1], areas[a, 2],
-                                             areas[a, 3])
-                if a0 > a1 or b0 > b1:
-                    crel[q, c] = -1
-                elif r0 == SURROUNDING:
-                    crel[q, c] = SURROUNDING
-                else:
-                    crel[q, c] = _classify(E, TL, box, t, a0, a1, b0, b1, b0 + ob[0],
-                                           b1 + ob[1], a0 + ob[2], a1 + ob[3])
+            i0, i1, j0, j1 = areas[a, 0], areas[a, 1], areas[a, 2], areas[a, 3]
+            im = (i0 + i1) // 2
+            jm = (j0 + j1) // 2
+            if r0 == SURROUNDING:
+                c0 = c1 = c2 = c3 = np.int8(SURROUNDING)
+            else:
+                c0, c1, c2, c3 = _children_relations(
+                    E, TL, box, t, i0, i1, j0, j1, im, jm,
+                    (j0 + ob[0], jm + ob[1], jm + 1 + ob[0], j1 + ob[1]),
+                    (i0 + ob[2], im + ob[3], im + 1 + ob[2], i1 + ob[3]))
+            # -1: no such child (a side of one pixel is split in two only along the other)
+            crel[q, 0] = c0
+            crel[q, 1] = c1 if j1 > j0 else -1
+            crel[q, 2] = c2 if i1 > i0 else -1
+            crel[q, 3] = c3 if i1 > i0 and j1 > j0 else -1
         # the children's lists, in area order then child order
         ntot = 0
         for q in range(total):
@@ -820,7 +1027,8 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
         "areas_by_stop_condition": {k: int(counters[1 + i])
                                     for i, k in enumerate(STOP_CONDITIONS)},
     }
-    return fragments_from_ids(tris, ids, stats)
+    # ids is this call's scratch: its storage becomes prim
+    return fragments_from_ids(tris, ids, stats, reuse_ids=True)
 
 
 METHOD = Method("area_subdivision", "visibility", area_subdivision,
