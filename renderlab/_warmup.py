@@ -125,6 +125,14 @@ def main(argv=None) -> int:
         from renderlab.raster.triangles import _warm_kernels
 
         _warm_kernels()
+        label = "fast Phong's parallel set-up"   # above _PARALLEL_SETUP visible faces only
+        from renderlab.shading import fast_phong
+
+        saved, fast_phong._PARALLEL_SETUP = fast_phong._PARALLEL_SETUP, 0
+        try:
+            render(scene_from_dict(tiny_scene(shading="fast_phong")))
+        finally:
+            fast_phong._PARALLEL_SETUP = saved
         label = "depth sort tie groups"   # only coplanar overlapping faces reach them
         decal = tiny_scene("depth_sort")
         decal["objects"].append({"name": "decal", "shape": {"type": "plane", "size": [2, 2]},
