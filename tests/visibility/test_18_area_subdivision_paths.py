@@ -51,14 +51,8 @@ def _classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
     return asd.OVERLAPPING
 
 
-_C = st.one_of(st.floats(-6.0, 40.0), st.sampled_from([k / 2.0 for k in range(-4, 76)]))
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
-       st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
-def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
-    w = h = 32
+def _set_up(tris, samples, w=32, h=32):
+    """``asd._setup`` of the triangles on a w x h image: (m, offsets, E, TL, box, valid)."""
     xy = np.ascontiguousarray(np.array(tris, np.float64).reshape(-1, 3, 2))
     off = np.ascontiguousarray(sample_offsets(samples), np.float64)
     m = len(xy)
@@ -66,6 +60,17 @@ def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
     inva, zmin, zerr, plane = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((m, 5))
     box, valid = np.zeros((m, 4), np.int64), np.zeros(m, np.bool_)
     asd._setup(xy, np.zeros((m, 3)), off, w, h, E, TL, inva, box, plane, zmin, zerr, valid)
+    return m, off, E, TL, box, valid
+
+
+_C = st.one_of(st.floats(-6.0, 40.0), st.sampled_from([k / 2.0 for k in range(-4, 76)]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
+       st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
+def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
+    m, off, E, TL, box, valid = _set_up(tris, samples)
     i0, i1 = sorted(area[:2])
     j0, j1 = sorted(area[2:])
     got = np.zeros(m, np.int8)
@@ -107,14 +112,7 @@ def _check_children(E, TL, box, valid, off, i0, i1, j0, j1):
 @given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
        st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
 def test_four_children_at_once_equal_classify_per_child(tris, area, samples):
-    w = h = 32
-    xy = np.ascontiguousarray(np.array(tris, np.float64).reshape(-1, 3, 2))
-    off = np.ascontiguousarray(sample_offsets(samples), np.float64)
-    m = len(xy)
-    E, TL = np.zeros((m, 3, 4)), np.zeros((m, 3), np.bool_)
-    inva, zmin, zerr, plane = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((m, 5))
-    box, valid = np.zeros((m, 4), np.int64), np.zeros(m, np.bool_)
-    asd._setup(xy, np.zeros((m, 3)), off, w, h, E, TL, inva, box, plane, zmin, zerr, valid)
+    _, off, E, TL, box, valid = _set_up(tris, samples)
     i0, i1 = sorted(area[:2])
     j0, j1 = sorted(area[2:])
     _check_children(E, TL, box, valid, off, i0, i1, j0, j1)
