@@ -11,7 +11,8 @@ __all__ = ["Geometry"]
 
 @dataclass(frozen=True)
 class Geometry:
-    """All objects of a scene merged into one indexed triangle mesh, in world space.
+    """All objects of a scene merged into one indexed triangle mesh, in world space; its
+    arrays are read-only.
 
     Vertices of smooth objects are shared between faces and carry the smoothed vertex
     normal; vertices of faceted objects (``smooth: false``) are split per source polygon
@@ -71,6 +72,18 @@ class Geometry:
     degenerate_faces: int = 0
     object_bounds: np.ndarray | None = None
     vertex_normals: bool = True
+
+    def __post_init__(self):
+        # Read-only, whatever built it: a single object's arrays are the geometry cache's
+        # own (shared by later renders), and numba compiles a kernel once per argument
+        # type, read-only being one; one type for every path means the warm-up's kernels
+        # serve every scene (else a cached 1M-face sphere paid a compile on first use).
+        # Views, so that the arrays a caller passed stay writable for the caller.
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                view = value.view()
+                view.flags.writeable = False
+                object.__setattr__(self, name, view)
 
     @property
     def n_faces(self) -> int:
