@@ -43,6 +43,10 @@ What renderlab does (Newell, Newell and Sancha's version of it):
    overlap goes; any other pair passes test 2 or 3, so the first ``S'`` that fails every
    test is the one the plain walk of the list would find, with far fewer comparisons
    (``tile=-1`` of ``_paint_order`` walks the whole list; the tests check they agree).
+   Each triangle's walk as it would be with that triangle first and nothing moved is done
+   beforehand for all of them in parallel (``_clean_scan``); while nothing is moved, a
+   triangle all of whose comparisons passed there is painted at once with the counts
+   found there (the same order, events and counters as walking it then).
 
    If every test fails, ``S'`` is moved to the front of the list (a *reorder*) and the
    comparisons start again with it. A triangle that has to be moved a second time shows a
@@ -105,7 +109,8 @@ from renderlab.tolerances import TOL
 __all__ = ["depth_sort"]
 
 #: Record layout of one triangle (float64 row): x0 y0 x1 y1 x2 y2 | z0 z1 z2 | invw0..2 |
-#: depth0..2 | bary (corner-major, 3 x 3).
+#: depth0..2 | bary (corner-major, 3 x 3). The walk keeps the first ``_W`` columns (what
+#: the tests read) of every row in a narrower array of its own (``G`` in ``_paint_order``).
 _Z, _W, _D, _B, _NC = 6, 9, 12, 15, 24
 #: Plane-side tolerance (``TOL.plane_side``) and image-plane line tolerance of the
 #: cycle-breaking split (``TOL.split_line``, pixels); aliases: kernels read globals only.
@@ -397,14 +402,36 @@ def _tile_size(B, nR):
     ones compare more pairs that do not overlap)."""
     if nR == 0:
         return 8
-    side = np.empty(nR, np.int64)
+    # the median by counting: sides above 128 all count as "large" (only the order matters,
+    # and any median above 128 gives 256)
+    hist = np.zeros(130, np.int64)
     for t in range(nR):
-        side[t] = max(B[t, 1] - B[t, 0], B[t, 3] - B[t, 2]) + 1
-    med = np.sort(side)[nR // 2]
+        hist[min(max(B[t, 1] - B[t, 0], B[t, 3] - B[t, 2]) + 1, 129)] += 1
+    med = 0
+    acc = 0
+    while acc + hist[med] <= nR // 2:
+        acc += hist[med]
+        med += 1
     ts = 8
     while ts < 2 * med and ts < 256:
         ts *= 2
     return ts
+
+
+@njit(cache=True, inline="always")
+def _tdiv(a, ts, lg):
+    """``a // ts`` for ``a >= 0``: a shift when ``ts == 1 << lg`` (``lg`` from
+    ``_log2``), else a division."""
+    return a >> lg if lg >= 0 else a // ts
+
+
+@njit(cache=True)
+def _log2(ts):
+    """``lg`` with ``ts == 1 << lg``, or -1 when ``ts`` is not a power of two."""
+    lg = 0
+    while (1 << lg) < ts:
+        lg += 1
+    return lg if (1 << lg) == ts else -1
 
 
 @njit(cache=True)
@@ -425,24 +452,34 @@ def _bin(D, B, nR, ts, width, height):
         Its greatest depth (``D[:, 1]``).
     box : (e, 4) int64
         Its sample box (``B``: rows i0, i1, columns j0, j1).
+
+    first : (nR,) int64
+        The entry of each triangle in the first of its tiles (row-major).
+
+    ``ranks``, ``zmax`` and ``box`` are views of one (e, 6) buffer, an entry's fields side
+    by side (one cache line per entry for the walk).
     """
     ntx = (width + ts - 1) // ts
     nty = (height + ts - 1) // ts
+    lg = _log2(ts)
     start = np.zeros(ntx * nty + 1, np.int64)
     for t in range(nR):
-        for ty in range(B[t, 0] // ts, B[t, 1] // ts + 1):
-            for tx in range(B[t, 2] // ts, B[t, 3] // ts + 1):
+        for ty in range(_tdiv(B[t, 0], ts, lg), _tdiv(B[t, 1], ts, lg) + 1):
+            for tx in range(_tdiv(B[t, 2], ts, lg), _tdiv(B[t, 3], ts, lg) + 1):
                 start[ty * ntx + tx + 1] += 1
     for k in range(ntx * nty):
         start[k + 1] += start[k]
     fill = start[:-1].copy()
     e = start[-1]
-    ranks = np.empty(e, np.int64)
-    zmax = np.empty(e)
-    box = np.empty((e, 4), np.int64)
+    buf = np.empty((e, 6), np.int64)
+    ranks = buf[:, 0]
+    zmax = buf.view(np.float64)[:, 1]
+    box = buf[:, 2:6]
+    first = np.empty(nR, np.int64)
     for t in range(nR):
-        for ty in range(B[t, 0] // ts, B[t, 1] // ts + 1):
-            for tx in range(B[t, 2] // ts, B[t, 3] // ts + 1):
+        first[t] = fill[_tdiv(B[t, 0], ts, lg) * ntx + _tdiv(B[t, 2], ts, lg)]
+        for ty in range(_tdiv(B[t, 0], ts, lg), _tdiv(B[t, 1], ts, lg) + 1):
+            for tx in range(_tdiv(B[t, 2], ts, lg), _tdiv(B[t, 3], ts, lg) + 1):
                 k = ty * ntx + tx
                 f = fill[k]
                 ranks[f] = t
@@ -450,7 +487,128 @@ def _bin(D, B, nR, ts, width, height):
                 for c in range(4):
                     box[f, c] = B[t, c]
                 fill[k] = f + 1
-    return ntx, start, ranks, zmax, box
+    return ntx, start, ranks, zmax, box, first
+
+
+@njit(cache=True, parallel=True)
+def _clean_scan(G, D, B, face, nR, ts, ntx, tstart, tranks, tzmax, tbox, tfirst):
+    """The tile walk of every sorted triangle, in parallel, as ``_paint_order`` would do it
+    with that triangle first in the list and nothing moved: whether it may be painted at
+    once, and the comparisons counted on the way.
+
+    A triangle at position ``r`` is *clean* when every later triangle sharing a tile with
+    it passes one of the tests against it, and none is a coplanar tie. When the walk
+    reaches position ``r`` with no moved triangle on the stack and none of the later ones
+    gone, its candidates are exactly those: it is painted with these counts (the tests
+    read only the rows ``0 .. nR - 1``, which the walk never changes). A triangle compared
+    in an earlier tile of the walk is not compared again: its box, and whether the tile's
+    depth break comes before it (the tiles are sorted by greatest depth), do not depend on
+    the tile, so that tile is the first of their common ones in row-major order.
+
+    Parameters
+    ----------
+    G, D, B, face
+        The records of ``_sorted_rows`` (``G``: raster x, y and NDC z).
+    nR : int
+        Sorted triangles (rows ``0 .. nR - 1``).
+    ts, ntx, tstart, tranks, tzmax, tbox, tfirst
+        The tiles (``_bin``).
+
+    Returns
+    -------
+    clean : (nR,) bool
+    cnt : (nR, 7) int32
+        Per clean triangle: comparisons, then passes of tests 1..6 (not set for others).
+    """
+    clean = np.zeros(nR, np.bool_)
+    cnt = np.empty((nR, 7), np.int32)
+    lg = _log2(ts)
+    for p in prange(nR):
+        zmin = D[p, 0]
+        pflat = D[p, 0] == D[p, 1]
+        pi0, pi1, pj0, pj1 = B[p, 0], B[p, 1], B[p, 2], B[p, 3]
+        ty0, ty1 = _tdiv(pi0, ts, lg), _tdiv(pi1, ts, lg)
+        tx0, tx1 = _tdiv(pj0, ts, lg), _tdiv(pj1, ts, lg)
+        ok = True
+        ncmp, n1, n2, n3 = 0, 0, 0, 0
+        npass = np.zeros(3, np.int64)
+        for ty in range(ty0, ty1 + 1):
+            if not ok:
+                break
+            for tx in range(tx0, tx1 + 1):
+                tj = ty * ntx + tx
+                lo = tstart[tj]
+                hi = tstart[tj + 1]
+                if ty == ty0 and tx == tx0:
+                    lo = tfirst[p]
+                    hi = lo
+                while lo < hi:
+                    mid = (lo + hi) >> 1
+                    if tranks[mid] < p:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                k = lo
+                end = tstart[tj + 1]
+                while k < end:
+                    if tzmax[k] < zmin or (tzmax[k] == zmin and not pflat):
+                        ncmp += 1
+                        n1 += 1
+                        break
+                    if tbox[k, 3] < pj0 or pj1 < tbox[k, 2]:
+                        ncmp += 1
+                        n2 += 1
+                        k += 1
+                        continue
+                    if tbox[k, 1] < pi0 or pi1 < tbox[k, 0]:
+                        ncmp += 1
+                        n3 += 1
+                        k += 1
+                        continue
+                    c = tranks[k]
+                    k += 1
+                    if c == p:
+                        continue
+                    if (ty != max(ty0, _tdiv(tbox[k - 1, 0], ts, lg))
+                            or tx != max(tx0, _tdiv(tbox[k - 1, 2], ts, lg))):
+                        continue
+                    ncmp += 1
+                    res = _compare(G, D, B, face, p, c)
+                    if res == 0 or res == _TIE:
+                        ok = False
+                        break
+                    if res == 1:
+                        n1 += 1
+                    elif res == 2:
+                        n2 += 1
+                    elif res == 3:
+                        n3 += 1
+                    else:
+                        npass[res - 4] += 1
+                if not ok:
+                    break
+        if ok:
+            clean[p] = True
+            cnt[p, 0] = ncmp
+            cnt[p, 1], cnt[p, 2], cnt[p, 3] = n1, n2, n3
+            cnt[p, 4], cnt[p, 5], cnt[p, 6] = npass[0], npass[1], npass[2]
+    return clean, cnt
+
+
+@njit(cache=True)
+def _attributes(T, G, t, nR, src, invw, depth, bary):
+    """Fill row ``t`` of the full records ``T`` (what a split reads) if it is a sorted
+    row (``t < nR``): raster x, y and NDC z from ``G``, the rest from its input row
+    ``src[t]``. Pieces are written to ``T`` in full."""
+    if t < nR:
+        for c in range(_W):
+            T[t, c] = G[t, c]
+        u = src[t]
+        for k in range(3):
+            T[t, _W + k] = invw[u, k]
+            T[t, _D + k] = depth[u, k]
+            for c in range(3):
+                T[t, _B + 3 * k + c] = bary[u, k, c]
 
 
 @njit(cache=True)
@@ -465,51 +623,97 @@ def _event(ev, ne, step, kind, test, p, q, target, first, count):
     return ev, ne + 1
 
 
+@njit(cache=True)
+def _stable_argsort_desc(a):
+    """``np.argsort(-a, kind="mergesort")`` for finite (m,) float64 ``a``, as an LSD radix
+    sort (six 11-bit passes over order-preserving integer keys; stable, so equal values
+    keep their index order, and ``-0.0`` counts as ``0.0`` as the comparison sort has it).
+
+    Returns (m,) int64.
+    """
+    m = a.shape[0]
+    neg = np.empty(m)
+    for i in range(m):
+        neg[i] = 0.0 if a[i] == 0.0 else -a[i]
+    key = neg.view(np.uint64)
+    top = np.uint64(1) << np.uint64(63)
+    for i in range(m):
+        u = key[i]
+        key[i] = ~u if (u & top) else (u | top)
+    idx = np.arange(m)
+    key2 = np.empty(m, np.uint64)
+    idx2 = np.empty(m, np.int64)
+    cnt = np.zeros(2049, np.int64)
+    mask = np.uint64(2047)
+    for sh in range(0, 66, 11):
+        shift = np.uint64(sh)
+        cnt[:] = 0
+        for i in range(m):
+            cnt[np.int64((key[i] >> shift) & mask) + 1] += 1
+        if cnt.max() == m:
+            continue
+        for d in range(2048):
+            cnt[d + 1] += cnt[d]
+        for i in range(m):
+            d = np.int64((key[i] >> shift) & mask)
+            f = cnt[d]
+            key2[f] = key[i]
+            idx2[f] = idx[i]
+            cnt[d] = f + 1
+        key, key2 = key2, key
+        idx, idx2 = idx2, idx
+    return idx
+
+
 @njit(cache=True, parallel=True)
 def _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width, height):
-    """Sort by greatest depth: records (T, face, D, B; see ``_derive``) of the triangles
+    """Sort by greatest depth: records (G, face, D, B; see ``_derive``) of the triangles
     that cover a sample, row ``r`` = position ``r`` in the sorted list (surfaces of similar
     depth are near in memory), with 64 spare rows for pieces.
 
     Equal farthest depths keep the submission order (ties between coincident faces are
-    settled by ``_compare``, whatever the order). ``src`` (cap,) int64: the input row
+    settled by ``_compare``, whatever the order; the sort is ``_stable_argsort_desc``).
+    ``G`` (cap, 9): raster x, y and NDC z; ``T`` (cap, 24): the full records, allocated
+    and left unfilled (see ``_paint_order``); ``src`` (cap,) int64: the input row
     (submission order) of each record.
     """
     n0 = face0.shape[0]
     oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
-    D0 = np.zeros((n0, 4))
-    B0 = np.zeros((n0, 4), np.int64)
+    # which cover a sample (``_derive``'s test) and their greatest depth, the sort key
+    zmax = np.empty(n0)
     valid = np.zeros(n0, np.bool_)
     for t in prange(n0):
-        valid[t] = _derive_corners(xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0], xy[t, 1, 1],
-                                   xy[t, 2, 0], xy[t, 2, 1], z[t, 0], z[t, 1], z[t, 2],
-                                   D0, B0, t, oxmin, oxmax, oymin, oymax, width, height)
+        x0, y0, x1, y1 = xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0], xy[t, 1, 1]
+        x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
+        zmax[t] = max(z[t, 0], max(z[t, 1], z[t, 2]))
+        if canonical_area2(x0, y0, x1, y1, x2, y2) != 0.0:
+            i0, i1, j0, j1 = sample_bbox(min(x0, min(x1, x2)), max(x0, max(x1, x2)),
+                                         min(y0, min(y1, y2)), max(y0, max(y1, y2)),
+                                         oxmin, oxmax, oymin, oymax, width, height)
+            valid[t] = i0 <= i1 and j0 <= j1
     R = np.nonzero(valid)[0]
-    R = R[np.argsort(-D0[R, 1], kind="mergesort")]
+    R = R[_stable_argsort_desc(zmax[R])]
     nR = R.shape[0]
     cap = nR + 64
     T = np.empty((cap, _NC))
+    G = np.empty((cap, _W))
     face = np.empty(cap, np.int32)
     src = np.empty(cap, np.int64)
-    D = np.zeros((cap, 4))
-    B = np.zeros((cap, 4), np.int64)
+    D = np.empty((cap, 4))
+    B = np.empty((cap, 4), np.int64)
+    D[nR:] = 0.0
+    B[nR:] = 0
     for r in prange(nR):
         t = R[r]
         for k in range(3):
-            T[r, 2 * k] = xy[t, k, 0]
-            T[r, 2 * k + 1] = xy[t, k, 1]
-            T[r, _Z + k] = z[t, k]
-            T[r, _W + k] = invw[t, k]
-            T[r, _D + k] = depth[t, k]
-            for c in range(3):
-                T[r, _B + 3 * k + c] = bary[t, k, c]
+            G[r, 2 * k] = xy[t, k, 0]
+            G[r, 2 * k + 1] = xy[t, k, 1]
+            G[r, _Z + k] = z[t, k]
         face[r] = face0[t]
         src[r] = t
-        for c in range(4):
-            D[r, c] = D0[t, c]
-            B[r, c] = B0[t, c]
-    return T, face, D, B, src
+        _derive(G, D, B, r, oxmin, oxmax, oymin, oymax, width, height)
+    return T, G, face, D, B, src
 
 
 @njit(cache=True)
@@ -539,8 +743,12 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     Returns
     -------
     T : (n, 24) float64
-        Records of the triangles that cover a sample, in sorted order (their number is
-        ``counters[_C_SORTED]``), then every piece made.
+        Full records (``_NC`` columns) of the rows split and of every piece made; the
+        other rows are not filled (``_gather`` reads them from the inputs).
+    G : (n, 9) float64
+        Raster x, y and NDC z (the first columns of a record: all the tests read) of the
+        triangles that cover a sample, in sorted order (their number is
+        ``counters[_C_SORTED]``), then of every piece made.
     face : (n,) int32
     order : (k,) int64
         Rows of ``T`` to paint, first to last.
@@ -559,10 +767,10 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     n0 = face0.shape[0]
     oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
-    T, face, D, B, src = _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width,
-                                      height)
-    nR = T.shape[0] - 64
-    cap = T.shape[0]
+    T, G, face, D, B, src = _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width,
+                                         height)
+    nR = G.shape[0] - 64
+    cap = G.shape[0]
     R = np.arange(nR)
     tied = np.zeros(cap, np.bool_)
     counters[_C_SORTED] = nR
@@ -578,9 +786,15 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     binned = tile >= 0
     ts = (tile if tile > 0 else _tile_size(B, nR)) if binned else 1
     counters[_C_TILE] = ts if binned else 0
-    ntx, tstart, tranks, tzmax, tbox = _bin(D, B, nR if binned else 0, ts, width, height)
+    ntx, tstart, tranks, tzmax, tbox, tfirst = _bin(D, B, nR if binned else 0, ts, width,
+                                                    height)
     tcur = tstart[:-1].copy()
     seen = np.zeros(nR, np.int64)
+    # the walk of each triangle done in advance, in parallel (``_clean_scan``): used while
+    # no triangle is moved and none of the sorted list ahead is gone (``ahead`` counts them)
+    clean, ccnt = _clean_scan(G, D, B, face, nR if binned else 0, ts, ntx, tstart, tranks,
+                              tzmax, tbox, tfirst)
+    ahead = 0
     stamp = 0
     n = n0
     ns = 0
@@ -594,6 +808,17 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     eps = np.empty(3)
     it = 0
     while True:
+        if binned and ns == 0 and ahead == 0:
+            # R[r] == r here: the sorted rows are the sorted list until a triangle moves
+            while pos < nR and clean[pos] and it < max_iter:
+                it += 1
+                counters[_C_CMP] += ccnt[pos, 0]
+                for c in range(6):
+                    counters[_C_PASS + c] += ccnt[pos, c + 1]
+                order[no] = pos
+                no += 1
+                gone[pos] = True
+                pos += 1
         it += 1
         if ns > 0:
             p = stack[ns - 1]
@@ -601,6 +826,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
         else:
             while pos < nR and gone[R[pos]]:
                 pos += 1
+                ahead -= 1
             if pos >= nR:
                 break
             p = R[pos]
@@ -622,7 +848,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
         top = ns - 1 if p_in_stack else ns
         for k in range(top):
             c = stack[k]
-            res = _compare(T, D, B, face, p, c)
+            res = _compare(G, D, B, face, p, c)
             if res == _TIE:
                 ties.append((p, c))
                 tied[p] = True
@@ -675,7 +901,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                             continue
                         seen[c] = stamp
                         counters[_C_CMP] += 1
-                        res = _compare(T, D, B, face, p, c)
+                        res = _compare(G, D, B, face, p, c)
                         if res == _TIE:
                             ties.append((p, c))
                             tied[p] = True
@@ -697,7 +923,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                     # sorted by greatest depth: the rest are all entirely nearer (test 1)
                     counters[_C_PASS] += 1
                     break
-                res = _compare(T, D, B, face, p, c)
+                res = _compare(G, D, B, face, p, c)
                 if res == _TIE:
                     ties.append((p, c))
                     tied[p] = True
@@ -720,6 +946,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                 ns -= 1
             else:
                 gone[q] = True
+                ahead += 1
             stack[ns] = q
             ns += 1
             continue
@@ -732,30 +959,36 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
             tk = -1
             if split and counters[_C_SPLIT] < max_splits:
                 if n + 3 > cap:
-                    cap2 = 2 * cap
+                    # rows nR .. n0 - 1 (input triangles that cover no sample) are never
+                    # filled: n may exceed cap
+                    cap2 = max(2 * cap, n + 3)
+                    nc = min(n, cap)
                     T2 = np.empty((cap2, _NC))
-                    T2[:n] = T[:n]
+                    T2[:nc] = T[:nc]
                     T = T2
+                    G2 = np.empty((cap2, _W))
+                    G2[:nc] = G[:nc]
+                    G = G2
                     f2 = np.empty(cap2, np.int32)
-                    f2[:n] = face[:n]
+                    f2[:nc] = face[:nc]
                     face = f2
                     r2 = np.empty(cap2, np.int64)
-                    r2[:n] = src[:n]
+                    r2[:nc] = src[:nc]
                     src = r2
                     t2 = np.zeros(cap2, np.bool_)
-                    t2[:n] = tied[:n]
+                    t2[:nc] = tied[:nc]
                     tied = t2
                     D2 = np.zeros((cap2, 4))
-                    D2[:n] = D[:n]
+                    D2[:nc] = D[:nc]
                     D = D2
                     B2 = np.zeros((cap2, 4), np.int64)
-                    B2[:n] = B[:n]
+                    B2[:nc] = B[:nc]
                     B = B2
                     m2 = np.zeros(cap2, np.bool_)
-                    m2[:n] = moved[:n]
+                    m2[:nc] = moved[:nc]
                     moved = m2
                     g2 = np.zeros(cap2, np.bool_)
-                    g2[:n] = gone[:n]
+                    g2[:nc] = gone[:nc]
                     gone = g2
                     s2 = np.empty(cap2, np.int64)
                     s2[:ns] = stack[:ns]
@@ -764,6 +997,8 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                     o2[:no] = order[:no]
                     order = o2
                     cap = cap2
+                _attributes(T, G, p, nR, src, invw, depth, bary)
+                _attributes(T, G, q, nR, src, invw, depth, bary)
                 m, target, cut = _split_pair(T, D, face, p, q, n, s, eps)
                 if m > 0:
                     tk = qk if target == q else (ns - 1 if p_in_stack else -1)
@@ -775,6 +1010,8 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                 k = qk
                 while m == 0 and k < ns - 1:
                     sp, sq = stack[k], stack[k + 1]
+                    _attributes(T, G, sp, nR, src, invw, depth, bary)
+                    _attributes(T, G, sq, nR, src, invw, depth, bary)
                     m, target, cut = _split_pair(T, D, face, sp, sq, n, s, eps)
                     if m > 0:
                         tk = k if target == stack[k] else k + 1
@@ -798,6 +1035,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                     ns -= 1
                 else:
                     gone[target] = True
+                    ahead += 1
                 # The moved triangles left in the list were moved to precede one another
                 # up to the triangle just split; the pieces go on top of them untested, so
                 # those moves no longer form a chain of failed comparisons ending at the
@@ -805,9 +1043,12 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                 # unmoved again (a real cycle is found again by fresh moves).
                 for k in range(ns):
                     moved[stack[k]] = False
+                for k in range(m):
+                    for c in range(_W):
+                        G[n + k, c] = T[n + k, c]
                 # far-side pieces on top
                 for k in range(m - 1, -1, -1):
-                    if _derive(T, D, B, n + k, oxmin, oxmax, oymin, oymax, width, height):
+                    if _derive(G, D, B, n + k, oxmin, oxmax, oymin, oymax, width, height):
                         stack[ns] = n + k
                         ns += 1
                 n += m
@@ -824,7 +1065,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     tie_arr = np.empty((len(ties), 2), np.int64)
     for k in range(len(ties)):
         tie_arr[k, 0], tie_arr[k, 1] = ties[k]
-    return T[:n], face[:n], order[:no], ev[:ne], tie_arr, src[:n]
+    return T[:n], G[:n], face[:n], order[:no], ev[:ne], tie_arr, src[:n]
 
 
 @njit(cache=True, inline="always")
@@ -953,7 +1194,7 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
     box = np.empty((m, 4), np.int64)
     start = np.zeros(nb + 1, np.int64)
-    for t in range(m):
+    for t in prange(m):
         x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
         x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
         x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
@@ -964,8 +1205,9 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
         if i0 > i1 or j0 > j1 or canonical_area2(x0, y0, x1, y1, x2, y2) == 0.0:
             i0, i1 = 0, -1
         box[t, 0], box[t, 1], box[t, 2], box[t, 3] = i0, i1, j0, j1
-        if i0 <= i1:
-            for b in range(i0 // band_h, i1 // band_h + 1):
+    for t in range(m):
+        if box[t, 0] <= box[t, 1]:
+            for b in range(box[t, 0] // band_h, box[t, 1] // band_h + 1):
                 start[b + 1] += 1
     for b in range(nb):
         start[b + 1] += start[b]
@@ -1100,10 +1342,12 @@ def _paint(xy, offsets, band_h, ids, ties=None, first=0):
     return _paint_ties(xy, offsets, band_h, ids, ties, first)[0]
 
 
-@njit(cache=True)
-def _gather(T, face, order):
-    """The painted rows ``order`` of ``T`` / ``face`` as TriangleList fields (xy, z, invw,
-    depth, bary, face), contiguous."""
+@njit(cache=True, parallel=True)
+def _gather(T, G, face, order, nR, src, invw0, depth0, bary0):
+    """The painted rows ``order`` as TriangleList fields (xy, z, invw, depth, bary, face),
+    contiguous: xy and z from ``G``, invw, depth and bary of a sorted row (below ``nR``)
+    from its input row ``src`` of ``invw0``, ``depth0``, ``bary0`` (the triangle list's),
+    of a piece from ``T`` (see ``_paint_order``)."""
     k = order.shape[0]
     xy = np.empty((k, 3, 2))
     z = np.empty((k, 3))
@@ -1111,17 +1355,26 @@ def _gather(T, face, order):
     depth = np.empty((k, 3))
     bary = np.empty((k, 3, 3))
     f = np.empty(k, np.int32)
-    for i in range(k):
+    for i in prange(k):
         t = order[i]
         f[i] = face[t]
         for c in range(3):
-            xy[i, c, 0] = T[t, 2 * c]
-            xy[i, c, 1] = T[t, 2 * c + 1]
-            z[i, c] = T[t, _Z + c]
-            invw[i, c] = T[t, _W + c]
-            depth[i, c] = T[t, _D + c]
-            for e in range(3):
-                bary[i, c, e] = T[t, _B + 3 * c + e]
+            xy[i, c, 0] = G[t, 2 * c]
+            xy[i, c, 1] = G[t, 2 * c + 1]
+            z[i, c] = G[t, _Z + c]
+        if t < nR:
+            u = src[t]
+            for c in range(3):
+                invw[i, c] = invw0[u, c]
+                depth[i, c] = depth0[u, c]
+                for e in range(3):
+                    bary[i, c, e] = bary0[u, c, e]
+        else:
+            for c in range(3):
+                invw[i, c] = T[t, _W + c]
+                depth[i, c] = T[t, _D + c]
+                for e in range(3):
+                    bary[i, c, e] = T[t, _B + 3 * c + e]
     return xy, z, invw, depth, bary, f
 
 
@@ -1218,7 +1471,7 @@ def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
     binning changes nothing)."""
     tris = triangle_list(geometry, camera, front_mask, samples)
     counters = np.zeros(_NCOUNT, np.int64)
-    T, face, order, ev, tie_pairs, src = _paint_order(
+    T, G, face, order, ev, tie_pairs, src = _paint_order(
         tris.xy, tris.z, tris.invw, tris.depth, tris.bary, tris.face, tris.offsets,
         tris.width, tris.height, bool(split), counters, record is not None, int(tile))
     k = len(order)
@@ -1229,7 +1482,8 @@ def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
                                                                 tris.xy, tris.z)
         tie_pairs = np.unique(np.sort(tie_pairs, axis=1), axis=0)
         ties = {"member": member, "group": group, "source": source, "corners": corners}
-    pxy, pz, pinvw, pdepth, pbary, pface = _gather(T, face, order)
+    pxy, pz, pinvw, pdepth, pbary, pface = _gather(T, G, face, order, counters[_C_SORTED],
+                                                   src, tris.invw, tris.depth, tris.bary)
     pieces = TriangleList(face=pface, xy=pxy, z=pz, invw=pinvw, depth=pdepth, bary=pbary,
                           width=tris.width, height=tris.height, offsets=tris.offsets,
                           stats=tris.stats)
@@ -1248,14 +1502,14 @@ def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
              "tie_groups": 0 if ties is None else len(np.unique(ties["group"])),
              "tie_samples": settled}
     if record is not None:
-        _fill_record(record, T, face, order, ev, c[_C_SORTED], tris.offsets, tie_pairs,
+        _fill_record(record, G, face, order, ev, c[_C_SORTED], tris.offsets, tie_pairs,
                      row_group, ties)
     return fragments_from_ids(pieces, ids, stats)
 
 
-def _fill_record(record, T, face, order, ev, n0, offsets, tie_pairs, row_group, ties):
-    n = len(T)
-    record["pieces"] = np.ascontiguousarray(T[:, 0:6].reshape(n, 3, 2))
+def _fill_record(record, G, face, order, ev, n0, offsets, tie_pairs, row_group, ties):
+    n = len(G)
+    record["pieces"] = np.ascontiguousarray(G[:, 0:6].reshape(n, 3, 2))
     record["order"] = np.asarray(order, np.int64)
     record["piece_face"] = np.asarray(face, np.int32)
     record["piece_split"] = np.arange(n) >= n0
