@@ -248,6 +248,57 @@ def _offset_bounds(offsets):
             offsets[:, 1].max())
 
 
+@njit(cache=True, inline="always")
+def _obscuring(pool_t, pool_r, start, top_sur, top, plane, zmin, zerr, cx0, cx1, cy0, cy1):
+    """Condition 3: the surrounding surface of the area's list ``pool_t[start:top]``
+    (looked for in ``[start, top_sur)``) nearer than every other one over the area, whose
+    sample box corners are ``cx0..cx1`` x ``cy0..cy1``; -1 when there is none."""
+    best = -1
+    bestz = np.inf
+    for q in range(start, top_sur):
+        if pool_r[q] == SURROUNDING:
+            t = pool_t[q]
+            zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
+            if zmx < bestz:
+                bestz = zmx
+                best = t
+    if best < 0:
+        return -1
+    for q in range(start, top):
+        t = pool_t[q]
+        if t == best:
+            continue
+        lo = max(zmin[t], _plane_range(plane, t, cx0, cx1, cy0, cy1)[0])
+        if not (bestz + _ZSLACK < lo - zerr[t]):
+            return -1
+    return best
+
+
+@njit(cache=True, inline="always")
+def _resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids):
+    """Each sample of pixel (i0, j0) by depth among ``pool_t[start:top]``, as the depth
+    buffer does (nearest wins, the first listed on ties), into ``ids[i0, j0]``."""
+    for k in range(offsets.shape[0]):
+        px = j0 + offsets[k, 0]
+        py = i0 + offsets[k, 1]
+        bz = np.inf
+        bt = -1
+        for q in range(start, top):
+            t = pool_t[q]
+            e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
+            e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
+            e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
+            ins = (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
+                   & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
+                   & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
+            if ins:
+                zz = (e0 * z[t, 0] + e1 * z[t, 1] + e2 * z[t, 2]) * inva[t]
+                if zz < bz:
+                    bz = zz
+                    bt = t
+        ids[i0, j0, k] = bt
+
+
 @njit(cache=True)
 def _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, i0, i1, j0, j1, pool_t,
            pool_r, start, n, ids, counters, leaf_at, leaf_cond):
@@ -284,54 +335,18 @@ def _visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, i0, i1, j0, j1, 
         _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
         return True
     # condition 3: a surrounding surface nearer than every other one over the area
-    best = -1
-    bestz = np.inf
-    for q in range(start, top):
-        if pool_r[q] == SURROUNDING:
-            t = pool_t[q]
-            zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
-            if zmx < bestz:
-                bestz = zmx
-                best = t
+    best = _obscuring(pool_t, pool_r, start, top, top, plane, zmin, zerr, cx0, cx1, cy0, cy1)
     if best >= 0:
-        ok = True
-        for q in range(start, top):
-            t = pool_t[q]
-            if t == best:
-                continue
-            lo = max(zmin[t], _plane_range(plane, t, cx0, cx1, cy0, cy1)[0])
-            if not (bestz + _ZSLACK < lo - zerr[t]):
-                ok = False
-                break
-        if ok:
-            for i in range(i0, i1 + 1):
-                for j in range(j0, j1 + 1):
-                    for k in range(S):
-                        ids[i, j, k] = best
-            counters[3] += 1
-            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
-            return True
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                for k in range(S):
+                    ids[i, j, k] = best
+        counters[3] += 1
+        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
+        return True
     # a single pixel: resolve each sample by depth, as the depth buffer does
     if i0 == i1 and j0 == j1:
-        for k in range(S):
-            px = j0 + offsets[k, 0]
-            py = i0 + offsets[k, 1]
-            bz = np.inf
-            bt = -1
-            for q in range(start, top):
-                t = pool_t[q]
-                e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
-                e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
-                e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
-                ins = (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
-                       & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
-                       & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
-                if ins:
-                    zz = (e0 * z[t, 0] + e1 * z[t, 1] + e2 * z[t, 2]) * inva[t]
-                    if zz < bz:
-                        bz = zz
-                        bt = t
-            ids[i0, j0, k] = bt
+        _resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids)
         counters[4] += 1
         _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
         return True
@@ -590,55 +605,20 @@ def _dfs(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r, ca
                 _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 1)
             continue
         # condition 3: a surrounding surface nearer than every other one over the area
-        best = -1
-        bestz = np.inf
-        for q in range(start, top if nsur > 0 else start):
-            if pool_r[q] == SURROUNDING:
-                t = pool_t[q]
-                zmx = _plane_range(plane, t, cx0, cx1, cy0, cy1)[1] + zerr[t]
-                if zmx < bestz:
-                    bestz = zmx
-                    best = t
+        best = _obscuring(pool_t, pool_r, start, top if nsur > 0 else start, top, plane,
+                          zmin, zerr, cx0, cx1, cy0, cy1)
         if best >= 0:
-            ok = True
-            for q in range(start, top):
-                t = pool_t[q]
-                if t == best:
-                    continue
-                lo = max(zmin[t], _plane_range(plane, t, cx0, cx1, cy0, cy1)[0])
-                if not (bestz + _ZSLACK < lo - zerr[t]):
-                    ok = False
-                    break
-            if ok:
-                for i in range(i0, i1 + 1):
-                    for j in range(j0, j1 + 1):
-                        for k in range(S):
-                            ids[i, j, k] = best
-                counters[3] += 1
-                if leaf_at.shape[0]:
-                    _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
-                continue
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    for k in range(S):
+                        ids[i, j, k] = best
+            counters[3] += 1
+            if leaf_at.shape[0]:
+                _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 2)
+            continue
         # a single pixel: resolve each sample by depth, as the depth buffer does
         if i0 == i1 and j0 == j1:
-            for k in range(S):
-                px = j0 + offsets[k, 0]
-                py = i0 + offsets[k, 1]
-                bz = np.inf
-                bt = -1
-                for q in range(start, top):
-                    t = pool_t[q]
-                    e0 = E[t, 0, 0] * (py - E[t, 0, 3]) - E[t, 0, 1] * (px - E[t, 0, 2])
-                    e1 = E[t, 1, 0] * (py - E[t, 1, 3]) - E[t, 1, 1] * (px - E[t, 1, 2])
-                    e2 = E[t, 2, 0] * (py - E[t, 2, 3]) - E[t, 2, 1] * (px - E[t, 2, 2])
-                    ins = (((e0 > 0.0) | ((e0 == 0.0) & TL[t, 0]))
-                           & ((e1 > 0.0) | ((e1 == 0.0) & TL[t, 1]))
-                           & ((e2 > 0.0) | ((e2 == 0.0) & TL[t, 2])))
-                    if ins:
-                        zz = (e0 * z[t, 0] + e1 * z[t, 1] + e2 * z[t, 2]) * inva[t]
-                        if zz < bz:
-                            bz = zz
-                            bt = t
-                ids[i0, j0, k] = bt
+            _resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids)
             counters[4] += 1
             if leaf_at.shape[0]:
                 _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, 3)
