@@ -14,9 +14,10 @@ What it measures, in this order:
    frame buffers and every temporary of one render; Linux's VmHWM, see :func:`_rss_mb`),
    taken before llvmpipe is opened so that its buffers are not counted.
 3. ``rounds`` more renders (1 when the first took over ``slow_s``), each followed by one
-   llvmpipe frame when ``llvmpipe`` (interleaved, so both see the same machine load):
-   medians of the whole call (``whole_ms``), of each pipeline stage (``stages_ms``), and of
-   the stages after the geometry build (``render_ms``).
+   llvmpipe frame when ``llvmpipe`` (interleaved, so both see the same machine load),
+   timed by :func:`renderlab.timing.measure` as every renderlab figure is: medians (and
+   min-max, ``*_range``) of the whole call (``whole_ms``), of each pipeline stage
+   (``stages_ms``), and of the stages after the geometry build (``render_ms``).
 4. When the plan runs another method than asked (the A-buffer without transparency runs
    the depth buffer), the asked method's own visibility call is timed too
    (``direct_visibility_ms``), on the same geometry, camera and back-face mask.
@@ -124,22 +125,30 @@ def run(case: dict) -> dict:
         except LlvmpipeUnavailable as e:
             out["llvmpipe_unavailable"] = str(e)
 
-    whole, stages, gl_frames = [], {}, []
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        result = renderlab.render(scene)
-        whole.append(time.perf_counter() - t0)
-        for k, v in result.timings.items():
+    from renderlab.timing import measure
+
+    stages, gl_frames = {}, []
+
+    def one_render():
+        r = renderlab.render(scene)
+        for k, v in r.timings.items():
             stages.setdefault(k, []).append(v)
-        if gl is not None:
-            gl_frames.append(gl.time_frame())
+        return r
+
+    result, whole, _ = measure(one_render, repeat=rounds, warmup=0,
+                               between=(lambda: gl_frames.append(gl.time_frame()))
+                               if gl is not None else None)
     med = {k: 1e3 * statistics.median(v) for k, v in stages.items()}
-    out["whole_ms"] = 1e3 * statistics.median(whole)
+    out["whole_ms"] = 1e3 * whole.median
+    out["whole_ms_range"] = [1e3 * whole.min, 1e3 * whole.max]
     out["stages_ms"] = med
-    out["render_ms"] = 1e3 * statistics.median(
-        [sum(v[i] for k, v in stages.items() if k != "geometry") for i in range(rounds)])
+    after_geometry = [sum(v[i] for k, v in stages.items() if k != "geometry")
+                      for i in range(rounds)]
+    out["render_ms"] = 1e3 * statistics.median(after_geometry)
+    out["render_ms_range"] = [1e3 * min(after_geometry), 1e3 * max(after_geometry)]
     if gl is not None:
         out["llvmpipe_ms"] = 1e3 * statistics.median(gl_frames)
+        out["llvmpipe_ms_range"] = [1e3 * min(gl_frames), 1e3 * max(gl_frames)]
         out["llvmpipe_covered"] = gl.covered_pixels()
         gl.release()
 
@@ -148,12 +157,9 @@ def run(case: dict) -> dict:
         meth = VISIBILITY[asked]
         mask = _front_mask(result)
         kw = ({"opacity": np.ones(geo.n_faces)} if "face_opacity" in meth.needs else {})
-        times = []
-        for _ in range(max(1, rounds)):
-            t0 = time.perf_counter()
-            meth(geo, result.camera, mask, result.plan.samples, **kw)
-            times.append(time.perf_counter() - t0)
-        out["direct_visibility_ms"] = 1e3 * statistics.median(times)
+        _, direct, _ = measure(lambda: meth(geo, result.camera, mask, result.plan.samples,
+                                            **kw), repeat=max(1, rounds), warmup=0)
+        out["direct_visibility_ms"] = 1e3 * direct.median
     out["rss_end_mb"] = _rss_mb()
     return out
 

@@ -111,7 +111,8 @@ def _short(ids: list[str], n: int = 3) -> str:
 
 def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
               root="references", dry_run: bool = False,
-              progress: Optional[Callable[[str, dict], None]] = None) -> dict:
+              progress: Optional[Callable[[str, dict], None]] = None,
+              repeat: int | None = None) -> dict:
     """Render every point of a scene's sweep.
 
     Parameters
@@ -133,13 +134,17 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
     progress : callable(event, entry), optional
         Called with ``"start"`` (entry: the sweep's ``total`` points) and ``"point"``
         (entry: the point's summary) as the sweep goes.
+    repeat : int, optional
+        Timed renders per point after an untimed first one (:mod:`renderlab.timing`;
+        default :data:`renderlab.timing.DEFAULT_REPEAT`, 0: render once).
 
     Returns
     -------
     dict
         What ``sweep.json`` holds: ``name``, ``scene``, ``axes``, ``points`` (each: index,
         id, choices, status ``ok`` / ``failed`` / ``planned``, error, out, methods,
-        timings_s, total_s, geometry and reference reuse, metrics), ``geometry_builds``,
+        timings_s, total_s, timing (warm, repeated: :meth:`RenderTiming.as_dict`),
+        geometry and reference reuse, metrics), ``geometry_builds``,
         ``reference_groups``, ``failed``, ``seconds``.
 
     Raises
@@ -204,7 +209,7 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
                     built[key] = (geo, p.point_id)
                 result = None
             else:
-                result = renderlab_render(scenes[i], geo, first)
+                result, timing = renderlab_render(scenes[i], geo, first, repeat)
                 if first is None:
                     group_built(key, result.geometry)
             h = hashes[i]
@@ -216,8 +221,8 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
             entry["reference"] = {"hash": h, "folder": str(Path(root) / name),
                                   "shared_with": [x for x in sharing if x != p.point_id]}
             if result is not None:
-                _finish_point(p, result, entry, folder, h, sharing, name, compare, root,
-                              made_refs, len(points), base.name)
+                _finish_point(p, result, timing, entry, folder, h, sharing, name, compare,
+                              root, made_refs, len(points), base.name)
             if first is None:
                 built[key] = (result.geometry if result is not None else geo, p.point_id)
         except (RenderlabError, OSError) as exc:
@@ -255,16 +260,18 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
     return summary
 
 
-def renderlab_render(scene, geometry, first):
-    """One point's render, with the group's geometry when an earlier point built it."""
-    import renderlab
+def renderlab_render(scene, geometry, first, repeat=None):
+    """One point's render, with the group's geometry when an earlier point built it, timed
+    warm (:func:`renderlab.timing.time_render`): (Result, RenderTiming)."""
+    from renderlab.timing import DEFAULT_REPEAT, time_render
 
-    return renderlab.render(scene, geometry=geometry if first else None,
-                            geometry_from=f"point {first}" if first else None)
+    return time_render(scene, DEFAULT_REPEAT if repeat is None else max(0, int(repeat)),
+                       geometry=geometry if first else None,
+                       geometry_from=f"point {first}" if first else None)
 
 
-def _finish_point(p, result, entry, folder, digest, sharing, ref_name, compare, root,
-                  made_refs, total, name) -> None:
+def _finish_point(p, result, timing, entry, folder, digest, sharing, ref_name, compare,
+                  root, made_refs, total, name) -> None:
     """Record the reuse in the point's plan, write its files, score it if asked."""
     from renderlab.io.outputs import write_outputs
 
@@ -278,12 +285,13 @@ def _finish_point(p, result, entry, folder, digest, sharing, ref_name, compare, 
     first = entry["geometry"]["reused_from"]
     result.stats["sweep"] = {"name": name, "point_id": p.point_id, "index": p.index,
                              "of": total, "choices": {k: v for k, v in p.choices},
+                             "overrides": p.as_dict()["overrides"],
                              "geometry_reused_from": first, "reference_hash": digest,
                              "summary": f"../{SWEEP_FILE}"}
     out_dir = folder / p.point_id
     t0 = time.perf_counter()
     try:
-        write_outputs(result, out_dir)
+        write_outputs(result, out_dir, timing=timing)
     except OSError as exc:
         raise RenderlabError(f"cannot write into {out_dir}/ ({exc.strerror or exc}); "
                              f"choose another --out folder") from exc
@@ -292,18 +300,18 @@ def _finish_point(p, result, entry, folder, digest, sharing, ref_name, compare, 
                  warnings=list(result.stats.get("warnings", [])),
                  faces=result.stats["faces"],
                  timings_s={k: round(v, 6) for k, v in timings.items()},
-                 total_s=round(sum(timings.values()), 6))
+                 total_s=round(sum(timings.values()), 6),
+                 timing=timing.with_write(timings["write"]).as_dict())
     if compare:
         from renderlab.commands import check_expectations
         from renderlab.reference import make_reference
-        from renderlab.report.compare import compare as score
+        from renderlab.report.compare import compare_result
 
         if digest not in made_refs:
             made_refs[digest] = make_reference(result.scene, result.geometry, root,
                                                name=ref_name)
         ref = made_refs[digest]
-        metrics = score(result.image, result.object_id, result.depth, ref.path,
-                        out_dir / "compare")
+        metrics = compare_result(result, ref.path, out_dir / "compare")
         entry["metrics"] = {"rmse": metrics["image"].get("rmse"),
                             "psnr": metrics["image"].get("psnr"),
                             "ssim": metrics["image"].get("ssim"),

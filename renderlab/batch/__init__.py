@@ -26,7 +26,7 @@ EXECUTORS = ("local", "dask")
 
 def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "local",
               scheduler: str | None = None, root="references", compare: bool = True,
-              progress=None) -> dict:
+              progress=None, repeat: int | None = None) -> dict:
     """Run every job of ``paths``; return the summary.
 
     Parameters
@@ -48,6 +48,10 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
         Make references and compare (default).
     progress : BatchProgress-like, optional
         ``skip(job)`` and ``result(job, res)`` callbacks.
+    repeat : int, optional
+        Timed renders per job after an untimed first one (:mod:`renderlab.timing`; default
+        :data:`renderlab.timing.DEFAULT_REPEAT`, 0: render once). A job done with another
+        count is run again.
 
     Returns
     -------
@@ -72,7 +76,7 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
     results: dict = {}
     tasks = []
     for j in all_jobs:
-        state, key = job_state(j)
+        state, key = job_state(j, repeat)
         if state == "skip":
             results[j] = {"label": j.label, "out": j.out, "status": "skipped",
                           "error": None, "seconds": 0.0}
@@ -96,10 +100,10 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
     if tasks:
         if executor == "local":
             from renderlab.batch.local import run_local
-            stream = run_local(tasks, jobs, root, compare)
+            stream = run_local(tasks, jobs, root, compare, repeat)
         else:
             from renderlab.batch.dask import run_dask
-            stream = run_dask(tasks, jobs, root, compare, scheduler)
+            stream = run_dask(tasks, jobs, root, compare, scheduler, repeat)
         for j, res in stream:
             results[j] = res
             progress.result(j, res)

@@ -16,7 +16,7 @@ __all__ = ["run_dask"]
 
 
 def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
-             scheduler: str | None = None):
+             scheduler: str | None = None, repeat: int | None = None):
     """Run ``tasks`` (``(Job, key)`` pairs) on Dask; yield ``(job, result)`` as each
     finishes."""
     try:
@@ -41,7 +41,7 @@ def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
     try:
         futures = {}
         for job, key in tasks:
-            f = client.submit(run_job, job, str(root), key, threads, compare, pure=False,
+            f = client.submit(run_job, job, str(root), key, threads, compare, repeat, pure=False,
                               key=f"renderlab-job-{abs(hash((job.label, key)))}")
             futures[f] = job
         for fut in as_completed(list(futures)):

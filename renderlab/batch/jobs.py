@@ -157,10 +157,17 @@ def job_key(job: Job, scene=None) -> str:
     return _sha(json.dumps(parts, sort_keys=True).encode())
 
 
-def job_state(job: Job) -> tuple[str, str | None]:
-    """``("skip", key)`` when the job's ``job.json`` holds its current key and every file
-    it lists exists; ``("run", key)`` otherwise; ``("failed", None)`` when the scene does
-    not load (:func:`run_job` reports the error)."""
+def _repeat(repeat: int | None) -> int:
+    from renderlab.timing import DEFAULT_REPEAT
+
+    return DEFAULT_REPEAT if repeat is None else max(0, int(repeat))
+
+
+def job_state(job: Job, repeat: int | None = None) -> tuple[str, str | None]:
+    """``("skip", key)`` when the job's ``job.json`` holds its current key, was timed with
+    the same ``repeat`` and every file it lists exists; ``("run", key)`` otherwise;
+    ``("failed", None)`` when the scene does not load (:func:`run_job` reports the
+    error)."""
     if job.error:
         return "failed", None
     try:
@@ -171,8 +178,10 @@ def job_state(job: Job) -> tuple[str, str | None]:
         done = json.loads((Path(job.out) / JOB_FILE).read_text())
     except (OSError, ValueError):
         return "run", key
-    if done.get("key") == key and all((Path(job.out) / f).is_file()
-                                      for f in done.get("files", [])):
+    files = done.get("files") if isinstance(done, dict) else None
+    if (isinstance(files, list) and files and all(isinstance(f, str) for f in files)
+            and done.get("key") == key and done.get("repeat") == _repeat(repeat)
+            and all((Path(job.out) / f).is_file() for f in files)):
         return "skip", key
     return "run", key
 
@@ -211,8 +220,13 @@ def _remove_stale_temporaries(folder: Path) -> None:
 
 
 def run_job(job: Job, root="references", key: str | None = None,
-            numba_threads: int | None = None, compare: bool = True) -> dict:
+            numba_threads: int | None = None, compare: bool = True,
+            repeat: int | None = None) -> dict:
     """Render, write, reference when missing, compare, then ``job.json``: one job.
+
+    The render is timed as every renderlab figure is (:func:`renderlab.timing.time_render`:
+    an untimed first render, then ``repeat`` timed ones); run.json's ``timing`` holds them
+    and the time writing the files took, apart.
 
     Parameters
     ----------
@@ -225,6 +239,8 @@ def run_job(job: Job, root="references", key: str | None = None,
         ``NUMBA_NUM_THREADS`` for this process, set when numba is not imported yet.
     compare : bool
         Make the reference and compare (default); False renders only.
+    repeat : int, optional
+        Timed renders after the first (default :data:`renderlab.timing.DEFAULT_REPEAT`).
 
     Returns
     -------
@@ -249,25 +265,27 @@ def run_job(job: Job, root="references", key: str | None = None,
         key = key or job_key(job, scene)
         _remove_stale_temporaries(out)
         (out / JOB_FILE).unlink(missing_ok=True)
-        result = renderlab.render(scene)
+        from renderlab.timing import time_render
+
+        result, timing = time_render(scene, repeat=_repeat(repeat))
         try:
-            written = write_outputs(result, out)
+            written = write_outputs(result, out, timing=timing)
         except OSError as exc:
             raise RenderlabError(write_error_message(out, exc)) from None
         files = sorted(Path(p).name for p in written.values())
         if compare:
             from renderlab.reference import make_reference
-            from renderlab.report.compare import compare as score
+            from renderlab.report.compare import compare_result
 
             name, _ = _reference_name(job, scene, result.geometry)
             ref = make_reference(scene, result.geometry, root, name=name)
-            metrics = score(result.image, result.object_id, result.depth, ref.path,
-                            out / "compare")
+            metrics = compare_result(result, ref.path, out / "compare")
             files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
             res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
         record = {"key": key, "scene": job.scene, "point_id": job.point_id,
                   "overrides": _override_text(job.overrides), "files": files,
                   "version": renderlab.__version__, "rmse": res["rmse"],
+                  "repeat": _repeat(repeat),
                   "seconds": round(time.perf_counter() - t0, 6)}
         write_text_atomic(out / JOB_FILE, json.dumps(record, indent=2) + "\n")
         res.update(status="ok", error=None)

@@ -15,7 +15,8 @@ from renderlab.batch.jobs import run_job
 __all__ = ["run_local"]
 
 
-def run_local(tasks, jobs: int = 1, root="references", compare: bool = True):
+def run_local(tasks, jobs: int = 1, root="references", compare: bool = True,
+              repeat: int | None = None):
     """Run ``tasks`` (``(Job, key)`` pairs); yield ``(job, result)`` as each finishes.
 
     A worker that dies (killed, out of memory) fails the jobs it took down with one line;
@@ -26,7 +27,7 @@ def run_local(tasks, jobs: int = 1, root="references", compare: bool = True):
     while pending:
         with cf.ProcessPoolExecutor(max_workers=max(1, jobs),
                                     mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(run_job, job, root, key, threads, compare): (job, key)
+            futures = {pool.submit(run_job, job, root, key, threads, compare, repeat): (job, key)
                        for job, key in pending}
             pending = []
             broken = False

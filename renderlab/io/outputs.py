@@ -116,9 +116,12 @@ def _needed_bytes(result) -> int:
     return h * w * sum(_FILE_BYTES.get(f, 0) for f in result.plan.formats) + (1 << 16)
 
 
-def write_outputs(result, out_dir) -> dict:
+def write_outputs(result, out_dir, timing=None) -> dict:
     """Write the formats the scene asks for, then run.json, all or nothing; returns
     {format: path} (``tiff_cmyk`` also adds ``ink_c`` ... ``ink_k``, its separations).
+
+    ``timing`` (:class:`renderlab.timing.RenderTiming`), when the render was measured warm
+    and repeated, goes into run.json's ``timing`` beside the time writing took.
 
     Raises
     ------
@@ -153,7 +156,8 @@ def write_outputs(result, out_dir) -> dict:
                     written[f"ink_{ink}"] = str(out_dir / f"ink_{ink}.png")
                 del inks
             # the Result stays as render() returned it: the write time goes only into run.json
-            record = run_record(result, written, write_s=time.perf_counter() - t0)
+            record = run_record(result, written, write_s=time.perf_counter() - t0,
+                                    timing=timing)
             with files.open("run.json") as fh:
                 fh.write((json.dumps(record, indent=2) + "\n").encode("utf-8"))
             names = {Path(p).name for p in written.values()} | {"run.json"}

@@ -27,12 +27,20 @@ def library_versions() -> dict:
     return out
 
 
-def run_record(result, outputs: dict, write_s: float | None = None) -> dict:
+def run_record(result, outputs: dict, write_s: float | None = None, timing=None) -> dict:
     """A JSON-ready dict describing ``result`` (a :class:`renderlab.pipeline.Result`).
 
     ``write_s``, the seconds spent writing the image files, is recorded as the ``write``
-    stage when given.
+    stage when given. ``timing`` (:class:`renderlab.timing.RenderTiming`), the render
+    measured warm and repeated, goes into ``timing`` with the write time beside it; without
+    it ``timing`` holds this one render's call, not repeated.
     """
+    from renderlab.timing import RenderTiming, threads
+
+    if timing is None:
+        timing = RenderTiming(None, {}, sum(result.timings.values()), None, threads())
+    if write_s is not None:
+        timing = timing.with_write(write_s)
     scene = result.scene
     timings = dict(result.timings)
     if write_s is not None:
@@ -48,6 +56,7 @@ def run_record(result, outputs: dict, write_s: float | None = None) -> dict:
         "plan": result.plan.as_dict(),
         "timings_s": {k: round(v, 6) for k, v in timings.items()},
         "total_s": round(sum(timings.values()), 6),
+        "timing": timing.as_dict(),
         "stats": json.loads(json.dumps(result.stats, default=_jsonable)),
         "color": color_record(scene.output.color_model),
         "outputs": outputs,
