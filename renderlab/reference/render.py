@@ -32,7 +32,8 @@ import numpy as np
 
 from renderlab.errors import RenderlabError
 
-__all__ = ["ReferenceJob", "render_job", "batch_plan", "run_job", "cue_depth"]
+__all__ = ["ReferenceJob", "render_job", "batch_plan", "run_job", "cue_depth",
+           "load_job_scene", "composite"]
 
 #: Seconds one worker may run before it is stopped.
 WORKER_TIMEOUT = 3600
@@ -128,6 +129,53 @@ def _aov_pass(mi, job, camera) -> dict:
     return {"position": pos, "geo_normal": gn, "normal": sn, "object_id": obj, "depth": depth}
 
 
+def load_job_scene(mi, job: ReferenceJob, camera, spp: int):
+    """Load ``job``'s scene and integrator into Mitsuba once.
+
+    Returns
+    -------
+    mscene : mitsuba.Scene
+    integrator : mitsuba.Integrator
+        The textbook integrator (``kind`` textbook or analytic) or ``path``.
+    parts : dict
+        ``analytic`` / ``mesh``: the objects Mitsuba sees as true shapes and as meshes.
+    """
+    from renderlab.reference.convert import scene_dict, textbook_setup
+    from renderlab.reference.textbook_integrator import make_integrator
+
+    d, parts = scene_dict(mi, job.scene, job.geometry, camera, kind=job.kind, spp=spp,
+                          pixel_centres=job.pixel_centres)
+    mscene = mi.load_dict(d)
+    if job.kind == "physical":
+        integ = mi.load_dict({"type": "path", "max_depth": int(job.scene.reference.max_depth),
+                              "hide_emitters": True})
+    else:
+        integ = make_integrator(mscene, textbook_setup(job.scene, job.geometry))
+    return mscene, integ, parts
+
+
+def composite(job: ReferenceJob, image) -> tuple[np.ndarray, np.ndarray]:
+    """A rendered film over the scene's background.
+
+    Parameters
+    ----------
+    image : (H, W, C) Mitsuba tensor or array
+        The film ``mi.render`` returns: RGBA, and for the textbook integrator a fifth
+        channel, its ``coverage`` AOV (the box-filtered alpha through transparent
+        surfaces), which is the alpha used.
+
+    Returns
+    -------
+    rgb : (H, W, 3) float64
+        ``rgb + (1 - alpha) * background``.
+    alpha : (H, W) float64
+    """
+    img = np.asarray(image, np.float64)
+    alpha = img[..., 4] if job.kind != "physical" else img[..., 3]
+    bg = np.asarray(job.scene.image.background, np.float64)
+    return img[..., :3] + (1.0 - alpha[..., None]) * bg, alpha
+
+
 def _render_child(job: ReferenceJob) -> dict:
     from renderlab.metrics.visibility import terminator_mask
     from renderlab.reference.variant import import_mitsuba
@@ -135,29 +183,17 @@ def _render_child(job: ReferenceJob) -> dict:
 
     t0 = time.perf_counter()
     mi = import_mitsuba(job.variant)
-    from renderlab.reference.convert import scene_dict, textbook_setup
-    from renderlab.reference.textbook_integrator import make_integrator
-
     t_import = time.perf_counter() - t0
     scene = job.scene
     camera = camera_from_config(scene.camera, scene.image.width, scene.image.height,
                                 job.geometry)  # camera.fit frames the same geometry
     batches, per = (1, 1) if job.pixel_centres else batch_plan(job.spp)
-    d, parts = scene_dict(mi, scene, job.geometry, camera, kind=job.kind, spp=per,
-                          pixel_centres=job.pixel_centres)
-    mscene = mi.load_dict(d)
-    if job.kind == "physical":
-        integ = mi.load_dict({"type": "path", "max_depth": int(scene.reference.max_depth),
-                              "hide_emitters": True})
-    else:
-        integ = make_integrator(mscene, textbook_setup(scene, job.geometry))
+    mscene, integ, parts = load_job_scene(mi, job, camera, per)
     t_load = time.perf_counter() - t0 - t_import
-    bg = np.asarray(scene.image.background, np.float64)
     images, alphas = [], []
     for b in range(batches):
-        img = np.asarray(mi.render(mscene, integrator=integ, spp=per, seed=b), np.float64)
-        alpha = img[..., 4] if job.kind != "physical" else img[..., 3]
-        images.append(img[..., :3] + (1.0 - alpha[..., None]) * bg)
+        rgb, alpha = composite(job, mi.render(mscene, integrator=integ, spp=per, seed=b))
+        images.append(rgb)
         alphas.append(alpha)
     t_render = time.perf_counter() - t0 - t_import - t_load
     stack = np.stack(images)
@@ -181,7 +217,7 @@ def _render_child(job: ReferenceJob) -> dict:
         from renderlab.color.depth_cue import apply_depth_cue, depth_cue_factor
 
         d = cue_depth(aov["depth"], out["alpha"])
-        out["rgb"] = apply_depth_cue(out["rgb"], d, bg, cue)
+        out["rgb"] = apply_depth_cue(out["rgb"], d, scene.image.background, cue)
         out["stderr"] = (out["stderr"] * np.abs(depth_cue_factor(d, cue))[..., None]
                          ).astype(np.float32)
         info["depth_cue"] = cue.model_dump(mode="json")
@@ -203,6 +239,56 @@ def _child_main(job_path: str, out_path: str) -> int:
 
 
 # --------------------------------------------------------------------------- the parent
+def run_worker(module: str, job, read, timeout: float, what: str):
+    """Run ``python -m module JOB OUT`` in a fresh interpreter with Mitsuba's environment.
+
+    Parameters
+    ----------
+    module : str
+        The worker's module; it reads the pickled ``job`` from JOB and writes OUT.
+    job : object
+        Pickled to the child.
+    read : callable(str) -> object
+        Reads OUT (a path) before the temporary folder goes.
+    timeout : float
+        Seconds before the worker is stopped.
+    what : str
+        The worker's name in errors (``"reference worker"``).
+
+    Returns
+    -------
+    value : object
+        ``read(OUT)``.
+    wall : float
+        Seconds the whole process took.
+
+    Raises
+    ------
+    RenderlabError
+        The worker timed out, failed, or wrote nothing (with its last output lines).
+    """
+    from renderlab.reference.variant import mitsuba_env
+
+    with tempfile.TemporaryDirectory(prefix="renderlab-worker-") as tmp:
+        job_path, out_path = os.path.join(tmp, "job.pkl"), os.path.join(tmp, "out")
+        with open(job_path, "wb") as f:
+            pickle.dump(job, f)
+        env = mitsuba_env()
+        root = str(Path(__file__).resolve().parents[2])
+        env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+        t0 = time.perf_counter()
+        try:
+            proc = subprocess.run([sys.executable, "-m", module, job_path, out_path], env=env,
+                                  capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired as exc:
+            raise RenderlabError(f"{what} timed out after {timeout} s") from exc
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0 or not os.path.exists(out_path):
+            tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+            raise RenderlabError(f"{what} failed (exit {proc.returncode}):\n{tail}")
+        return read(out_path), wall
+
+
 def run_job(job: ReferenceJob, timeout: float = WORKER_TIMEOUT) -> tuple[dict, dict]:
     """Run ``job`` in a fresh worker process.
 
@@ -218,29 +304,13 @@ def run_job(job: ReferenceJob, timeout: float = WORKER_TIMEOUT) -> tuple[dict, d
         ``variant``, ``spp``, ``batches``, ``spp_per_batch``, ``seconds`` (import, load,
         render, aov, total, worker: wall time of the whole process).
     """
-    from renderlab.reference.variant import mitsuba_env
-
-    with tempfile.TemporaryDirectory(prefix="renderlab-ref-") as tmp:
-        job_path, out_path = os.path.join(tmp, "job.pkl"), os.path.join(tmp, "out.npz")
-        with open(job_path, "wb") as f:
-            pickle.dump(job, f)
-        env = mitsuba_env()
-        root = str(Path(__file__).resolve().parents[2])
-        env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
-        t0 = time.perf_counter()
-        try:
-            proc = subprocess.run([sys.executable, "-m", "renderlab.reference.worker", job_path,
-                                   out_path], env=env, capture_output=True, text=True,
-                                  timeout=timeout)
-        except subprocess.TimeoutExpired as exc:
-            raise RenderlabError(f"reference worker timed out after {timeout} s") from exc
-        wall = time.perf_counter() - t0
-        if proc.returncode != 0 or not os.path.exists(out_path):
-            tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
-            raise RenderlabError(f"reference worker failed (exit {proc.returncode}):\n{tail}")
+    def read(out_path):
         with np.load(out_path) as z:
-            arrays = {k: z[k] for k in z.files if k != "info"}
-            info = pickle.loads(z["info"].tobytes())
+            return ({k: z[k] for k in z.files if k != "info"},
+                    pickle.loads(z["info"].tobytes()))
+
+    (arrays, info), wall = run_worker("renderlab.reference.worker", job, read, timeout,
+                                      "reference worker")
     info["seconds"]["worker"] = wall
     return arrays, info
 
