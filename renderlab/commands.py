@@ -12,7 +12,7 @@ from pathlib import Path
 import renderlab
 from renderlab.io.outputs import output_folder_name
 from renderlab.reference import make_reference, reference_hash
-from renderlab.report.compare import compare
+from renderlab.report.compare import compare_result
 from renderlab.scene.build import build_geometry
 
 __all__ = ["reference_command", "compare_command", "check_expectations",
@@ -123,6 +123,52 @@ def _table(scene, metrics: dict) -> None:
     Console().print(t)
 
 
+def _method_table(metrics: dict) -> None:
+    """Print one row for the whole image and one per shading method.
+
+    Parameters
+    ----------
+    metrics : dict
+        ``compare``'s result; nothing is printed without ``by_method``. A method whose row
+        has no pixel shows ``n/a`` and its reason (``why``) on a line below the table.
+    """
+    from rich.console import Console
+    from rich.table import Table
+
+    by = metrics.get("by_method") or {}
+    if not by:
+        return
+    cols = [("rmse", "rmse"), ("psnr", "psnr"), ("flip", "flip"),
+            ("p95_abs_error", "p95 abs"), ("max_abs_error", "max abs")]
+    t = Table(title="by shading method",
+              caption="A method's row: the pixels where renderlab and the reference both see "
+                      "an object shaded by it (the two object id maps); SSIM is whole-image "
+                      "only, relmse and p50 / p99 are in metrics.json. The whole image counts "
+                      "every pixel, background included.",
+              caption_justify="left")
+    t.add_column("pixels of")
+    t.add_column("pixels", justify="right")
+    for _, head in cols:
+        t.add_column(head, justify="right")
+
+    def fmt(v):
+        return "n/a" if v is None else format(v, ".4g")
+
+    im = metrics["image"]
+    t.add_row("whole image", str(im.get("pixels", "")), *(fmt(im.get(k)) for k, _ in cols))
+    reasons = []
+    for method, row in by.items():
+        objects = row.get("objects") or []
+        name = method if objects == [method] else f"{method} ({', '.join(objects)})"
+        if row.get("why"):
+            name += " *"
+            reasons.append(f"* {method}: {row['why']}")
+        t.add_row(name, str(row.get("pixels", 0)), *(fmt(row.get(k)) for k, _ in cols))
+    Console().print(t)
+    for line in reasons:
+        print(line)
+
+
 def compare_command(scene_path, overrides, out, root) -> int:
     """Render a scene, compare it with its reference, print the table, check ``expect``.
 
@@ -147,8 +193,9 @@ def compare_command(scene_path, overrides, out, root) -> int:
                          name=_folder_name(scene, result.geometry, overrides))
     print(_describe(ref))
     out = Path(out) if out else Path("out") / output_folder_name(scene.name) / "compare"
-    metrics = compare(result.image, result.object_id, result.depth, ref.path, out)
+    metrics = compare_result(result, ref.path, out)
     _table(scene, metrics)
+    _method_table(metrics)
     print(f"wrote {out}/metrics.json, error.png, side_by_side.png")
     failed = check_expectations(scene, metrics)
     for line in failed:

@@ -304,6 +304,17 @@ def plane_scene(lights, material=None, camera=None, width=32, height=24, size=4.
     return scene, make_geometry([(v, f, False, None, "m")])
 
 
+def plane_reference(folder):
+    """A 24 x 18 Mitsuba reference (4 spp) of a plane under one point light, made in
+    ``folder``: small enough for any test that needs a real reference folder."""
+    from renderlab.reference.cache import load_reference, make_reference
+
+    scene, geo = plane_scene([{"type": "point", "position": [0.3, 2, 0.2],
+                               "intensity": [2, 2, 2]}], width=24, height=18,
+                             reference={"spp": 4})
+    return load_reference(make_reference(scene, geo, folder).path)
+
+
 def config_view(path, width, height, *overrides):
     """A config scene at ``width`` x ``height``: (scene, geometry, camera)."""
     scene = renderlab.load_scene(path, [f"image.width={width}", f"image.height={height}",

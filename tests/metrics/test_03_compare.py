@@ -5,18 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from renderlab.reference.cache import load_reference, make_reference
 from renderlab.report.compare import compare
-from tests.helpers import plane_scene
+from tests.helpers import plane_reference
 
 
 @pytest.fixture(scope="module")
 def ref(tmp_path_factory):
-    scene, geo = plane_scene([{"type": "point", "position": [0.3, 2, 0.2],
-                               "intensity": [2, 2, 2]}], width=24, height=18,
-                             reference={"spp": 4})
-    res = make_reference(scene, geo, tmp_path_factory.mktemp("refs"))
-    return load_reference(res.path)
+    return plane_reference(tmp_path_factory.mktemp("refs"))
 
 
 def test_reference_against_itself(ref, tmp_path):
@@ -45,8 +40,8 @@ def test_perturbed_result(ref, tmp_path):
     assert m["visibility"]["mismatch_pixels"] == 1
     assert m["visibility"]["depth_rel_error_mean"] == pytest.approx(0.01, rel=1e-4)
     assert m["heatmap_vmax"] == pytest.approx(0.2, rel=1e-5)
-    side = imread(tmp_path / "side_by_side.png")
-    assert side.shape[:2] == (18, 3 * 24 + 4)
+    side = imread(tmp_path / "side_by_side.png")  # titled, zoomed panels and a colour bar
+    assert side.shape[0] > 18 * 8 and side.shape[1] > 3 * 24 * 8
     heat = imread(tmp_path / "error.png")
     assert heat.shape[:2] == (18, 24)
     assert np.abs(heat[6, 6, :3] - heat[0, 0, :3]).sum() > 0.5  # the error shows
