@@ -10,7 +10,8 @@ Routes
                                   422 ``{"errors": [{"line", "control"}]}``
 ``POST /api/reference``           the same, rendering the Mitsuba reference first
 ``GET /api/job/N``                a job's state (``worker.py``)
-``GET /api/history``              the session's (time, error) points
+``GET /api/history``              the session's (time, error) points, and ``plot``: them
+                                  grouped by scene and method (``renderlab.lab.plot``)
 ``GET /out/PATH``                 a file of the output folder
 
 Refused paths (absolute, ``..``, symlinks out of their folder) answer 403, unknown ones
@@ -36,7 +37,8 @@ from renderlab.lab.session import LabSession
 __all__ = ["create_app", "LOOPBACK_HOSTS", "STATIC"]
 
 STATIC = Path(__file__).parent / "static"
-_STATIC_FILES = {"lab.js": "text/javascript", "lab.css": "text/css"}
+_STATIC_FILES = {"lab.js": "text/javascript", "plot.js": "text/javascript",
+                 "lab.css": "text/css"}
 #: Host headers served: the loopback names.
 LOOPBACK_HOSTS = ["127.0.0.1", "localhost", "[::1]", "::1"]
 _NO_STORE = {"Cache-Control": "no-store"}
@@ -121,7 +123,8 @@ def create_app(session: LabSession) -> Starlette:
         return JSONResponse(state, headers=_NO_STORE)
 
     def history(request: Request) -> Response:
-        return JSONResponse({"points": list(session.history)}, headers=_NO_STORE)
+        return JSONResponse({"points": list(session.history), "plot": session.plot()},
+                            headers=_NO_STORE)
 
     def out_file(request: Request) -> Response:
         path = confined_file(session.out, request.path_params["path"])

@@ -1,4 +1,8 @@
-"""``renderlab lab``: serve the lab page on 127.0.0.1 until Ctrl-C."""
+"""``renderlab lab``: serve the lab page on 127.0.0.1 until Ctrl-C.
+
+Each folder given lists its own scene files, not its sub-folders' (``renderlab.lab.paths``);
+the ``--help`` text is in ``renderlab/cli.py``.
+"""
 
 from __future__ import annotations
 
@@ -46,7 +50,8 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     Parameters
     ----------
     targets : list of Path
-        Scene folders and scene files (default ``configs/``).
+        Scene folders (their own scene files, not their sub-folders') and scene files
+        (default ``configs/``).
     overrides : list of str
         Applied to every render before the page's own.
     port : int

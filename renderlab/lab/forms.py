@@ -7,7 +7,10 @@ options block ``render.<method>`` of every registered method that has one (shown
 method is chosen), ``image.*``, ``camera.*``, ``lights[i].*``, ``materials.<name>.*`` and
 ``objects[i].*``. A field validated by a stage's registry (``render.visibility``,
 ``render.shading``, ``objects[i].shading``) offers that registry's methods with their
-summaries, so a method registered at run time appears with no change here.
+summaries, so a method registered at run time appears with no change here. An int field
+that a validator of its own narrows (``render.samples``: the supported sample counts, not
+every number between its bounds) offers the values the model accepts, found by asking the
+model (:func:`accepted_ints`), and its hint lists them.
 
 A control's value is what a dotted override writes after ``=`` (YAML flow: ``0.5``,
 ``[0.9, 0.2, 0.2]``, ``true``, ``gouraud``); the page sends the changed ones back as
@@ -32,7 +35,8 @@ from renderlab.config._messages import path_text
 from renderlab.config.overrides import _tokens
 from renderlab.registry import SHADING, VISIBILITY
 
-__all__ = ["Control", "scene_controls", "overrides_from", "error_controls", "value_text"]
+__all__ = ["Control", "scene_controls", "overrides_from", "error_controls", "value_text",
+           "accepted_ints"]
 
 
 @dataclass
@@ -50,9 +54,11 @@ class Control:
     group : str
         The form section (``render``, ``light 1 (point)``, ``material red``).
     choices : list of dict
-        ``{"value", "summary"}`` for a choice (``value`` ``""`` is "unset": inherit).
+        ``{"value", "summary"}`` for a choice (``value`` ``""`` is "unset": inherit). An
+        int field whose own validator accepts only some values between its bounds is a
+        choice of exactly those (:func:`accepted_ints`).
     limits : str
-        The schema's bounds, for the hint (``> 0``, ``0 .. 1``).
+        The schema's constraint, for the hint (``> 0``, ``>= 0, <= 1``, ``one of 1, 4, 8``).
     method : str or None
         For a method's options block: shown only while that method is chosen.
     description : str
@@ -109,7 +115,72 @@ def _limits(metadata) -> str:
     return ", ".join(x for x in (lo, hi) if x)
 
 
-def _kind(info: FieldInfo):
+#: The most values probed between an int field's bounds (beyond it, the bounds are the hint).
+_MAX_PROBED = 1024
+
+
+def _bounds(metadata) -> tuple[int | None, int | None]:
+    lo = next((int(m.ge) for m in metadata if isinstance(m, at.Ge)), None)
+    if lo is None:
+        lo = next((int(m.gt) + 1 for m in metadata if isinstance(m, at.Gt)), None)
+    hi = next((int(m.le) for m in metadata if isinstance(m, at.Le)), None)
+    if hi is None:
+        hi = next((int(m.lt) - 1 for m in metadata if isinstance(m, at.Lt)), None)
+    return lo, hi
+
+
+def _has_validator(model_cls, name: str) -> bool:
+    decorators = getattr(model_cls, "__pydantic_decorators__", None)
+    return decorators is not None and any(
+        name in d.info.fields or "*" in d.info.fields
+        for d in decorators.field_validators.values())
+
+
+def accepted_ints(model_cls, name: str, metadata) -> list[int] | None:
+    """The values of int field ``name`` that ``model_cls`` accepts, when a validator of its
+    own accepts fewer than its bounds allow (``render.samples``: ``>= 1, <= 64`` in the
+    field, the supported sample counts in its validator).
+
+    Each value between the bounds is validated by the model itself, so the schema stays
+    the one source of the values. A value counts as accepted when the model reports no
+    problem at that field (other fields' problems are not the question).
+
+    Parameters
+    ----------
+    model_cls : type of pydantic.BaseModel or None
+    name : str
+        The field.
+    metadata : list
+        The field's constraints (``annotated_types`` bounds among them).
+
+    Returns
+    -------
+    list of int or None
+        The accepted values in order; None when the field has no validator of its own,
+        no finite bounds (or more than :data:`_MAX_PROBED` values between them), or when
+        its validator accepts every value between them.
+    """
+    if model_cls is None or not _has_validator(model_cls, name):
+        return None
+    lo, hi = _bounds(metadata)
+    if lo is None or hi is None or not 0 < hi - lo + 1 <= _MAX_PROBED:
+        return None
+    from pydantic import ValidationError
+
+    out = []
+    for v in range(lo, hi + 1):
+        try:
+            model_cls.model_validate({name: v})
+        except ValidationError as exc:
+            if any(tuple(e["loc"][:1]) == (name,) for e in exc.errors(include_url=False)):
+                continue
+        except Exception:  # noqa: BLE001  a validator needing more context: not probed
+            return None
+        out.append(v)
+    return out if out and len(out) < hi - lo + 1 else None
+
+
+def _kind(info: FieldInfo, model_cls=None, name: str | None = None):
     """(kind, choices, limits) of a simple field, or None for one the form leaves out."""
     tp, metadata, optional = _strip(info.annotation, info.metadata)
     registry = _registry_of(metadata)
@@ -123,6 +194,10 @@ def _kind(info: FieldInfo):
     if tp is bool:
         return "bool", [], ""
     if tp is int:
+        accepted = accepted_ints(model_cls, name, metadata) if name else None
+        if accepted is not None:
+            return "choice", unset + [{"value": str(v), "summary": ""} for v in accepted], \
+                "one of " + ", ".join(map(str, accepted))
         return "int", [], _limits(metadata)
     if tp is float:
         return "float", [], _limits(metadata)
@@ -153,7 +228,7 @@ def _model_controls(model: BaseModel, prefix: tuple, group: str, method=None,
     for name, info in type(model).model_fields.items():
         if name in skip or info.exclude:
             continue
-        kind = _kind(info)
+        kind = _kind(info, type(model), name)
         if kind is None:
             continue
         kind, choices, limits = kind

@@ -7,6 +7,15 @@ turns an id back into a file, refusing ids that are absolute, that climb out (``
 whose resolved file lies outside the folder (a symlink pointing out): :class:`LabPathError`
 with an HTTP status (403 refused, 404 unknown). The output folder's files are served by
 :func:`confined_file` under the same rules.
+
+Which scenes a folder lists: its own scene files (``*.yaml``, ``*.yml``), not those of its
+sub-folders, the rule ``renderlab batch`` and ``renderlab report`` follow. So ``renderlab
+lab configs/`` lists the examples and leaves out ``configs/bench/`` (the benchmarks' scenes,
+a 1M-triangle sphere among them, far too slow for a page that renders on each change) and
+``configs/experiments/``; a sub-folder is served when it is given itself (``renderlab lab
+configs/ configs/experiments/``, its ids then ``experiments/...``). A scene of an unlisted
+sub-folder is not served either (404). Mesh files may still be read from anywhere inside
+a given folder (``configs/meshes/house.obj``).
 """
 
 from __future__ import annotations
@@ -85,7 +94,8 @@ class SceneRoots:
     Parameters
     ----------
     targets : sequence of str or Path
-        Folders (their scene files, recursively) and scene files; each must exist.
+        Folders (their own scene files, not their sub-folders') and scene files; each
+        must exist.
     """
 
     def __init__(self, targets):
@@ -109,12 +119,12 @@ class SceneRoots:
         return [r.folder for r in self.roots.values()]
 
     def scenes(self) -> list[str]:
-        """The ids of every scene file served, sorted per root; symlinks pointing out of
-        their folder are left out."""
+        """The ids of every scene file served, sorted per root: each folder's own scene
+        files (not its sub-folders'); symlinks pointing out of their folder are left out."""
         out = []
         for root in self.roots.values():
             files = [root.only] if root.only is not None else sorted(
-                p for p in root.folder.rglob("*") if p.suffix.lower() in SCENE_SUFFIXES)
+                p for p in root.folder.iterdir() if p.suffix.lower() in SCENE_SUFFIXES)
             for p in files:
                 try:
                     resolved = _inside(p, root.folder)
@@ -132,7 +142,8 @@ class SceneRoots:
         ------
         LabPathError
             403 for an absolute path, ``..``, or a file resolving outside its folder;
-            404 for an unknown root or a missing file.
+            404 for an unknown root, a missing file, or one in a sub-folder (not served
+            unless given itself).
         """
         parts = _parts(scene_id, "scene")
         if len(parts) < 2 or parts[0] not in self.roots:
@@ -146,6 +157,10 @@ class SceneRoots:
                                     f"{root.name}/{root.only.name} from that folder")
         if not resolved.is_file() or resolved.suffix.lower() not in SCENE_SUFFIXES:
             raise LabPathError(404, f"scene {scene_id!r}: no such scene file")
+        if len(parts) > 2:
+            raise LabPathError(404, f"scene {scene_id!r}: in a sub-folder of "
+                                    f"{root.shown}; the lab serves a folder's own scene "
+                                    f"files only (give the sub-folder itself to serve it)")
         return root.shown / rel
 
 

@@ -5,10 +5,14 @@ A job (run on the worker thread, :mod:`renderlab.lab.worker`) renders the scene,
 reference in the cache (the committed ``references/`` and the lab's own
 ``OUT/references/``; a reference is rendered only when the page asks, into the latter),
 compares (``report/compare.py``: ``metrics.json``, ``error.png``), publishes, and then asks
-``renderlab.explain`` for the chosen method's figures when that package is there. Each
-published render adds a point (time, RMSE) to the session's history. Every file goes
-through ``renderlab/io/atomic.py`` and stays inside OUT; scenes and their mesh files are
-read only from the folders the lab serves (``meshfile.confine_reads``).
+``renderlab.explain`` for the chosen method's figures when that package is there.
+
+A render is timed by :func:`renderlab.timing.time_render` (one untimed first call, then
+:data:`LAB_REPEAT` timed ones); each published render adds a point (the warm median, the
+RMSE) to the session's history, grouped by :meth:`LabSession.plot` into one plot per scene
+(:mod:`renderlab.lab.plot`). Every file goes through ``renderlab/io/atomic.py`` and stays
+inside OUT; scenes and their mesh files are read only from the folders the lab serves
+(``meshfile.confine_reads``).
 """
 
 from __future__ import annotations
@@ -23,9 +27,10 @@ from pathlib import Path
 from renderlab.errors import RenderlabError, SceneError
 from renderlab.lab.forms import error_controls, form_json, overrides_from, scene_controls
 from renderlab.lab.paths import SceneRoots
+from renderlab.lab.plot import LAB_REPEAT, make_point, plot_json
 from renderlab.lab.worker import JobContext, Worker
 
-__all__ = ["LabSession", "find_reference", "explain_api"]
+__all__ = ["LabSession", "find_reference", "explain_api", "LAB_REPEAT"]
 
 #: Job folders kept in OUT/jobs/ (older ones, this lab's own outputs, are removed).
 KEPT_JOBS = 40
@@ -167,6 +172,12 @@ class LabSession:
     def submit(self, scene_id: str, overrides: list, kind: str = "render") -> int:
         return self.worker.submit({"scene": scene_id, "overrides": overrides, "kind": kind})
 
+    def plot(self) -> dict:
+        """The history grouped for the page's plots: :func:`renderlab.lab.plot.plot_json`."""
+        with self._history_lock:
+            points = [dict(p) for p in self.history]
+        return plot_json(points)
+
     # ------------------------------------------------------------------ the job
     def job_dir(self, job_id: int) -> Path:
         return self.out / "jobs" / f"{self.tag}-{job_id:04d}"
@@ -183,6 +194,7 @@ class LabSession:
     def _render_job(self, job: dict, ctx: JobContext) -> None:
         import renderlab
         from renderlab.io.images import write_png
+        from renderlab.timing import time_render
 
         ctx.step("loading")
         path = self.roots.resolve(job["scene"])
@@ -190,9 +202,9 @@ class LabSession:
         if job.get("kind") == "reference":
             ctx.step("reference: rendering with Mitsuba")
             self._make_reference(scene)
-        ctx.step("rendering")
-        result = renderlab.render(scene)
-        seconds = float(sum(result.timings.values()))
+        ctx.step(f"rendering: once, then {LAB_REPEAT} timed")
+        result, timing = time_render(scene, repeat=LAB_REPEAT)
+        seconds = timing.render.median
         folder = self.job_dir(ctx.id)
         ctx.step("writing")
         self._prune()
@@ -200,7 +212,9 @@ class LabSession:
         shown = {"scene": job["scene"], "overrides": job["overrides"],
                  "image": self.url(folder / "render.png"),
                  "width": scene.image.width, "height": scene.image.height,
-                 "seconds": seconds, "timings": result.timings,
+                 "seconds": seconds, "timing": timing.as_dict(),
+                 "first_seconds": timing.first_s,
+                 "timings": {k: v.median for k, v in timing.stages.items()},
                  "plan": {"visibility": result.plan.visibility,
                           "visibility_run": result.plan.visibility_run,
                           "shading": list(result.plan.shading_methods),
@@ -212,7 +226,7 @@ class LabSession:
         shown.update(self._compare(scene, result, folder, ctx))
         ref_dir = shown.pop("_reference_dir", None)
         ctx.publish(shown)
-        self._add_point(ctx.id, job, result, shown)
+        self._add_point(ctx.id, job, result, timing, shown)
         explain = explain_api()
         if explain is None:
             ctx.publish({"explain": {"status": "not available",
@@ -250,7 +264,7 @@ class LabSession:
         """The reference, error map and metrics of ``result``, if a reference is cached."""
         from renderlab.io.images import write_png
         from renderlab.reference import load_reference
-        from renderlab.report.compare import compare
+        from renderlab.report.compare import compare_result
 
         ref_dir = find_reference(scene, result.geometry, self.reference_roots)
         if ref_dir is None:
@@ -261,7 +275,7 @@ class LabSession:
                     "metrics": None}
         ctx.step("comparing")
         ref = load_reference(ref_dir)
-        metrics = compare(result.image, result.object_id, result.depth, ref, folder / "compare")
+        metrics = compare_result(result, ref, folder / "compare")
         write_png(folder / "reference.png", ref.rgb)
         im = metrics["image"]
         rows = [[k, im.get(k)] for k in _METRIC_ROWS if k in im]
@@ -275,14 +289,12 @@ class LabSession:
                 "heatmap_vmax": metrics.get("heatmap_vmax"),
                 "metrics": rows, "rmse": im.get("rmse"), "_reference_dir": ref_dir}
 
-    def _add_point(self, job_id: int, job: dict, result, shown: dict) -> None:
-        plan = result.plan
-        label = (f"{plan.visibility_run} + {'/'.join(plan.shading_methods)}"
-                 + (f", {plan.samples} samples" if plan.samples > 1 else ""))
+    def _add_point(self, job_id: int, job: dict, result, timing, shown: dict) -> None:
+        page = job["overrides"][len(self.base_overrides):]
+        point = make_point(job_id, job["scene"], result.plan, timing, shown.get("rmse"), page)
+        point["overrides"] = job["overrides"]
         with self._history_lock:
-            self.history.append({"job": job_id, "scene": job["scene"], "label": label,
-                                 "seconds": shown["seconds"], "rmse": shown.get("rmse"),
-                                 "overrides": job["overrides"]})
+            self.history.append(point)
 
     def _prune(self) -> None:
         """Keep the newest :data:`KEPT_JOBS` job folders (all are this lab's outputs)."""

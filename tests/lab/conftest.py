@@ -72,7 +72,8 @@ def lab_dir(tmp_path, monkeypatch) -> Path:
 
 @pytest.fixture
 def make_lab(lab_dir):
-    """``make_lab(overrides=TINY)`` -> (session, TestClient) serving ``scenes/`` into ``out/``."""
+    """``make_lab(overrides=TINY, targets=("scenes",))`` -> (session, TestClient) serving
+    ``targets`` (default ``scenes/``) into ``out/``."""
     from starlette.testclient import TestClient
 
     from renderlab.lab.app import create_app
@@ -81,8 +82,8 @@ def make_lab(lab_dir):
 
     made = []
 
-    def make(overrides=tuple(TINY)):
-        session = LabSession(SceneRoots([Path("scenes")]), Path("out"), list(overrides),
+    def make(overrides=tuple(TINY), targets=("scenes",)):
+        session = LabSession(SceneRoots([Path(t) for t in targets]), Path("out"), list(overrides),
                              reference_roots=[Path("references")])
         made.append(session)
         return session, TestClient(create_app(session), base_url="http://127.0.0.1")

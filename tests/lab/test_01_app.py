@@ -20,7 +20,9 @@ import pytest
 import renderlab
 from renderlab.cli import main
 from renderlab.config.schema import Material, PointLight, RenderSettings
+from renderlab.raster.samples import SUPPORTED_SAMPLES
 from renderlab.registry import SHADING, VISIBILITY, Method, MethodOptions
+from tests.helpers import ROOT
 from tests.lab.conftest import TINY
 
 OVERLAP = "scenes/overlap.yaml"
@@ -45,8 +47,34 @@ def test_scene_list_is_the_folder_without_links_pointing_out(make_lab):
     _, client = make_lab()
     r = client.get("/api/scenes")
     assert r.status_code == 200
-    assert r.json()["scenes"] == ["scenes/mesh-out.yaml", "scenes/overlap.yaml",
-                                  "scenes/sub/sweep.yaml"]
+    # the folder's own scene files: not its sub-folder's, not a symlink pointing out
+    assert r.json()["scenes"] == ["scenes/mesh-out.yaml", "scenes/overlap.yaml"]
+    r = client.get("/api/form", params={"scene": "scenes/sub/sweep.yaml"})
+    assert r.status_code == 404 and "sub-folder" in r.json()["error"]
+    # a sub-folder given itself is served, under its own name
+    _, client = make_lab(targets=("scenes", "scenes/sub"))
+    assert client.get("/api/scenes").json()["scenes"] == [
+        "scenes/mesh-out.yaml", "scenes/overlap.yaml", "sub/sweep.yaml"]
+
+
+def test_configs_lists_its_own_scenes_and_no_benchmark(lab_dir):
+    """``renderlab lab configs/``: the examples of configs/ itself, none of configs/bench/
+    (the 1M-triangle sphere) nor of another sub-folder; configs/bench/ given itself is
+    served. The truth is the file system."""
+    from renderlab.lab.paths import SceneRoots
+
+    configs = ROOT / "configs"
+    bench = sorted(p.name for p in (configs / "bench").glob("*.yaml"))
+    assert "sphere-1m.yaml" in bench                       # what the rule is about
+    listed = SceneRoots([configs]).scenes()
+    assert listed == [f"configs/{p.name}" for p in sorted(configs.glob("*.yaml"))]
+    assert not [s for s in listed if s.startswith("configs/bench/") or
+                s.split("/", 1)[1] in bench]
+    assert all(s.count("/") == 1 for s in listed)
+    both = SceneRoots([configs, configs / "bench"]).scenes()
+    assert [s for s in both if s.startswith("bench/")] == [f"bench/{n}" for n in bench]
+    with pytest.raises(Exception, match="sub-folder"):
+        SceneRoots([configs]).resolve("configs/bench/sphere-1m.yaml")
 
 
 def test_the_page_loads_nothing_from_elsewhere(make_lab):
@@ -56,8 +84,17 @@ def test_the_page_loads_nothing_from_elsewhere(make_lab):
     page = client.get("/")
     assert page.status_code == 200 and "default-src 'self'" in \
         page.headers["content-security-policy"]
-    for text in (page.text, client.get("/static/lab.js").text,
-                 client.get("/static/lab.css").text):
+    csp = page.headers["content-security-policy"]
+    assert "'unsafe-inline'" not in csp
+    # so no inline handler nor inline script: its own policy would block them
+    assert not re.findall(r"<[^>]*\son[a-z]+\s*=", page.text, re.I)
+    assert not re.findall(r"<script(?![^>]*\ssrc=)[^>]*>", page.text, re.I)
+    assert "javascript:" not in page.text
+    scripts = re.findall(r"<script\s+src=\"([^\"]+)\"", page.text)
+    assert scripts == ["/static/plot.js", "/static/lab.js"]
+    files = [client.get(u) for u in scripts + ["/static/lab.css"]]
+    assert [f.status_code for f in files] == [200, 200, 200]
+    for text in [page.text] + [f.text for f in files]:
         urls = set(re.findall(r"[a-z]+://[^\s\"'`)]+", text))
         assert urls <= {"http://www.w3.org/2000/svg"}, urls      # a namespace, not a fetch
     assert client.get("/static/../app.py").status_code == 404
@@ -105,6 +142,7 @@ def test_form_follows_the_schema_and_a_method_registered_now(make_lab, toys):
     assert controls["materials.s1.kd"]["value"] == "[0.9, 0.2, 0.2]"
     assert controls["materials.s1.opacity"]["limits"] == ">= 0, <= 1"
     assert controls["render.samples"]["value"] == "1"
+    assert controls["image.width"]["kind"] == "int"                # bounds only: a number
     assert {p.split(".")[1] for p in controls if p.startswith("render.")} >= \
         {n for n in RenderSettings.model_fields if n != "depth_cue"}
     assert controls["image.width"]["value"] == "48"           # the lab's own overrides
@@ -113,6 +151,31 @@ def test_form_follows_the_schema_and_a_method_registered_now(make_lab, toys):
     VISIBILITY.unregister("toy_vis")
     assert "toy_vis" not in [c["value"] for c in
                              _controls(client)["render.visibility"]["choices"]]
+
+
+def test_samples_offers_exactly_the_values_the_loader_accepts(make_lab):
+    """The schema says ``>= 1, <= 64`` but accepts only the supported sample counts: the
+    control offers exactly the values the loader accepts (asked value by value here) and
+    its hint lists them."""
+    from renderlab.errors import SceneError
+
+    _, client = make_lab()
+    samples = _controls(client)["render.samples"]
+    accepted = []
+    for v in range(0, 66):
+        try:
+            renderlab.load_scene(OVERLAP, [f"render.samples={v}"])
+        except SceneError:
+            continue
+        accepted.append(str(v))
+    assert 2 < len(accepted) < 64                          # narrower than the bounds
+    assert samples["kind"] == "choice"
+    assert [c["value"] for c in samples["choices"]] == accepted
+    assert samples["limits"] == "one of " + ", ".join(accepted)
+    # and these are the sample patterns the rasteriser has, not a copy of them
+    assert accepted == [str(n) for n in SUPPORTED_SAMPLES]
+    assert "<=" not in samples["limits"] and ">=" not in samples["limits"]
+    assert samples["value"] in accepted
 
 
 def test_a_point_light_gets_its_model_fields(make_lab, lab_dir):
@@ -206,11 +269,13 @@ def test_a_mesh_outside_the_folders_is_refused_at_its_field(make_lab):
 
 
 def test_a_sweep_shows_its_base_scene(make_lab):
-    session, client = make_lab()
-    form = client.get("/api/form", params={"scene": "scenes/sub/sweep.yaml"}).json()
+    session, client = make_lab(targets=("scenes/sub",))
+    form = client.get("/api/form", params={"scene": "sub/sweep.yaml"}).json()
     assert "sweep" in form["notes"][0]
-    r = _post(client, {}, scene="scenes/sub/sweep.yaml")
+    r = _post(client, {}, scene="sub/sweep.yaml")
     assert r.status_code == 202 and _wait(session, r.json()["job"])["status"] == "done"
+    (point,) = client.get("/api/history").json()["points"]
+    assert point["choices"] == []                       # the lab's sweep=null is no choice
 
 
 # --------------------------------------------------------------------------- paths
@@ -324,3 +389,82 @@ def test_nothing_is_written_outside_the_output_folder(make_lab, lab_dir):
     assert any((lab_dir / "out/references").iterdir())
     again = _wait(session, _post(client, {"render.shading": "flat"}).json()["job"])
     assert again["result"]["reference"]["status"] == "cached"
+
+
+# --------------------------------------------------------------------------- the plot
+def test_the_plot_groups_warm_medians_by_scene_and_method(make_lab, lab_dir, monkeypatch):
+    """Each point's time is the warm median of ``renderlab.timing.time_render`` (the lab's
+    own call to it is watched here), never the untimed first call, which is made slow
+    on purpose so that it cannot pass for a warm one; the points are grouped by scene,
+    then by method (visibility + shading), the other overrides listed as choices."""
+    import renderlab.lab.session as session_module
+    import renderlab.pipeline
+    import renderlab.timing
+
+    (lab_dir / "scenes/other.yaml").write_text((lab_dir / OVERLAP).read_text())
+    monkeypatch.setattr(session_module, "explain_api", lambda: None)   # its renders aside
+    real_time_render, real_render = renderlab.timing.time_render, renderlab.pipeline.render
+    seen, first = [], [False]
+
+    def slow_first_render(*args, **kwargs):
+        if first[0]:
+            first[0] = False
+            time.sleep(0.2)
+        return real_render(*args, **kwargs)
+
+    def watched(scene, repeat=renderlab.timing.DEFAULT_REPEAT, **kwargs):
+        first[0] = True
+        result, timing = real_time_render(scene, repeat=repeat, **kwargs)
+        seen.append(timing)
+        return result, timing
+
+    monkeypatch.setattr(renderlab.pipeline, "render", slow_first_render)
+    monkeypatch.setattr(renderlab.timing, "time_render", watched)
+    session, client = make_lab()
+    asked = [(OVERLAP, {}), (OVERLAP, {"render.visibility": "backface_only"}),
+             (OVERLAP, {"materials.s2.kd": "[0, 1, 0]"}),
+             ("scenes/other.yaml", {"render.visibility": "backface_only",
+                                    "render.samples": "4"})]
+    results = []
+    for scene, values in asked:
+        state = _wait(session, _post(client, values, scene=scene).json()["job"])
+        assert state["status"] == "done", state
+        results.append(state["result"])
+    assert len(seen) == len(asked)
+    body = client.get("/api/history").json()
+    plot = body["plot"]
+    assert plot["repeat"] == session_module.LAB_REPEAT
+    assert f"median of {session_module.LAB_REPEAT} warm renders" in plot["x"]
+    assert plot["y"] == "RMSE against the reference"
+
+    def method(values):
+        scene = renderlab.load_scene(OVERLAP, TINY + [f"{k}={v}" for k, v in values.items()])
+        plan = renderlab.render(scene).plan
+        return f"{plan.visibility_run} + {'/'.join(plan.shading_methods)}"
+
+    assert [g["scene"] for g in plot["scenes"]] == [OVERLAP, "scenes/other.yaml"]
+    ours, other = plot["scenes"]
+    assert [(m["method"], [p["job"] for p in m["points"]]) for m in ours["methods"]] == [
+        (method({}), [1, 3]), (method({"render.visibility": "backface_only"}), [2])]
+    assert [(m["method"], [p["job"] for p in m["points"]]) for m in other["methods"]] == [
+        (method({"render.visibility": "backface_only"}), [4])]
+    assert (ours["plotted"], ours["unplotted"]) == (0, 3)     # no reference: no RMSE
+    points = {p["job"]: p for g in plot["scenes"] for m in g["methods"] for p in m["points"]}
+    assert sorted(points) == [p["job"] for p in body["points"]] == [1, 2, 3, 4]
+    assert points[1]["choices"] == [] and points[2]["choices"] == []
+    assert points[3]["choices"] == ["materials.s2.kd=[0, 1, 0]"]
+    assert points[4]["choices"] == ["render.samples=4"]
+    plotted = [p["seconds"] for p in points.values()]
+    for k, timing in enumerate(seen, start=1):
+        p, res = points[k], results[k - 1]
+        assert timing.render.n == session_module.LAB_REPEAT
+        # the point's time is its timing's warm median, and so is the render's own figure
+        assert p["seconds"] == timing.render.median == res["seconds"]
+        assert p["timing"]["render"]["median_s"] == pytest.approx(timing.render.median,
+                                                                  abs=1e-9)
+        assert (p["min_seconds"], p["max_seconds"], p["n"]) == \
+            (timing.render.min, timing.render.max, timing.render.n)
+        # the first call (slowed by the sleep) is kept apart, never a plotted time
+        assert timing.first_s >= 0.2 and res["first_seconds"] == timing.first_s
+        assert timing.first_s not in plotted and timing.first_s not in timing.render.samples
+        assert p["timing"]["first_s"] == pytest.approx(timing.first_s, abs=1e-9)

@@ -1,10 +1,12 @@
 // renderlab lab: the page's logic. Plain JS, no library, nothing fetched from elsewhere.
 // The form is built from /api/form (the schema's and the registries' controls); each change
-// posts the changed values as overrides to /api/render and polls /api/job/N.
+// posts the changed values as overrides to /api/render and polls /api/job/N. The plots are
+// plot.js's (drawPlots, ms), loaded before this file. Every handler is attached here: the
+// page's Content-Security-Policy blocks inline ones.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const lab = { scene: null, controls: [], initial: {}, job: 0, revision: -1, timer: null, poll: null };
+const lab = { scene: null, controls: [], initial: {}, job: 0, revision: -1, timer: null, poll: null, plot: null, formId: 0, loading: false };
 
 function el(tag, attrs = {}, ...kids) {
   const e = document.createElement(tag);
@@ -94,6 +96,7 @@ function showMethodOptions() {
 }
 
 function buildForm(form) {
+  lab.formId += 1;
   lab.controls = form.controls;
   lab.initial = Object.fromEntries(form.controls.map((c) => [c.path, c.value]));
   const f = $("form");
@@ -143,26 +146,36 @@ function showErrors(errors) {
 
 // ------------------------------------------------------------------ requests
 async function loadScene(sceneId) {
+  clearTimeout(lab.timer);
+  lab.loading = true;
   lab.scene = sceneId;
   clearErrors();
   const { status, body } = await getJSON("/api/form?scene=" + encodeURIComponent(sceneId));
+  lab.loading = false;
   if (status !== 200) {
     $("form").replaceChildren();
+    lab.formId += 1;
     lab.controls = [];
     if (body.errors) showErrors(body.errors); else showErrors([{ line: body.error, control: null }]);
     setState("scene invalid", "invalid");
     return;
   }
   buildForm(body);
+  if (lab.plot) drawPlots(lab.plot, sceneId);
   requestRender("render");
 }
 
+// A change renders after a short pause, unless the form it came from has been replaced
+// meanwhile: a field edited before switching scenes fires its change on blur, and its
+// values are not the new scene's.
 function scheduleRender() {
   clearTimeout(lab.timer);
-  lab.timer = setTimeout(() => requestRender("render"), 250);
+  const form = lab.formId;
+  lab.timer = setTimeout(() => { if (form === lab.formId && !lab.loading) requestRender("render"); }, 250);
 }
 
 async function requestRender(kind) {
+  clearTimeout(lab.timer);
   showMethodOptions();
   const { status, body } = await getJSON("/api/" + (kind === "reference" ? "reference" : "render"), {
     method: "POST", headers: { "Content-Type": "application/json" },
@@ -212,7 +225,9 @@ function fmt(v) {
 function showResult(jobId, r) {
   if (r.image) {
     showImage($("render-img"), r.image, jobId, { visibility: r.plan.visibility_run, shading: r.plan.shading.join("/") });
-    $("render-cap").textContent = `render: ${r.plan.visibility_run} + ${r.plan.shading.join("/")}, ${r.width}x${r.height}, ${r.plan.samples} sample(s), ${(r.seconds * 1e3).toFixed(1)} ms`;
+    const t = r.timing && r.timing.render;
+    $("render-cap").textContent = `render: ${r.plan.visibility_run} + ${r.plan.shading.join("/")}, ${r.width}x${r.height}, ${r.plan.samples} sample(s), ` +
+      `${ms(r.seconds)} ms (median of ${t ? t.n : "?"} warm renders, ${t ? ms(t.min_s) + "\u2013" + ms(t.max_s) : ""}); first render (cold): ${ms(r.first_seconds)} ms`;
   }
   if (r.reference) {
     if (r.reference.status === "cached") {
@@ -229,7 +244,9 @@ function showResult(jobId, r) {
   if (r.metrics !== undefined) {
     const rows = (r.metrics || [["no reference: press render reference", null]]).map(([k, v]) =>
       el("tr", {}, el("td", { text: k }), el("td", { class: "num", text: v === null && !r.metrics ? "" : fmt(v) })));
-    rows.unshift(el("tr", {}, el("td", { text: "render time (s)" }), el("td", { class: "num", text: fmt(r.seconds) })));
+    const n = r.timing && r.timing.render ? r.timing.render.n : "?";
+    rows.unshift(el("tr", {}, el("td", { text: `render time (ms), median of ${n} warm renders` }), el("td", { class: "num", text: ms(r.seconds) })),
+      el("tr", {}, el("td", { text: "first render (cold: kernels, geometry; not plotted) (ms)" }), el("td", { class: "num", text: ms(r.first_seconds) })));
     $("metrics").replaceChildren(el("tbody", {}, ...rows));
   }
   if (r.plan) $("explain-method").textContent = `(${r.plan.visibility_run} + ${r.plan.shading.join("/")})`;
@@ -245,28 +262,10 @@ function showResult(jobId, r) {
 }
 
 async function drawHistory() {
-  const { body } = await getJSON("/api/history");
-  const pts = (body.points || []).filter((p) => p.rmse !== null && p.rmse !== undefined);
-  const svg = $("plot");
-  const W = +svg.getAttribute("width"), H = +svg.getAttribute("height"), L = 60, B = 36, T = 10, R = 10;
-  const ns = "http://www.w3.org/2000/svg";
-  const s = (tag, attrs, text) => { const e = document.createElementNS(ns, tag); for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v); if (text !== undefined) e.textContent = text; return e; };
-  svg.replaceChildren();
-  const xmax = Math.max(1e-6, ...pts.map((p) => p.seconds)) * 1.1, ymax = Math.max(1e-9, ...pts.map((p) => p.rmse)) * 1.1;
-  const x = (v) => L + (W - L - R) * v / xmax, y = (v) => H - B - (H - B - T) * v / ymax;
-  svg.append(s("line", { x1: L, y1: H - B, x2: W - R, y2: H - B, stroke: "#333" }), s("line", { x1: L, y1: T, x2: L, y2: H - B, stroke: "#333" }));
-  svg.append(s("text", { x: (L + W) / 2, y: H - 6, "text-anchor": "middle", "font-size": 12 }, "render time (s)"));
-  svg.append(s("text", { x: 12, y: (H - B) / 2, "font-size": 12, transform: `rotate(-90 12 ${(H - B) / 2})`, "text-anchor": "middle" }, "RMSE"));
-  svg.append(s("text", { x: W - R, y: H - B + 14, "text-anchor": "end", "font-size": 10 }, fmt(xmax)));
-  svg.append(s("text", { x: L - 4, y: T + 10, "text-anchor": "end", "font-size": 10 }, fmt(ymax)));
-  svg.append(s("text", { x: L - 4, y: H - B, "text-anchor": "end", "font-size": 10 }, "0"));
-  pts.forEach((p, k) => {
-    const c = s("circle", { cx: x(p.seconds), cy: y(p.rmse), r: k === pts.length - 1 ? 5 : 3.5, fill: k === pts.length - 1 ? "#d62728" : "#1f77b4", "data-job": p.job });
-    c.append(s("title", {}, `job ${p.job}: ${p.scene}, ${p.label}: ${fmt(p.seconds)} s, RMSE ${fmt(p.rmse)}`));
-    svg.append(c);
-  });
-  const without = (body.points || []).length - pts.length;
-  $("plot-note").textContent = `${pts.length} point(s)` + (without ? `; ${without} render(s) without a reference are not plotted` : "");
+  const { status, body } = await getJSON("/api/history");
+  if (status !== 200 || !body.plot) return;
+  lab.plot = body.plot;
+  drawPlots(lab.plot, lab.scene);
 }
 
 // ------------------------------------------------------------------ start
@@ -278,6 +277,9 @@ async function start() {
   if (wanted && body.scenes.includes(wanted)) sel.value = wanted;
   sel.addEventListener("change", () => loadScene(sel.value));
   $("form").addEventListener("change", scheduleRender);
+  // Enter in a field submits the form, which the CSP's form-action 'none' refuses (a
+  // console error); the change event has already asked for the render.
+  $("form").addEventListener("submit", (e) => e.preventDefault());
   $("render-btn").addEventListener("click", () => requestRender("render"));
   $("reference-btn").addEventListener("click", () => requestRender("reference"));
   $("reset-btn").addEventListener("click", () => loadScene(lab.scene));
