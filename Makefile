@@ -26,8 +26,8 @@ venv: $(STAMP) ## create .venv with pinned dependencies and renderlab installed 
 render: $(STAMP) ## render every scene in configs/ into out/<name>/
 	$(VENV)/bin/renderlab render $(CONFIGS)
 
-experiments: $(STAMP) ## run every sweep in configs/experiments/ into out/<name>/<point-id>/
-	@for f in configs/experiments/*.yaml; do $(VENV)/bin/renderlab sweep $$f || exit 1; done
+experiments: $(STAMP) ## run and score (--compare) every sweep in configs/experiments/ into out/<name>/<point-id>/
+	@for f in configs/experiments/*.yaml; do $(VENV)/bin/renderlab sweep $$f --compare || exit 1; done
 
 validate: $(STAMP) ## validate every scene in configs/
 	$(VENV)/bin/renderlab validate $(CONFIGS)
@@ -53,7 +53,7 @@ stress: $(STAMP) ## numerical stress cases at full strength (STRESS_EXAMPLES=200
 fuzz: $(STAMP) ## fuzz validate + render with thousands of valid and mutated scenes (FUZZ_EXAMPLES=3000)
 	$(PY) -m tests.test_09_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)
 
-report: $(STAMP) ## run configs/*.yaml and configs/experiments/*.yaml, write reports/index.html, results.json, results.csv
+report: $(STAMP) ## run configs/ and configs/experiments/, measure Mitsuba's curve, print each sweep's equal-error table, write reports/
 	$(VENV)/bin/renderlab report configs/ configs/experiments/ --out reports
 
 check: $(STAMP) ## run configs/ and exit 1 when any expect: gate fails (reports/check/)

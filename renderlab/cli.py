@@ -77,6 +77,13 @@ that differ only in renderlab's choices one reference.
   renderlab report configs/ --check --out reports/check        exit 1 if an expect: gate fails
   renderlab report configs/ --baseline old/results.json         mark regressions
   renderlab report --check configs/ image.width=160                         (any order)
+  renderlab report out/samples/ --out reports/samples   a sweep's results: nothing rendered
+  renderlab report configs/experiments/samples.yaml --repeat 9   9 timed renders per point
+
+Times are warm: each job renders once untimed, then --repeat times (default 5), reported
+as the median and min-max, files not written (writing is its own figure). For each sweep,
+Mitsuba is timed the same way at 1, 4, 16, 64 and 256 spp in one process, every error is
+scored against one 4096-spp reference, and an equal-error / equal-time table is printed.
 """,
     "batch": """examples:
   renderlab batch configs/                                   every scene of a folder
@@ -169,7 +176,12 @@ def _parser() -> argparse.ArgumentParser:
                                    "side-by-side PNGs into DIR (default out/<name>/compare).")
     c.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
                    help="one scene file, and overrides")
-    c.add_argument("--out", type=Path, default=None, metavar="DIR")
+    c.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="report folder (default: out/<scene name>/compare); gets "
+                        "metrics.json (the metrics, also per shading method), error.png "
+                        "(per-pixel error heatmap) and side_by_side.png (renderlab | "
+                        "reference | error, titled, with a colour bar), each written "
+                        "atomically over an earlier one")
     c.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                    help="reference cache folder (default: references)")
 
@@ -191,6 +203,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="reference cache folder (default: references)")
     sw.add_argument("--dry-run", action="store_true",
                     help="list the points and what they share; render nothing")
+    _repeat_option(sw)
 
     b = sub.add_parser("batch", help="render, reference and compare many scenes and sweeps "
                                      "as independent jobs, in parallel",
@@ -213,14 +226,17 @@ def _parser() -> argparse.ArgumentParser:
                    help="batch folder (default: out): DIR/<name>/ per scene")
     b.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                    help="reference cache folder (default: references)")
+    _repeat_option(b)
 
     rp = sub.add_parser("report", help="run scenes and sweeps, write the accuracy report "
                                        "(index.html, results.json, results.csv)",
                         formatter_class=raw, epilog=_EXAMPLES["report"],
                         description="Run the scenes, folders and sweeps given as a batch "
-                                    "(into DIR/runs/; current jobs are skipped), then write "
-                                    "DIR/index.html (self-contained), results.json and "
-                                    "results.csv. Arguments with '=' apply to every scene.")
+                                    "(into DIR/runs/; current jobs are skipped), read folders "
+                                    "of results (run.json records a render, sweep or batch "
+                                    "wrote) as they are, then write DIR/index.html "
+                                    "(self-contained), results.json and results.csv. "
+                                    "Arguments with '=' apply to every scene.")
     rp.add_argument("targets", nargs="+", metavar="SCENE.yaml | FOLDER | key=value",
                     help="scene files, folders of scenes, sweeps, and overrides")
     rp.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR",
@@ -228,14 +244,17 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--check", action="store_true",
                     help="exit 1 when any expect: gate fails (or a job fails)")
     rp.add_argument("--baseline", type=Path, default=None, metavar="RESULTS.json",
-                    help="an earlier results.json: mark metrics worse beyond noise and "
-                         "times more than 20%% slower")
+                    help="an earlier results.json: mark metrics worse beyond the "
+                         "reference's noise and times slower beyond both runs' min-max, by "
+                         "20%% and 1 ms")
     rp.add_argument("--jobs", type=int, default=1, metavar="N",
                     help="worker processes (default 1)")
     rp.add_argument("--no-mitsuba-curve", action="store_true",
-                    help="skip Mitsuba's 1-256 spp time-error curve on sweep plots")
+                    help="do not measure Mitsuba's 1-256 spp time-error curve for sweeps "
+                         "(points are scored against their own reference)")
     rp.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
                     help="reference cache folder (default: references)")
+    _repeat_option(rp)
 
     from renderlab.explain.command import DESCRIPTION as _EX_DESC, EXAMPLES as _EX_EXAMPLES
 
@@ -486,7 +505,8 @@ def _cmd_sweep(args) -> int:
     report = _SweepReport(dry_run=args.dry_run)
     with report:
         summary = run_sweep(scene, choices, args.out, compare=args.compare, root=args.root,
-                            dry_run=args.dry_run, progress=report)
+                            dry_run=args.dry_run, progress=report,
+                            repeat=_repeat_count(args))
     failed, total = summary["failed"], len(summary["points"])
     folder = args.out if args.out is not None else Path("out") / summary["name"]
     if args.dry_run:
@@ -562,10 +582,40 @@ class _SweepReport:
                 extra = (f", RMSE {score['rmse']:.4g}" if score and score.get("rmse")
                          is not None else "")
                 self._out(f"{pid}: {m.get('visibility_run')} + {'/'.join(m.get('shading', []))}, "
-                          f"{entry.get('total_s', 0) * 1e3:.1f} ms{reuse}{extra} -> "
+                          f"{_timing_text(entry.get('timing'))}{reuse}{extra} -> "
                           f"{entry['out']}/")
         if self.bar is not None and self.task is not None:
             self.bar.advance(self.task)
+
+
+def _repeat_option(parser) -> None:
+    from renderlab.timing import DEFAULT_REPEAT
+
+    parser.add_argument("--repeat", type=int, default=None, metavar="N",
+                        help=f"timed renders after an untimed first one, reported as median "
+                             f"and min-max (default {DEFAULT_REPEAT}; 0: render once)")
+
+
+def _repeat_count(args):
+    if args.repeat is not None and args.repeat < 0:
+        raise RenderlabError(f"--repeat {args.repeat}: expected 0 or more")
+    return args.repeat
+
+
+def _timing_text(timing) -> str:
+    """``render 4.1 ms (3.9-4.6, 5 warm), write 12.0 ms`` from run.json's ``timing``."""
+    from renderlab.timing import Spread
+
+    timing = timing if isinstance(timing, dict) else {}
+    spread = Spread.from_dict(timing.get("render"))
+    if spread is None:
+        first = timing.get("first_s")
+        text = f"render {first * 1e3:.1f} ms (once)" if isinstance(first, float) else "render"
+    else:
+        text = (f"render {spread.median * 1e3:.1f} ms ({spread.min * 1e3:.1f}-"
+                f"{spread.max * 1e3:.1f}, {spread.n} warm)")
+    write = timing.get("write_s")
+    return text + (f", write {write * 1e3:.1f} ms" if isinstance(write, float) else "")
 
 
 def _batch_targets(args):
@@ -586,7 +636,7 @@ def _cmd_batch(args) -> int:
     with BatchProgress(0, 0, args.jobs) as report:
         summary = run_batch(paths, choices, args.out, jobs=args.jobs,
                             executor=args.executor, scheduler=args.scheduler,
-                            root=args.root, progress=report)
+                            root=args.root, progress=report, repeat=_repeat_count(args))
     failed = summary["failed"]
     print(f"batch: {summary['total']} job(s): {summary['done']} rendered, "
           f"{summary['skipped']} skipped, {len(failed)} failed, {summary['seconds']:.2f} s "
@@ -602,7 +652,8 @@ def _cmd_report(args) -> int:
     paths, choices = _batch_targets(args)
     res = build_report(paths, args.out, batch=batch, check_expectations=check_expectations,
                        choices=choices, root=args.root, jobs=args.jobs,
-                       baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve)
+                       baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve,
+                       repeat=_repeat_count(args))
     rows, gates = res["rows"], [g for r in res["rows"] for g in r["gates"]]
     print(f"report: {len(rows)} job(s), {len(res['failed_jobs'])} failed; "
           f"{len(gates)} gate(s), {len(res['gates_failed'])} failed; {res['seconds']:.2f} s "

@@ -109,6 +109,13 @@ class Tolerances:
     #: EXR's Z), so the test never confuses depths the stored buffer tells apart; beyond it,
     #: near 1e-14 with far 100 gives the wrong surface on hundreds of pixels.
     max_far_near: float = 1e9
+    #: Reports: the largest fraction of pixels away from silhouettes whose visible object
+    #: differs from the reference's for a method's error to be compared with Mitsuba's.
+    #: Correct methods differ only where a pixel-centre ray and the samples round an edge
+    #: differently (within a pixel of a silhouette, excluded); 1e-3 leaves room for a few
+    #: sliver pixels, while a wrong method (back-face culling alone on a concave object)
+    #: shows a whole inner surface, percents of the image.
+    visibility_interior_mismatch: float = 1e-3
 
 
 TOL = Tolerances()

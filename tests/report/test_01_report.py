@@ -83,15 +83,19 @@ def test_baseline_marks_regressions(report, tmp_path):
     base = json.loads(json.dumps(res))
     row = base["rows"][0]
     row["metrics"]["rmse"] = row["metrics"]["rmse"] / 10     # we got much worse
-    row["total_s"] = res["rows"][0]["total_s"] / 2           # and 2x slower
-    found = compare_baseline(res["rows"], base)
+    rows = json.loads(json.dumps(res["rows"]))
+    slow = [s * 3 + 0.005 for s in rows[0]["render_s"]["samples_s"]]   # and 3x slower
+    rows[0]["render_s"] = {"median_s": sorted(slow)[len(slow) // 2], "min_s": min(slow),
+                           "max_s": max(slow), "n": len(slow), "samples_s": slow}
+    found = compare_baseline(rows, base)
     whats = {f["what"] for f in found}
-    assert "rmse" in whats and "total_s" in whats
+    assert "rmse" in whats and "render" in whats
     assert compare_baseline(res["rows"], res) == []
 
 
 def test_sweep_plot_and_pareto():
-    from renderlab.report.plots import equal_error_time, pareto_front
+    from renderlab.report.sweeps import pareto_front
+    from renderlab.report.tradeoff import equal_error_time
 
     assert pareto_front([(1, 5), (2, 1), (3, 2), (0.5, 9)]) == [3, 0, 1]
     curve = [(1.0, 0.1), (4.0, 0.05), (16.0, 0.025)]
