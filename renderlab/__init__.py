@@ -7,14 +7,6 @@ The notebook API is three names::
 """
 
 import importlib
-import os
-
-# numba's OpenMP threads spin after each parallel region by default (OMP_WAIT_POLICY
-# active), holding a core that the main thread's serial steps, llvmpipe in the benchmark or
-# other processes then lack; on a loaded 2-core machine that cost more than the kernels.
-# They sleep instead unless the environment says otherwise (read when numba starts its
-# threads, at the first parallel kernel; see renderlab/_threads.py).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from renderlab.errors import NotAvailableYet, RenderlabError, SceneError
 

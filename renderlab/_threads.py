@@ -6,9 +6,10 @@ Starting a parallel region wakes the other threads and waits for the slowest one
 (faces, vertices, samples) run on the calling thread instead. No result depends on the
 thread count: every parallel loop in renderlab writes disjoint items or adds counts.
 
-Between regions the threads sleep rather than spin: ``renderlab/__init__.py`` sets
-``OMP_WAIT_POLICY=PASSIVE`` unless the environment sets it (on a loaded machine spinning
-threads slowed whole renders by 1.5-2x and the llvmpipe frames run beside them).
+Between regions numba's OpenMP threads spin for a while before they sleep, unless the
+process starts with ``OMP_WAIT_POLICY=PASSIVE`` in its environment (read when numba starts
+its threads); renderlab leaves the environment to its user. On a loaded machine spinning
+threads slowed whole renders by 1.5-2x and the llvmpipe frames run beside them.
 """
 
 from __future__ import annotations

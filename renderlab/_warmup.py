@@ -4,9 +4,12 @@
 once after installing: it renders a tiny scene (16x12 pixels: a sphere, a cube, a
 transparent quad, point, directional, area and ambient light) through every registered
 visibility method x every shading method, with 1 and 4 samples per pixel, with and without
-transparency (A-buffer), with depth cueing, and writes PNG, EXR and CMYK TIFF,
-so every kernel is compiled for the argument types real renders pass it and its machine code
-lands in ``__pycache__`` (numba ``cache=True``).
+transparency (A-buffer), with depth cueing, and writes PNG, EXR and CMYK TIFF, then calls
+the few kernels such a scene never reaches (chosen by mesh size) through the functions that
+choose them, so every kernel is compiled for the argument types real renders pass it and
+its machine code lands in numba's cache (``cache=True``: ``__pycache__`` beside each module,
+or ``NUMBA_CACHE_DIR`` when set; keyed on the sources each module imports, see
+``renderlab/_jit.py``).
 
 Exits 1 with a one-line message when any render fails.
 """
@@ -65,6 +68,32 @@ def tiny_scene(visibility="zbuffer", shading="phong", samples=1, *, transparent=
     return data
 
 
+# A unit cube whose sides' two triangles are six faces apart (the first of each side, then
+# the second), as a mesh file may order them.
+_BOX_OBJ = """\
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+f 1 4 3
+f 5 6 7
+f 1 2 6
+f 4 8 7
+f 1 5 8
+f 2 3 7
+f 1 3 2
+f 5 7 8
+f 1 6 5
+f 4 7 3
+f 1 8 4
+f 2 7 6
+"""
+
+
 def _cases():
     from renderlab.registry import SHADING, VISIBILITY
 
@@ -83,7 +112,7 @@ def _cases():
 
 
 def main(argv=None) -> int:
-    print("renderlab: compiling the numba kernels once (cached in __pycache__; "
+    print("renderlab: compiling the numba kernels once (numba's cache; "
           "about two minutes)...", flush=True)
     t0 = time.perf_counter()
     label = "import renderlab"
@@ -126,19 +155,42 @@ def main(argv=None) -> int:
 
         _warm_kernels()
         label = "fast Phong's parallel set-up"   # above _PARALLEL_SETUP visible faces only
+        from renderlab.scene.camera import camera_from_config
+        from renderlab.scene.lights import light_table
         from renderlab.shading import fast_phong
 
-        saved, fast_phong._PARALLEL_SETUP = fast_phong._PARALLEL_SETUP, 0
-        try:
-            render(scene_from_dict(tiny_scene(shading="fast_phong")))
-        finally:
-            fast_phong._PARALLEL_SETUP = saved
+        scene = scene_from_dict(tiny_scene(shading="fast_phong"))
+        geometry = build_geometry(scene)
+        camera = camera_from_config(scene.camera, scene.image.width, scene.image.height,
+                                    geometry)
+        many = np.resize(np.arange(len(geometry.faces), dtype=np.int32),
+                         fast_phong._PARALLEL_SETUP + 1)
+        fast_phong.taylor_coefficients(many, geometry, camera, light_table(scene.lights))
         label = "depth sort tie groups"   # only coplanar overlapping faces reach them
         decal = tiny_scene("depth_sort")
         decal["objects"].append({"name": "decal", "shape": {"type": "plane", "size": [2, 2]},
                                  "material": "blue",
                                  "transform": {"rotate": {"axis": [0, 1, 0], "angle": 30}}})
         render(scene_from_dict(decal))
+        label = "a mesh file's polygons"   # coplanar faces out of face order: mesh files
+        import os
+
+        from renderlab.scene.build import build_geometry_report
+
+        with tempfile.TemporaryDirectory(prefix="renderlab-warmup-") as tmp:
+            with open(os.path.join(tmp, "box.obj"), "w") as fh:
+                fh.write(_BOX_OBJ)
+            boxed = tiny_scene()
+            boxed["objects"] = [{"shape": {"type": "mesh", "path": "box.obj"},
+                                 "material": "red"}]
+            build_geometry_report(scene_from_dict(boxed), tmp, cache=False)
+        label = "near-plane clipping"   # only faces that cross the near plane are clipped
+        from renderlab.registry import VISIBILITY
+
+        for vis in VISIBILITY.names():
+            low = tiny_scene(vis)
+            low["camera"].update(origin=[0, 0.3, 1.2], target=[0, 0.3, -2])
+            render(scene_from_dict(low))
     except BaseException as exc:  # noqa: BLE001  one clear line, never silent
         if isinstance(exc, KeyboardInterrupt):
             raise

@@ -381,3 +381,8 @@ def _object_bounds(vertices, faces, face_object, n):
                 if x > hi[o, c]:
                     hi[o, c] = x
     return lo, hi
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -2,9 +2,9 @@
 
 numba kernels read module globals as compile-time constants but cannot read attributes of
 a Python object, so a numba module keeps a module-level alias read from :data:`TOL`
-(``_PLANE_EPS = TOL.plane_side``) and lists this file in its
-:func:`renderlab._jit.refresh_module_caches` ``depends_on``: numba's on-disk cache keys a
-kernel on its own source file only and would otherwise keep the old value.
+(``_PLANE_EPS = TOL.plane_side``). The value is compiled into the kernel; its on-disk cache
+is keyed on this file too, as on every module the numba module imports
+(:func:`renderlab._jit.key_cache_on_imports`), so a changed tolerance recompiles it.
 """
 
 from __future__ import annotations

@@ -184,3 +184,8 @@ def read_exr(path) -> dict:
     """Read every channel of an EXR into a dict of float32 arrays (RGB as (H, W, 3))."""
     with OpenEXR.File(str(Path(path))) as f:
         return {name: np.asarray(ch.pixels, np.float32) for name, ch in f.channels().items()}
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

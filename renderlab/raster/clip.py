@@ -192,3 +192,8 @@ def clip_triangle(tri, planes, guard, out):
                 return 0
     out[:n, :] = a[:n, :]
     return n
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -113,3 +113,8 @@ def sample_order(pixel_start, frag_tri, frag_mask, coef, p, s, px, py, zs, ts):
             ts[q + 1] = t
             n += 1
     return n
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -447,12 +447,6 @@ def rasterize(tris: ScreenTriangles, depth_test: bool = True) -> FragmentBuffer:
                           stats=stats)
 
 
-def _refresh_caches():
-    from renderlab import tolerances
-    from renderlab._jit import refresh_module_caches
-    from renderlab.raster import setup
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (setup.__file__, tolerances.__file__))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

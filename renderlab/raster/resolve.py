@@ -114,3 +114,8 @@ def nonfinite_counts(image, alpha, depth, object_id):
                                     np.ascontiguousarray(depth).reshape(n),
                                     np.ascontiguousarray(object_id).reshape(n))
     return int(bad), int(bad_depth)
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

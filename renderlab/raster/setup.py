@@ -486,3 +486,8 @@ def _prepare(geometry, camera, front_mask, samples) -> ScreenTriangles:
         sub_attr=sub_attr[:ns], sub_bary=sub_bary[:ns], sub_status=sub_status[:ns],
         sub_bands=sub_bands[:ns], band_h=band_h, nbands=nbands, nchunks=nchunks,
         chunk_size=chunk_size, hist=hist, stats=stats)
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

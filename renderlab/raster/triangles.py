@@ -287,3 +287,8 @@ def _warm_kernels() -> None:
                         offsets=np.full((1, 2), 0.5), stats={})
     fragments_from_ids(tris, np.zeros((1, 1, 1), np.int32))     # per-sample set-up
     fragments_from_ids(tris, np.zeros((4, 4, 1), np.int32))     # set-up rows
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -492,3 +492,8 @@ def build_geometry(scene, base_dir=None) -> Geometry:
     Geometry
     """
     return build_geometry_report(scene, base_dir)[0]
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

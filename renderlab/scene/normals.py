@@ -1022,3 +1022,8 @@ def split_by_polygon(faces: np.ndarray, face_polygon: np.ndarray, n_vertices: in
         return f.ravel().copy(), np.repeat(fp, 3), np.arange(3 * m, dtype=np.int64).reshape(m, 3)
     order = np.argsort(fp, kind="stable")    # polygons contiguous (near-linear if sorted)
     return _split_kernel(f, fp, order, int(n_vertices))
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

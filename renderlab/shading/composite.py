@@ -216,11 +216,6 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     return rgb, alpha
 
 
-def _refresh_caches():
-    from renderlab._jit import refresh_module_caches
-    from renderlab.raster import fragment_lists
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (fragment_lists.__file__,))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

@@ -125,10 +125,9 @@ from numba import njit, prange
 
 from ..registry import Method
 from ..tolerances import TOL
-from .illumination import __file__ as _illumination_file
 from .illumination import (KERNEL, _int_power, combine, face_side, illuminate, integer_shininess,
-                           pack_camera, pack_lights, pack_materials, refresh_stale_caches,
-                           specular_code, view_vector)
+                           pack_camera, pack_lights, pack_materials, specular_code,
+                           view_vector)
 
 __all__ = ["shade_fast_phong", "taylor_coefficients", "METHOD"]
 
@@ -733,5 +732,6 @@ METHOD = Method("fast_phong", "shading", shade_fast_phong,
                 needs=frozenset({"vertex_normals"}))
 
 
-refresh_stale_caches(_setup_kernel, _setup_serial, _setup_face, _visible_slots, _shade_kernel,
-                     depends_on=(_illumination_file,))
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -16,9 +16,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..registry import Method
-from .illumination import __file__ as _illumination_file
-from .illumination import (KERNEL, illuminate_points, pack_camera, refresh_stale_caches,
-                           specular_code, view_vector, visible_face_mask)
+from .illumination import (KERNEL, illuminate_points, pack_camera, specular_code,
+                           view_vector, visible_face_mask)
 
 __all__ = ["shade_flat", "METHOD"]
 
@@ -141,4 +140,6 @@ METHOD = Method("flat", "shading", shade_flat,
                 "constant (flat) shading: each polygon lit once, at its centroid (section 5.2.4)")
 
 
-refresh_stale_caches(_polygon_slots, _gather_flat, depends_on=(_illumination_file,))
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -28,9 +28,8 @@ from numba import njit, prange
 
 from ..tolerances import TOL
 from ..registry import Method
-from .illumination import __file__ as _illumination_file
-from .illumination import (KERNEL, face_side, illuminate_points, pack_camera, refresh_stale_caches,
-                           specular_code, view_vector, visible_face_mask)
+from .illumination import (KERNEL, face_side, illuminate_points, pack_camera, specular_code,
+                           view_vector, visible_face_mask)
 
 __all__ = ["shade_gouraud", "METHOD"]
 
@@ -188,4 +187,6 @@ METHOD = Method("gouraud", "shading", shade_gouraud,
                 needs=frozenset({"vertex_normals"}))
 
 
-refresh_stale_caches(_vertex_slots, _gather_gouraud, depends_on=(_illumination_file,))
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -51,13 +51,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from renderlab._jit import refresh_stale_caches
-
 __all__ = [
     "SPECULAR_MODELS", "specular_code", "pack_materials", "pack_lights", "pack_camera",
     "integer_shininess", "view_vector", "face_side", "power", "specular_term", "illuminate",
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
-    "illuminate_points", "BLOCK", "refresh_stale_caches", "SPECULAR_NONE",
+    "illuminate_points", "BLOCK", "SPECULAR_NONE",
     "specular_materials",
 ]
 
@@ -629,3 +627,6 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     return out
 
 
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -29,11 +29,9 @@ from numba import njit, prange
 from .._threads import threads_for
 from ..tolerances import TOL
 from ..registry import Method
-from .illumination import __file__ as _illumination_file
 from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, combine, face_side,
                            integer_shininess, light_block, pack_camera, pack_lights,
-                           pack_materials, refresh_stale_caches, specular_code,
-                           specular_materials)
+                           pack_materials, specular_code, specular_materials)
 
 __all__ = ["shade_phong", "METHOD"]
 
@@ -235,4 +233,6 @@ METHOD = Method("phong", "shading", shade_phong,
                 needs=frozenset({"vertex_normals"}))
 
 
-refresh_stale_caches(_phong_kernel, depends_on=(_illumination_file,))
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -147,3 +147,8 @@ def icosphere(subdivisions: int = 3):
     for _ in range(int(subdivisions)):
         v, f = _subdivide(v, f)
     return v, f, np.arange(len(f), dtype=np.int64)
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

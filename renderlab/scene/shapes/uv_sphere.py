@@ -198,3 +198,8 @@ def _uv_sphere_welded_mesh(st, ct, cp, sp, stacks, slices):
         f[n0 + j, 0], f[n0 + j, 1], f[n0 + j, 2] = last + j, 1, last + (j + 1) % slices
         poly[n0 + j] = slices * (stacks - 1) + j
     return v, f, poly, seam, partner
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())
