@@ -256,11 +256,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="reference cache folder (default: references)")
     _repeat_option(rp)
 
-    from renderlab.explain.command import DESCRIPTION as _EX_DESC, EXAMPLES as _EX_EXAMPLES
+    from renderlab.explain.command import DESCRIPTION as _EX_DESC, examples as _ex_examples
 
     ex = sub.add_parser("explain", help="draw the chapter's figures from a real run: back-face, "
                                         "the visibility method at work, shading vs reference",
-                        formatter_class=raw, epilog=_EX_EXAMPLES, description=_EX_DESC)
+                        formatter_class=raw, epilog=_ex_examples(), description=_EX_DESC)
     ex.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
                     help="one scene file, and overrides")
     ex.add_argument("--out", type=Path, default=None, metavar="DIR",

@@ -1,5 +1,6 @@
-"""Drawing helpers of :mod:`renderlab.explain` (matplotlib's object API on Agg: no pyplot
-state, so figures may be drawn off the main thread, e.g. by the lab page)."""
+"""Drawing helpers for ``renderlab explain``'s figures, both :mod:`renderlab.explain`'s and a
+method package's own ``explain.py``: matplotlib's object API on Agg (no pyplot state, so
+figures may be drawn off the main thread, e.g. by the lab page)."""
 
 from __future__ import annotations
 

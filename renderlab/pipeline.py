@@ -10,7 +10,7 @@ import numpy as np
 
 from renderlab.plan import Plan, Step, check_memory, make_plan
 
-__all__ = ["Result", "render"]
+__all__ = ["Result", "render", "time_render"]
 
 
 @dataclass(frozen=True)
@@ -127,9 +127,6 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     renderlab.errors.RenderlabError
         Unavailable features, unreadable meshes: one line naming the place and the fix.
     """
-    from renderlab._jit import light_cache_loads
-
-    light_cache_loads()  # before the first kernel loads: ~50 MB and 0.4 s less per process
     from renderlab.culling import (cull_objects, describe_culling, outside_frustum,
                                    reachable_lights, seen_faces)
     from renderlab.raster.resolve import resolve
@@ -278,3 +275,45 @@ def _refuse_nonfinite(image, alpha, depth, object_id) -> None:
     raise RenderlabError(
         f"render: {bad_depth} covered pixels have a non-finite depth; nothing was written. "
         f"Likely cause: coordinates too large for float32 depth (3.4e38): scale the scene down")
+
+
+def time_render(scene, repeat: int | None = None, **render_kwargs):
+    """Render ``scene`` warm, ``repeat`` times timed after one untimed call.
+
+    Parameters
+    ----------
+    scene : renderlab.config.schema.Scene
+    repeat : int, optional
+        Timed renders after the first (default :data:`renderlab.timing.DEFAULT_REPEAT`;
+        0: render once, ``RenderTiming.render`` is None).
+    **render_kwargs
+        For :func:`renderlab.render` (``geometry``, ``geometry_from``, ...); the same in
+        every call.
+
+    Returns
+    -------
+    result : renderlab.pipeline.Result
+        The last render (every call renders the same image).
+    timing : renderlab.timing.RenderTiming
+        Measured as :mod:`renderlab.timing` says every figure is.
+    """
+    from renderlab.timing import DEFAULT_REPEAT, RenderTiming, Spread, measure, threads, time_call
+
+    repeat = DEFAULT_REPEAT if repeat is None else repeat
+    results = []
+
+    def once():
+        r = render(scene, **render_kwargs)
+        results.append(r.timings)
+        return r
+
+    if repeat <= 0:
+        result, first = time_call(once)
+        return result, RenderTiming(None, {}, first, None, threads())
+    result, spread, first = measure(once, repeat=repeat, warmup=1)
+    timed = results[1:]
+    stages = {}
+    for name in timed[-1]:
+        vals = [t.get(name, 0.0) for t in timed]
+        stages[name] = Spread(tuple(vals))
+    return result, RenderTiming(spread, stages, first or 0.0, None, threads())

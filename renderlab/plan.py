@@ -257,8 +257,6 @@ def _names(xs, limit=6) -> str:
 # per sample (N = P * S), read off the code that allocates them. Geometry, the per-triangle
 # tables and the libraries (about 250 MB) are not counted: they do not grow with the image.
 _FRAGMENTS = 16      # FragmentBuffer: prim int32 4 + depth float32 4 + bary 2 x float32 8 /sample
-_IDS = 4             # triangle_list methods: (H, W, S) int32 ids beside the FragmentBuffer
-_RASTERIZED = frozenset({"zbuffer", "backface_only"})   # rasterize into the buffer: no ids
 _RGB = 12            # (H, W, 3) float32 shaded colour /pixel
 _RESOLVED = 24       # resolve: image 12 + alpha 4 + depth 4 + object id 4 /pixel
 _FINITE = 5          # pipeline._refuse_nonfinite: isfinite (H, W, 3) bool 3 + reductions 2
@@ -333,7 +331,7 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     N = P * S
     method = VISIBILITY[visibility_run]
     frags = _FRAGMENTS * N
-    ids = 0 if visibility_run in _RASTERIZED else _IDS * N
+    ids = method.scratch_bytes * N   # the method's own scratch: ids per sample, or none
     layers = 0
     built = kept = 0
     if "fragment_lists" in method.produces:

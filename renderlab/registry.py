@@ -89,6 +89,17 @@ class Method:
         one instead and says so.
     note : callable, optional
         ``note(options) -> str``: the plan's description of this run (default: the name).
+    figures : tuple of str
+        The figures ``renderlab explain`` draws for the method (explain.json's ``figures``
+        keys), in writing order; drawn by ``explain``.
+    explain : str, optional
+        The dotted module that draws ``figures``: ``explain_part(ctx) -> (figures,
+        numbers)`` (:mod:`renderlab.explain`), and optionally ``describe(numbers, name) ->
+        str``, a few words on a figure for the command's printed line.
+    scratch_bytes : int
+        Bytes per sample the method holds beside its FragmentBuffer while it runs (the
+        plan's memory estimate): 4 for the methods that decide an (H, W, S) int32 triangle
+        id per sample, 0 for those that rasterize straight into the buffer.
     """
 
     name: str
@@ -100,6 +111,9 @@ class Method:
     produces: frozenset = frozenset()
     equivalent: str | None = None
     note: Callable | None = None
+    figures: tuple = ()
+    explain: str | None = None
+    scratch_bytes: int = 4
 
     def __post_init__(self):
         unknown = (set(self.needs) | set(self.produces)) - set(INPUTS)
@@ -108,6 +122,9 @@ class Method:
                              f"known: {sorted(INPUTS)}")
         if self.options is not None and not issubclass(self.options, MethodOptions):
             raise TypeError(f"method {self.name!r}: options must subclass MethodOptions")
+        if bool(self.figures) != bool(self.explain):
+            raise ValueError(f"method {self.name!r}: figures and explain go together (the "
+                             f"figures' names and the module that draws them)")
 
     @property
     def title(self) -> str:

@@ -262,8 +262,9 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
 
 def renderlab_render(scene, geometry, first, repeat=None):
     """One point's render, with the group's geometry when an earlier point built it, timed
-    warm (:func:`renderlab.timing.time_render`): (Result, RenderTiming)."""
-    from renderlab.timing import DEFAULT_REPEAT, time_render
+    warm (:func:`renderlab.pipeline.time_render`): (Result, RenderTiming)."""
+    from renderlab.pipeline import time_render
+    from renderlab.timing import DEFAULT_REPEAT
 
     return time_render(scene, DEFAULT_REPEAT if repeat is None else max(0, int(repeat)),
                        geometry=geometry if first else None,

@@ -8,8 +8,8 @@ comes from here, measured the same way:
    never mixed with the others;
 2. then ``repeat`` timed calls (default :data:`DEFAULT_REPEAT`), reported as their median
    with the minimum and maximum (:class:`Spread`);
-3. a render's time is the :func:`renderlab.render` call alone: no file is written inside
-   it. Writing the files is its own figure (:func:`time_call` around ``write_outputs``).
+3. a render's time is the :func:`renderlab.render` call alone (:func:`renderlab.pipeline.time_render`):
+   no file is written inside it. Writing the files is its own figure (:func:`time_call` around ``write_outputs``).
 
 The figures are JSON-ready (:meth:`RenderTiming.as_dict`, ``run.json``'s ``timing``) and
 read back with :meth:`Spread.from_dict`.
@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 __all__ = ["DEFAULT_REPEAT", "STAGE_ORDER", "Spread", "RenderTiming", "measure", "time_call",
-           "time_render", "threads", "in_pipeline_order"]
+           "threads", "in_pipeline_order"]
 
 #: Timed repeats after the warm-up call, unless told otherwise (``--repeat``).
 DEFAULT_REPEAT = 5
@@ -197,42 +197,3 @@ class RenderTiming:
                 "first_s": round(self.first_s, 9),
                 "write_s": None if self.write_s is None else round(self.write_s, 9),
                 "repeat": n, "threads": self.threads}
-
-
-def time_render(scene, repeat: int = DEFAULT_REPEAT, **render_kwargs):
-    """Render ``scene`` warm, ``repeat`` times timed after one untimed call.
-
-    Parameters
-    ----------
-    scene : renderlab.config.schema.Scene
-    repeat : int
-        Timed renders after the first (0: render once; ``RenderTiming.render`` is None).
-    **render_kwargs
-        For :func:`renderlab.render` (``geometry``, ``geometry_from``, ...); the same in
-        every call.
-
-    Returns
-    -------
-    result : renderlab.pipeline.Result
-        The last render (every call renders the same image).
-    timing : RenderTiming
-    """
-    from renderlab.pipeline import render
-
-    results = []
-
-    def once():
-        r = render(scene, **render_kwargs)
-        results.append(r.timings)
-        return r
-
-    if repeat <= 0:
-        result, first = time_call(once)
-        return result, RenderTiming(None, {}, first, None, threads())
-    result, spread, first = measure(once, repeat=repeat, warmup=1)
-    timed = results[1:]
-    stages = {}
-    for name in timed[-1]:
-        vals = [t.get(name, 0.0) for t in timed]
-        stages[name] = Spread(tuple(vals))
-    return result, RenderTiming(spread, stages, first or 0.0, None, threads())

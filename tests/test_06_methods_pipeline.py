@@ -8,11 +8,16 @@ import pytest
 
 import renderlab
 from renderlab.config.loader import scene_from_dict
+from renderlab.registry import VISIBILITY
 from tests.helpers import tol
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
-METHODS = ["scanline", "depth_sort", "area_subdivision", "abuffer"]
+
+# every method meant to find the visible surface: backface_only (culling alone) is wrong by
+# design on concave scenes, and the depth buffer is the yardstick
+METHODS = [n for n in VISIBILITY.names()
+           if n != "zbuffer" and "culling" not in VISIBILITY[n].needs]
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -3,7 +3,8 @@
 import pytest
 
 from renderlab import timing
-from renderlab.timing import RenderTiming, Spread, measure, time_render
+from renderlab.pipeline import time_render
+from renderlab.timing import RenderTiming, Spread, measure
 
 
 class _Clock:

@@ -23,43 +23,12 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from renderlab.errors import RenderlabError, SceneError
+from renderlab.io.job import JOB_FILE, Job, override_text
 
 __all__ = ["Job", "expand_jobs", "job_key", "job_state", "run_job", "JOB_FILE"]
-
-JOB_FILE = "job.json"
-
-
-@dataclass(frozen=True)
-class Job:
-    """One render + reference + compare.
-
-    Attributes
-    ----------
-    scene : str
-        The scene file.
-    overrides : tuple
-        ``(path, value)`` pairs or ``path=value`` strings, for ``load_scene``.
-    point_id : str or None
-        The sweep point's id; None for a plain scene.
-    out : str
-        The job's folder.
-    label : str
-        How messages name it: the file, and ``[point-id]`` for a sweep point.
-    error : str or None
-        Set when the scene could not even be expanded (the job fails with it).
-    """
-
-    scene: str
-    overrides: tuple = ()
-    point_id: str | None = None
-    out: str = ""
-    label: str = ""
-    error: str | None = field(default=None, compare=False)
-
 
 def _error_text(exc: Exception, path) -> str:
     """The one-line error ``renderlab render`` prints, without its ``renderlab: error:``."""
@@ -137,11 +106,6 @@ def _mesh_files(scene) -> list[Path]:
     return found
 
 
-def _override_text(overrides) -> list[str]:
-    return [o if isinstance(o, str) else json.dumps(list(o), sort_keys=True, default=str)
-            for o in overrides]
-
-
 def job_key(job: Job, scene=None) -> str:
     """sha256 of the job's inputs: the scene file's bytes, every mesh file it reads, the
     overrides, the point id and ``renderlab.__version__``."""
@@ -152,7 +116,7 @@ def job_key(job: Job, scene=None) -> str:
         scene = load_scene(job.scene, job.overrides)
     parts = {"scene": _sha(Path(job.scene).read_bytes()),
              "meshes": {str(m): _sha(m.read_bytes()) for m in _mesh_files(scene)},
-             "overrides": _override_text(job.overrides), "point": job.point_id,
+             "overrides": override_text(job.overrides), "point": job.point_id,
              "version": renderlab.__version__}
     return _sha(json.dumps(parts, sort_keys=True).encode())
 
@@ -224,7 +188,7 @@ def run_job(job: Job, root="references", key: str | None = None,
             repeat: int | None = None) -> dict:
     """Render, write, reference when missing, compare, then ``job.json``: one job.
 
-    The render is timed as every renderlab figure is (:func:`renderlab.timing.time_render`:
+    The render is timed as every renderlab figure is (:func:`renderlab.pipeline.time_render`:
     an untimed first render, then ``repeat`` timed ones); run.json's ``timing`` holds them
     and the time writing the files took, apart.
 
@@ -265,7 +229,7 @@ def run_job(job: Job, root="references", key: str | None = None,
         key = key or job_key(job, scene)
         _remove_stale_temporaries(out)
         (out / JOB_FILE).unlink(missing_ok=True)
-        from renderlab.timing import time_render
+        from renderlab.pipeline import time_render
 
         result, timing = time_render(scene, repeat=_repeat(repeat))
         try:
@@ -283,7 +247,7 @@ def run_job(job: Job, root="references", key: str | None = None,
             files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
             res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
         record = {"key": key, "scene": job.scene, "point_id": job.point_id,
-                  "overrides": _override_text(job.overrides), "files": files,
+                  "overrides": override_text(job.overrides), "files": files,
                   "version": renderlab.__version__, "rmse": res["rmse"],
                   "repeat": _repeat(repeat),
                   "seconds": round(time.perf_counter() - t0, 6)}

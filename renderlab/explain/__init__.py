@@ -4,8 +4,10 @@
 visibility method fills ``Result.record``, see ``registry.INPUTS["record"]``), then draws
 
 * back-face detection (always: it is the pre-pass of every method),
-* the figures of the chosen visibility method (one module each: :mod:`.zbuffer`,
-  :mod:`.scanline`, :mod:`.depth_sort`, :mod:`.area_subdivision`, :mod:`.abuffer`),
+* the figures of the chosen visibility method, drawn by the module its registry entry
+  names (``Method.figures`` and ``Method.explain``: :mod:`.zbuffer`, :mod:`.scanline`,
+  :mod:`.depth_sort`, :mod:`.area_subdivision`, :mod:`.abuffer`, or a method package's
+  own ``explain.py``),
 * shading: flat, Gouraud and Phong side by side against the reference (:mod:`.shading`),
 
 and writes the figures and ``explain.json`` (the numbers behind them) into one folder, all
@@ -26,40 +28,49 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-__all__ = ["explain", "FIGURES", "figures_for"]
+__all__ = ["explain", "FIGURES", "figures_for", "part_modules"]
 
-#: The figures each visibility method adds to back-face detection and shading (the keys of
-#: explain.json's ``figures``). ``backface_only`` is back-face detection itself.
-FIGURES = {
-    "backface_only": (),
-    "zbuffer": ("depth", "depth_complexity"),
-    "scanline": ("scanline_row", "scanline_coherence"),
-    "depth_sort": ("depth_sort_animation",),
-    "area_subdivision": ("quadtree",),
-    "abuffer": ("abuffer_fragments", "abuffer_zoom"),
-}
-_ALWAYS = ("backface", "shading")
+#: The figures drawn for every method: back-face detection (the pre-pass of them all) and
+#: shading, by these modules of this package.
+_ALWAYS = {"backface": ("backface",), "shading": ("shading",)}
+
+
+def method_figures() -> dict:
+    """{visibility method: the figures it adds} from the registry (``Method.figures``);
+    ``backface_only`` adds none: it is back-face detection itself."""
+    from renderlab.registry import VISIBILITY
+
+    return {name: tuple(m.figures) for name, m in VISIBILITY.items()}
+
+
+def __getattr__(name):
+    if name == "FIGURES":  # read from the registry each time: a method registered later counts
+        return method_figures()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def figures_for(method: str) -> tuple:
     """The figure names ``explain`` writes for visibility ``method`` (in writing order)."""
-    return ("backface",) + FIGURES.get(method, ()) + ("shading",)
+    from renderlab.registry import VISIBILITY
+
+    own = tuple(VISIBILITY[method].figures) if method in VISIBILITY else ()
+    return _ALWAYS["backface"] + own + _ALWAYS["shading"]
 
 
-def _modules():
-    from renderlab.explain import (
-        abuffer,
-        area_subdivision,
-        backface,
-        depth_sort,
-        shading,
-        zbuffer,
-    )
-    from renderlab.explain import scanline as scanline_
+def part_modules(method: str) -> dict:
+    """{part: module} for the parts ``explain`` draws for ``method``, in order: back-face
+    detection, the method's own module (``Method.explain``) when it has figures, shading.
+    Each module has ``explain_part(ctx)`` and may have ``describe(numbers, name)``."""
+    import importlib
 
-    return {"backface": backface, "zbuffer": zbuffer, "scanline": scanline_,
-            "depth_sort": depth_sort, "area_subdivision": area_subdivision,
-            "abuffer": abuffer, "shading": shading}
+    from renderlab.registry import VISIBILITY
+
+    parts = {"backface": importlib.import_module(f"{__name__}.backface")}
+    m = VISIBILITY[method] if method in VISIBILITY else None
+    if m is not None and m.figures:
+        parts[method] = importlib.import_module(m.explain)
+    parts["shading"] = importlib.import_module(f"{__name__}.shading")
+    return parts
 
 
 def explain(scene, out_dir, *, row: int | None = None, reference=None) -> dict:
@@ -107,16 +118,14 @@ def explain(scene, out_dir, *, row: int | None = None, reference=None) -> dict:
     result = renderlab.render(scene, record=seed)
     ctx = Context(scene=scene, result=result, row=h // 2 if row is None else int(row),
                   reference=reference)
-    mods = _modules()
     method = result.plan.visibility
     doc = {"scene": scene.name, "source": str(scene.source) if scene.source else None,
            "image": [scene.image.width, h], "samples": result.plan.samples,
            "visibility": method, "visibility_run": result.plan.visibility_run,
            "shading": list(result.plan.shading_methods), "figures": {}}
     files: dict[str, bytes] = {}
-    parts = ["backface"] + ([method] if FIGURES.get(method) else []) + ["shading"]
-    for part in parts:
-        figs, numbers = mods[part].explain_part(ctx)
+    for part, module in part_modules(method).items():
+        figs, numbers = module.explain_part(ctx)
         for name, (filename, data) in figs.items():
             doc["figures"][name] = filename
             files[filename] = data

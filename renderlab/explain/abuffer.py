@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderlab.explain._draw import new_figure, png_bytes, show_image, srgb_image
+from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 
-__all__ = ["explain_part", "fragment_lists", "edge_pixel"]
+__all__ = ["explain_part", "fragment_lists", "edge_pixel", "describe"]
 
 
 def fragment_lists(ctx):
@@ -132,3 +132,8 @@ def explain_part(ctx):
                "max_list_length": int(lengths.max(initial=0)), "zoom": zoom, "note": note}
     return {"abuffer_fragments": ("abuffer_fragments.png", frag_png),
             "abuffer_zoom": ("abuffer_zoom.png", zoom_png)}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the A-buffer figures."""
+    return f"{numbers['fragments']} fragments" if name == "abuffer_fragments" else ""

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderlab.explain._draw import new_figure, png_bytes, show_image, srgb_image
+from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 
-__all__ = ["explain_part", "leaves"]
+__all__ = ["explain_part", "leaves", "describe"]
 
 #: Leaf colours by ``STOP_CONDITIONS`` index.
 _COLOURS = np.array([[0.55, 0.55, 0.55], [0.20, 0.60, 0.95], [0.20, 0.80, 0.30],
@@ -102,3 +102,10 @@ def explain_part(ctx):
                "areas_subdivided": stats.get("areas_subdivided"),
                "largest_leaf": int(sizes.max()) if len(lv) else 0}
     return {"quadtree": ("area_subdivision_quadtree.png", png_bytes(fig))}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the quadtree figure."""
+    if name != "quadtree":
+        return ""
+    return ", ".join(f"{k} {v}" for k, v in numbers["leaves_by_stop_condition"].items())

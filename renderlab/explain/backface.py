@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderlab.explain._draw import (
+from renderlab.draw import (
     new_figure,
     png_bytes,
     projected_faces,
@@ -13,7 +13,7 @@ from renderlab.explain._draw import (
     srgb_image,
 )
 
-__all__ = ["explain_part", "FILE"]
+__all__ = ["explain_part", "FILE", "describe"]
 
 FILE = "backface.png"
 #: At most this many faces are drawn as outlines (every k-th face beyond it, said so).
@@ -95,3 +95,10 @@ def explain_part(ctx):
                "picked_culled": picked_culled, "picked_kept": picked_kept,
                "outlines_drawn_every": int(stride)}
     return {"backface": (FILE, png_bytes(fig))}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the back-face figure."""
+    if name != "backface":
+        return ""
+    return f"{numbers['faces_culled']} of {numbers['faces']} faces culled"

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["explain_command", "DESCRIPTION", "EXAMPLES"]
+__all__ = ["explain_command", "DESCRIPTION", "examples"]
 
 DESCRIPTION = (
     "Render SCENE with its chosen methods, recording what the visibility method did, and "
@@ -15,23 +15,28 @@ DESCRIPTION = (
     "the reference. Arguments containing '=' are overrides. Options and overrides may come "
     "in any order.")
 
-EXAMPLES = """examples:
+_EXAMPLES = """examples:
   renderlab explain configs/coloured-lights.yaml render.visibility=area_subdivision
   renderlab explain configs/coloured-lights.yaml render.visibility=scanline --row 60
   renderlab explain --out out/ds configs/concave-torus.yaml render.visibility=depth_sort   (any order)
   renderlab explain configs/spheres-shading.yaml render.visibility=abuffer render.samples=4
   renderlab explain configs/spheres-shading.yaml --root references   make the Mitsuba reference
 
-Figures per render.visibility (besides backface.png and shading.png):
-  zbuffer           zbuffer_depth.png, zbuffer_depth_complexity.png
-  scanline          scanline_row.png, scanline_coherence.png
-  depth_sort        depth_sort_animation.png (animated PNG: one frame per step)
-  area_subdivision  area_subdivision_quadtree.png
-  abuffer           abuffer_fragments.png, abuffer_zoom.png
+Figures per render.visibility (besides backface and shading):
+{figures}
 The shading figure's reference is the scene's Mitsuba reference when a current one is
 cached under references/ (with --root DIR: there, rendered when missing), otherwise a
 stand-in, renderlab Phong at 16 samples per pixel, labelled as such.
 """
+
+
+def examples() -> str:
+    """The command's ``--help`` epilog, its figure list read from the registry."""
+    from renderlab.explain import method_figures
+
+    rows = [f"  {name:<18}{', '.join(figs)}" for name, figs in method_figures().items()
+            if figs]
+    return _EXAMPLES.format(figures="\n".join(rows))
 
 
 def explain_command(scene_path, overrides, out, row, root) -> int:
@@ -71,25 +76,14 @@ def explain_command(scene_path, overrides, out, row, root) -> int:
 
 
 def _what(doc, name) -> str:
-    """A few words on a figure for its printed line."""
-    b = doc.get
-    if name == "backface":
-        return f" ({b('backface')['faces_culled']} of {b('backface')['faces']} faces culled)"
-    if name == "quadtree":
-        n = b("area_subdivision")["leaves_by_stop_condition"]
-        return " (" + ", ".join(f"{k} {v}" for k, v in n.items()) + ")"
-    if name == "scanline_row":
-        s = b("scanline")
-        return f" (row {s['row']}: {s['active_edge_list_length']} active polygons)"
-    if name == "scanline_coherence":
-        s = b("scanline")
-        return (f" ({s['depth_evaluations']} depth evaluations, "
-                f"{s['depth_evaluations_saved']} saved)")
-    if name == "depth_sort_animation":
-        s = b("depth_sort")
-        return f" ({s.get('frames')} frames, {s.get('pieces_per_frame')} piece(s) per frame)"
-    if name == "shading":
-        return f" (reference: {b('shading')['reference']['label']})"
-    if name == "abuffer_fragments":
-        return f" ({b('abuffer')['fragments']} fragments)"
+    """A few words on a figure for its printed line, from the ``describe`` of the module that
+    drew it (:func:`renderlab.explain.part_modules`); empty when it has none."""
+    from renderlab.explain import part_modules
+
+    for part, module in part_modules(doc["visibility"]).items():
+        describe = getattr(module, "describe", None)
+        if describe is not None and isinstance(doc.get(part), dict):
+            text = describe(doc[part], name)
+            if text:
+                return f" ({text})"
     return ""

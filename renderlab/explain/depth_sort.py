@@ -16,9 +16,9 @@ import io
 
 import numpy as np
 
-from renderlab.explain._draw import scale_for, srgb_image
+from renderlab.draw import scale_for, srgb_image
 
-__all__ = ["explain_part", "MAX_FRAMES", "replay_ids", "FILE"]
+__all__ = ["explain_part", "MAX_FRAMES", "replay_ids", "FILE", "describe"]
 
 FILE = "depth_sort_animation.png"
 #: At most this many painting frames; above it each frame paints a batch of surfaces.
@@ -178,3 +178,11 @@ def explain_part(ctx):
                                           "passed_behind", "passed_front",
                                           "passed_projection")}}
     return {"depth_sort_animation": (FILE, buf.getvalue())}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the painter's animation."""
+    if name != "depth_sort_animation":
+        return ""
+    return (f"{numbers.get('frames')} frames, {numbers.get('pieces_per_frame')} piece(s) "
+            f"per frame")

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderlab.explain._draw import new_figure, png_bytes, show_image, srgb_image
+from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 
-__all__ = ["explain_part", "coherence_maps"]
+__all__ = ["explain_part", "coherence_maps", "describe"]
 
 #: At most this many active polygons are drawn as bars (all are listed in explain.json
 #: up to ``_LIST_MAX``).
@@ -113,3 +113,13 @@ def explain_part(ctx):
                    "scan_lines", "ael_max")}}
     return {"scanline_row": ("scanline_row.png", row_png),
             "scanline_coherence": ("scanline_coherence.png", coh_png)}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the scan-line figures."""
+    if name == "scanline_row":
+        return f"row {numbers['row']}: {numbers['active_edge_list_length']} active polygons"
+    if name == "scanline_coherence":
+        return (f"{numbers['depth_evaluations']} depth evaluations, "
+                f"{numbers['depth_evaluations_saved']} saved")
+    return ""

@@ -8,9 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from renderlab.explain._draw import new_figure, png_bytes, show_image, srgb_image
+from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 
-__all__ = ["explain_part", "METHODS", "STAND_IN_SAMPLES", "with_shading", "reference_image"]
+__all__ = ["explain_part", "METHODS", "STAND_IN_SAMPLES", "with_shading", "reference_image",
+           "describe"]
 
 METHODS = ("flat", "gouraud", "phong")
 #: The stand-in reference when no Mitsuba reference is available: Phong at this many
@@ -113,3 +114,8 @@ def explain_part(ctx):
                        "mean_abs_error": float(err[m].mean()),
                        "max_abs_error": float(err[m].max(initial=0))} for m in METHODS}}
     return {"shading": ("shading.png", png_bytes(fig))}, numbers
+
+
+def describe(numbers: dict, name: str) -> str:
+    """The printed line's words on the shading figure."""
+    return f"reference: {numbers['reference']['label']}" if name == "shading" else ""

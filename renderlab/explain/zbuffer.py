@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderlab.explain._draw import new_figure, png_bytes, show_image
+from renderlab.draw import new_figure, png_bytes, show_image
 
 __all__ = ["explain_part", "depth_complexity"]
 

@@ -4,7 +4,7 @@ A local web app on 127.0.0.1 (Starlette on uvicorn) to change a scene's methods,
 lights and materials through a form derived from the schema and the registries, and see
 the render, its Mitsuba reference, the error heatmap, the metrics, the explain figures and
 a time-against-error plot per scene (log-log, a legend by method, a table of its points;
-each time the warm median of :func:`renderlab.timing.time_render`).
+each time the warm median of :func:`renderlab.pipeline.time_render`).
 
 A folder given lists its own scene files, not its sub-folders' (``configs/`` leaves out
 the benchmarks of ``configs/bench/``; ``paths.py`` says why).

@@ -1,6 +1,6 @@
 """The lab's time-against-error points and their grouping into one plot per scene.
 
-A render is timed by :func:`renderlab.timing.time_render`: one untimed first call, then
+A render is timed by :func:`renderlab.pipeline.time_render`: one untimed first call, then
 :data:`LAB_REPEAT` timed ones. A point's time is the median of the timed calls (with their
 minimum and maximum); the first call (the process's cold render: kernels loaded, geometry
 built) is kept in the point's ``timing`` as ``first_s`` and never plotted. :func:`plot_json`

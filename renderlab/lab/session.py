@@ -7,7 +7,7 @@ reference in the cache (the committed ``references/`` and the lab's own
 compares (``report/compare.py``: ``metrics.json``, ``error.png``), publishes, and then asks
 ``renderlab.explain`` for the chosen method's figures when that package is there.
 
-A render is timed by :func:`renderlab.timing.time_render` (one untimed first call, then
+A render is timed by :func:`renderlab.pipeline.time_render` (one untimed first call, then
 :data:`LAB_REPEAT` timed ones); each published render adds a point (the warm median, the
 RMSE) to the session's history, grouped by :meth:`LabSession.plot` into one plot per scene
 (:mod:`renderlab.lab.plot`). Every file goes through ``renderlab/io/atomic.py`` and stays
@@ -194,7 +194,7 @@ class LabSession:
     def _render_job(self, job: dict, ctx: JobContext) -> None:
         import renderlab
         from renderlab.io.images import write_png
-        from renderlab.timing import time_render
+        from renderlab.pipeline import time_render
 
         ctx.step("loading")
         path = self.roots.resolve(job["scene"])

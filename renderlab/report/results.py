@@ -159,9 +159,9 @@ def _row(job, run: dict, metrics, entry: dict, check_expectations, source: str) 
 
 
 def _overrides_json(overrides) -> list:
-    from renderlab.batch.jobs import _override_text
+    from renderlab.io.job import override_text
 
-    return _override_text(overrides)
+    return override_text(overrides)
 
 
 def _method_name(methods: dict) -> str:
@@ -215,7 +215,7 @@ def is_results_path(path) -> bool:
 def _job_of_folder(folder: Path, run: dict):
     """The Job a result folder was made by: its job.json (a batch's), else what run.json
     says (a sweep point's choices, the scene file read)."""
-    from renderlab.batch.jobs import JOB_FILE, Job
+    from renderlab.io.job import JOB_FILE, Job, override_from_text
 
     done = _dict(_read_json(folder / JOB_FILE))
     scene_file = done.get("scene") if isinstance(done.get("scene"), str) else None
@@ -229,25 +229,12 @@ def _job_of_folder(folder: Path, run: dict):
     point = point if isinstance(point, str) else None
     given = done.get("overrides") if "overrides" in done else sweep.get("overrides")
     if isinstance(given, list) and all(isinstance(o, str) for o in given):
-        overrides = tuple(_override(o) for o in given)
+        overrides = tuple(override_from_text(o) for o in given)
     else:
         overrides = tuple((k, v) for k, v in _dict(sweep.get("choices")).items())
     scene_file = scene_file or str(folder / "run.json")
     label = f"{folder}" + (f" [{point}]" if point else "")
     return Job(scene_file, overrides, point, str(folder), label)
-
-
-def _override(text: str):
-    """A job.json override back to what load_scene takes: ``path=value`` strings stay, the
-    JSON ``[path, value]`` pairs become tuples."""
-    if text.startswith("["):
-        try:
-            pair = json.loads(text)
-            if isinstance(pair, list) and len(pair) == 2 and isinstance(pair[0], str):
-                return tuple(pair)
-        except ValueError:
-            pass
-    return text
 
 
 def rows_from_results(paths, check_expectations) -> list[dict]:

@@ -71,11 +71,10 @@ def _claim(row) -> tuple[bool, str | None]:
 
 
 def _scene_of(row):
-    from renderlab.batch.jobs import Job
     from renderlab.config.loader import load_scene
-    from renderlab.report.results import _override
+    from renderlab.io.job import Job, override_from_text
 
-    job = Job(row["file"], tuple(_override(o) if isinstance(o, str) else tuple(o)
+    job = Job(row["file"], tuple(override_from_text(o) if isinstance(o, str) else tuple(o)
                                  for o in row.get("overrides") or ()))
     return load_scene(job.scene, job.overrides)
 

@@ -1276,16 +1276,11 @@ METHOD = Method("abuffer", "visibility", abuffer,
                 "A-buffer (Carpenter): per-pixel surface lists with coverage masks and "
                 "opacity (section 5.1, method 3)",
                 needs=frozenset({"face_opacity", "subsamples"}),
-                produces=frozenset({"fragment_lists"}), equivalent="zbuffer")
+                produces=frozenset({"fragment_lists"}), equivalent="zbuffer",
+                figures=("abuffer_fragments", "abuffer_zoom"),
+                explain="renderlab.explain.abuffer")
 
 
-def _refresh_caches():
-    from renderlab._jit import refresh_module_caches
-    from renderlab import tolerances
-    from renderlab.raster import fragment_lists, rasterize, setup
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__,
-                                      fragment_lists.__file__, tolerances.__file__))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

@@ -1013,15 +1013,10 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
 
 METHOD = Method("area_subdivision", "visibility", area_subdivision,
                 "area subdivision (Warnock): split the view until each area is "
-                "simple (section 5.1, method 5)", produces=frozenset({"record"}))
+                "simple (section 5.1, method 5)", produces=frozenset({"record"}),
+                figures=("quadtree",), explain="renderlab.explain.area_subdivision")
 
 
-def _refresh_caches():
-    from renderlab._jit import refresh_module_caches
-    from renderlab import tolerances
-    from renderlab.raster import rasterize, setup
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

@@ -155,3 +155,8 @@ def front_facing(geometry, camera) -> np.ndarray:
         with threads_for(len(out)):
             _front(*args, float(TOL.edge_on), out)
     return out
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -45,4 +45,4 @@ def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> Fragme
 
 METHOD = Method("backface_only", "visibility", backface_only,
                 "back-face detection alone, faces drawn in order, no depth test "
-                "(section 5.1, method 1)", needs=frozenset({"culling"}))
+                "(section 5.1, method 1)", needs=frozenset({"culling"}), scratch_bytes=0)

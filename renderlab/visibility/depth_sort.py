@@ -1545,15 +1545,10 @@ def _note(options) -> str:
 METHOD = Method("depth_sort", "visibility", depth_sort,
                 "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
                 "reorder and split (section 5.1.5)",
-                options=DepthSortOptions, note=_note, produces=frozenset({"record"}))
+                options=DepthSortOptions, note=_note, produces=frozenset({"record"}),
+                figures=("depth_sort_animation",), explain="renderlab.explain.depth_sort")
 
 
-def _refresh_caches():
-    from renderlab._jit import refresh_module_caches
-    from renderlab import tolerances
-    from renderlab.raster import rasterize, setup
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

@@ -634,15 +634,11 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1,
 
 METHOD = Method("scanline", "visibility", scanline,
                 "scan-line: edge table, active edge list, in/out flags; depth only where "
-                "spans overlap (section 5.1.4)", produces=frozenset({"record"}))
+                "spans overlap (section 5.1.4)", produces=frozenset({"record"}),
+                figures=("scanline_row", "scanline_coherence"),
+                explain="renderlab.explain.scanline")
 
 
-def _refresh_caches():
-    from renderlab._jit import refresh_module_caches
-    from renderlab import tolerances
-    from renderlab.raster import rasterize, setup
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 
-    refresh_module_caches(globals(), (rasterize.__file__, setup.__file__, tolerances.__file__))
-
-
-_refresh_caches()
+key_cache_on_imports(globals())

@@ -46,4 +46,6 @@ def zbuffer(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuff
 
 
 METHOD = Method("zbuffer", "visibility", zbuffer,
-                "depth buffer: the nearest surface wins at every sample (section 5.1.2)")
+                "depth buffer: the nearest surface wins at every sample (section 5.1.2)",
+                figures=("depth", "depth_complexity"), explain="renderlab.explain.zbuffer",
+                scratch_bytes=0)

@@ -393,7 +393,7 @@ def test_nothing_is_written_outside_the_output_folder(make_lab, lab_dir):
 
 # --------------------------------------------------------------------------- the plot
 def test_the_plot_groups_warm_medians_by_scene_and_method(make_lab, lab_dir, monkeypatch):
-    """Each point's time is the warm median of ``renderlab.timing.time_render`` (the lab's
+    """Each point's time is the warm median of ``renderlab.pipeline.time_render`` (the lab's
     own call to it is watched here), never the untimed first call, which is made slow
     on purpose so that it cannot pass for a warm one; the points are grouped by scene,
     then by method (visibility + shading), the other overrides listed as choices."""
@@ -403,7 +403,7 @@ def test_the_plot_groups_warm_medians_by_scene_and_method(make_lab, lab_dir, mon
 
     (lab_dir / "scenes/other.yaml").write_text((lab_dir / OVERLAP).read_text())
     monkeypatch.setattr(session_module, "explain_api", lambda: None)   # its renders aside
-    real_time_render, real_render = renderlab.timing.time_render, renderlab.pipeline.render
+    real_time_render, real_render = renderlab.pipeline.time_render, renderlab.pipeline.render
     seen, first = [], [False]
 
     def slow_first_render(*args, **kwargs):
@@ -419,7 +419,7 @@ def test_the_plot_groups_warm_medians_by_scene_and_method(make_lab, lab_dir, mon
         return result, timing
 
     monkeypatch.setattr(renderlab.pipeline, "render", slow_first_render)
-    monkeypatch.setattr(renderlab.timing, "time_render", watched)
+    monkeypatch.setattr(renderlab.pipeline, "time_render", watched)
     session, client = make_lab()
     asked = [(OVERLAP, {}), (OVERLAP, {"render.visibility": "backface_only"}),
              (OVERLAP, {"materials.s2.kd": "[0, 1, 0]"}),
