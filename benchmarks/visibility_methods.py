@@ -1,10 +1,11 @@
 """Every visible-surface method against the depth buffer, timed in the same run.
 
 For each scene (1024x1024): the visibility stage alone (back-face pre-pass as the plan
-decides it, then the method), median of N after a warm-up, its ratio to the depth buffer's
-median measured in the same run, and the fraction of samples whose visible face equals the
-depth buffer's. Goals (issue 4): within 3x of the depth buffer at 20k triangles, the
-A-buffer at 8 samples within 4x. Prints; asserts nothing.
+decides it, then the method), timed by :func:`renderlab.timing.measure` (one untimed call,
+then N timed: median and min-max), its ratio to the depth buffer's median measured in the
+same run, and the fraction of samples whose visible face equals the depth buffer's. The
+methods are the registry's (every one but ``backface_only``, culling alone), each at 1
+sample, plus the depth buffer and the A-buffer at 8. Prints; asserts nothing.
 
     python -m benchmarks.visibility_methods [--repeat N] [--skip-1m]
 """
@@ -12,8 +13,6 @@ A-buffer at 8 samples within 4x. Prints; asserts nothing.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,26 +22,21 @@ from renderlab.config.loader import scene_dir
 from renderlab.culling import cull_objects
 from renderlab.scene.build import build_geometry
 from renderlab.scene.camera import camera_from_config
-from renderlab.visibility import METHODS
+from renderlab.registry import VISIBILITY
+from renderlab.timing import measure
 from renderlab.visibility.backface import front_facing
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = {"sphere-20k": ROOT / "configs/bench/sphere-20k.yaml",
           "sphere-1m": ROOT / "configs/bench/sphere-1m.yaml",
           "layers (50 quads)": ROOT / "configs/bench/layers.yaml"}
-RUNS = [("zbuffer", 1, {}), ("scanline", 1, {}), ("depth_sort", 1, {"split": True}),
-        ("area_subdivision", 1, {}), ("abuffer", 1, {}), ("zbuffer", 8, {}),
-        ("abuffer", 8, {})]
 
 
-def _median(fn, repeat):
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+def runs() -> list:
+    """(method, samples) pairs: every solving method at 1 sample, then 8 samples for the
+    depth buffer and the A-buffer (the one that resolves sub-pixel coverage itself)."""
+    one = [(n, 1) for n in VISIBILITY.names() if "culling" not in VISIBILITY[n].needs]
+    return one + [("zbuffer", 8), ("abuffer", 8)]
 
 
 def main(argv=None) -> None:
@@ -59,17 +53,20 @@ def main(argv=None) -> None:
         culled = cull_objects(geo, cam.eye, scene.render.backface_culling, cam)
         mask = (front_facing(geo, cam) | ~culled[geo.face_object]) if culled.any() else None
         print(f"\n{label}: {geo.n_faces:,} triangles, {cam.width}x{cam.height}, "
-              f"culling {'on' if mask is not None else 'off'}, median of {args.repeat}")
+              f"culling {'on' if mask is not None else 'off'}, median (min-max) of "
+              f"{args.repeat}")
         base = {}
-        for method, samples, opts in RUNS:
-            t, frags = _median(lambda: METHODS[method](geo, cam, mask, samples, **opts),
-                               args.repeat)
+        for method, samples in runs():
+            frags, spread, _ = measure(lambda: VISIBILITY[method](geo, cam, mask, samples),
+                                       repeat=args.repeat)
+            t = spread.median
             if method == "zbuffer":
                 base[samples] = (t, frags.prim)
             bt, bprim = base[samples]
             agree = float(np.mean(frags.prim == bprim))
-            print(f"  {method:<17} S={samples:<2} {t * 1e3:9.1f} ms   x{t / bt:5.2f} of zbuffer"
-                  f" S={samples}   same visible face on {agree:.6f} of samples")
+            print(f"  {method:<17} S={samples:<2} {t * 1e3:9.1f} ms ({spread.min * 1e3:.1f}-"
+                  f"{spread.max * 1e3:.1f})   x{t / bt:5.2f} of zbuffer S={samples}   "
+                  f"same visible face on {agree:.6f} of samples")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ from renderlab.registry import VISIBILITY
 __all__ = ["METHODS"]
 
 #: The registry line: one module per method, each declaring its ``METHOD``.
-_MODULES = ("backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision", "abuffer")
+_MODULES = ("backface_only", "zbuffer", "scanline", "depth_sort", "area_subdivision", "abuffer",
+            "ray_casting", "bsp_tree")
 
 for _name in _MODULES:
     VISIBILITY.register(importlib.import_module(f"{__name__}.{_name}").METHOD)
