@@ -32,13 +32,16 @@ experiments: $(STAMP) ## run and score (--compare) every sweep in configs/experi
 validate: $(STAMP) ## validate every scene in configs/
 	$(VENV)/bin/renderlab validate $(CONFIGS)
 
+docs: $(STAMP) ## regenerate docs/scene-format.md from the schema and the method registries
+	$(PY) -m renderlab.config.docs
+
 test: $(STAMP) ## run the test suite
 	$(PY) -m pytest -q
 
 bench: $(STAMP) ## frame time per method, llvmpipe in the same run, scaling, peak memory -> bench/results.json (BENCH_QUICK=1: short)
 	$(PY) -m benchmarks.frame_time
 
-bench-methods: $(STAMP) ## time all six visible-surface methods against the depth buffer
+bench-methods: $(STAMP) ## time every registered visible-surface method against the depth buffer, same run
 	$(PY) -m benchmarks.visibility_methods
 
 bench-fast-phong: $(STAMP) ## fast Phong vs Phong: time and error by subdivision level (bench/fast_phong.json)
@@ -68,4 +71,4 @@ lab: $(STAMP) ## the lab page on http://127.0.0.1:8765/ for the scenes in config
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render experiments validate test bench bench-methods bench-fast-phong references stress fuzz report check explain lab clean
+.PHONY: help venv render experiments validate docs test bench bench-methods bench-fast-phong references stress fuzz report check explain lab clean

@@ -1,7 +1,10 @@
 """The scene file's schema: pydantic v2 models, one per YAML mapping.
 
-Field names are the contract of ``shared/design/scene-format.md``. Every model forbids
-unknown keys (a typo must not pass silently), rejects NaN and Inf, and is frozen: a
+Field names are the contract with users, documented in ``docs/scene-format.md``, which
+:mod:`renderlab.config.docs` generates from this module (``make docs``): each model's
+docstring introduces its block, and each field's ``#:`` comment (else its ``description``)
+is the key's description there, so write them for the person writing a scene. Every model
+forbids unknown keys (a typo must not pass silently), rejects NaN and Inf, and is frozen: a
 validated :class:`Scene` is never mutated by later stages.
 
 A model validator's ``ValueError`` may hold several lines, one problem each, each led by
@@ -101,8 +104,13 @@ Shading = Annotated[str, _method_name(SHADING)]
 
 # --------------------------------------------------------------------------- image
 class Image(_Model):
+    """The picture: its size in pixels and the colour behind every object."""
+
+    #: Pixels across; at most ``image.max_side``.
     width: int = Field(gt=0)
+    #: Pixels down; at most ``image.max_side``.
     height: int = Field(gt=0)
+    #: Linear RGB colour of pixels no object covers; partly covered pixels blend toward it.
     background: Color = (0.0, 0.0, 0.0)
     max_side: int = Field(MAX_IMAGE_SIDE, gt=0,
                           description="safety cap on width and height; raise it on purpose")
@@ -130,11 +138,23 @@ def _fit_value(value):
 
 
 class _CameraBase(_Model):
+    #: The eye's position in world space.
     origin: Vec3
+    #: The point the camera looks at; must differ from ``origin``.
     target: Vec3
+    #: Which way is up in the picture; need not be perpendicular to the view direction,
+    #: but must not be parallel to it.
     up: Vec3 = (0.0, 1.0, 0.0)
+    #: Near clipping distance along the view direction; nearer surfaces are cut away.
     near: float = Field(0.1, gt=0, allow_inf_nan=False)
+    #: Far clipping distance along the view direction; must be greater than ``near``
+    #: (perspective: within the far / near ratio the depth test resolves).
     far: float = Field(100.0, gt=0, allow_inf_nan=False)
+    #: Frame the objects (true: all of them; a list: the named ones). The target moves to
+    #: the centre of their bounding sphere and the origin along the same line to where the
+    #: sphere fits the view with a 10 % margin; the field of view is kept (an orthographic
+    #: camera gets the ``height`` that fits), and ``near`` / ``far``, when not given, are
+    #: set around the sphere.
     fit: Annotated[Union[bool, tuple[str, ...]], PlainValidator(
         _fit_value, json_schema_input_type=Union[bool, list[str]])] = Field(False, description=(
             "frame the objects' bounding sphere (all, or the listed names) once geometry "
@@ -173,13 +193,23 @@ class _CameraBase(_Model):
 
 
 class PerspectiveCamera(_CameraBase):
+    """A pinhole camera looking from ``origin`` at ``target``: farther objects look smaller.
+    ``type`` may be left out (perspective is the default)."""
+
     type: Literal["perspective"] = "perspective"
+    #: The full angle of view in degrees, measured along ``fov_axis``.
     fov: float = Field(40.0, gt=0, lt=180, allow_inf_nan=False, description="degrees")
+    #: The image axis ``fov`` spans: ``y`` the height, ``x`` the width; the other follows
+    #: from the image's aspect ratio.
     fov_axis: Literal["x", "y"] = "y"
 
 
 class OrthographicCamera(_CameraBase):
+    """A parallel projection: every view ray runs along ``target - origin`` and size does
+    not change with distance."""
+
     type: Literal["orthographic"]
+    #: World-space height of the view; the width follows from the image's aspect ratio.
     height: float = Field(gt=0, allow_inf_nan=False,
                           description="world-space height of the view")
 
@@ -200,10 +230,19 @@ Camera = Annotated[Union[Annotated[PerspectiveCamera, Tag("perspective")],
 
 # --------------------------------------------------------------------------- materials
 class Material(_Model):
+    """The coefficients of the illumination model for the objects that name this material.
+    There is no ``color`` key: a surface's colour is its ``kd`` (and ``ka``)."""
+
+    #: Ambient reflection coefficient Ka, per channel; unset, it is ``kd``.
     ka: Optional[Color] = Field(None, description="ambient coefficient; defaults to kd")
+    #: Diffuse reflection coefficient Kd, per channel: the surface's colour under light.
     kd: Color = (0.5, 0.5, 0.5)
+    #: Specular reflection coefficient Ks, per channel: the highlight's colour (0: none).
     ks: Color = (0.0, 0.0, 0.0)
+    #: The specular exponent n: larger is a smaller, sharper highlight.
     shininess: float = Field(32.0, ge=0, allow_inf_nan=False)
+    #: 1 is opaque; below 1 the surface is see-through, which only the A-buffer
+    #: (``render.visibility: abuffer``) renders.
     opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
 
     @property
@@ -213,49 +252,85 @@ class Material(_Model):
 
 # --------------------------------------------------------------------------- shapes
 class Sphere(_Model):
+    """An icosphere: an icosahedron subdivided toward the sphere of radius 1 about the
+    origin (20 x 4^subdivisions triangles). There is no ``radius`` key: scale it."""
+
     type: Literal["sphere"]
+    #: How many times each triangle is split in four: 0 is the icosahedron (20 faces),
+    #: 3 has 1280 faces, 8 about 1.3 million.
     subdivisions: int = Field(3, ge=0, le=9, description="icosphere subdivision level")
 
 
 class UVSphere(_Model):
+    """A latitude-longitude sphere of radius 1 about the origin, poles on the y axis."""
+
     type: Literal["uv_sphere"]
+    #: Bands of latitude from the +y pole to the -y pole.
     stacks: int = Field(16, ge=2, le=4096)
+    #: Segments of longitude around the y axis.
     slices: int = Field(32, ge=3, le=4096)
 
 
 class Cube(_Model):
+    """The cube [-1, 1]^3 (side 2, centred on the origin), six square faces. For a box of
+    other proportions, scale it (``transform.scale`` is half the box's sides)."""
+
     type: Literal["cube"]
 
 
 class Plane(_Model):
+    """A rectangle in the xz-plane through the origin, facing +y, one polygon."""
+
     type: Literal["plane"]
+    #: Its sides along x and z; it spans +-size/2 about the origin.
     size: tuple[Annotated[float, Field(gt=0, allow_inf_nan=False)],
                 Annotated[float, Field(gt=0, allow_inf_nan=False)]] = (2.0, 2.0)
 
 
 class Cylinder(_Model):
+    """A cylinder of radius 1 about the y axis, y from -1 to 1."""
+
     type: Literal["cylinder"]
+    #: Sides of the polygon that approximates the circle.
     segments: int = Field(32, ge=3, le=65536)
+    #: Close both ends with a flat polygon.
     caps: bool = True
 
 
 class Cone(_Model):
+    """A cone with its apex at (0, 1, 0) and a base circle of radius 1 at y = -1."""
+
     type: Literal["cone"]
+    #: Sides of the polygon that approximates the base circle.
     segments: int = Field(32, ge=3, le=65536)
+    #: Close the base with a flat polygon.
     cap: bool = True
 
 
 class Torus(_Model):
+    """A ring: a tube of radius ``minor`` around a circle of radius ``major`` in the
+    xz-plane, centred on the origin."""
+
     type: Literal["torus"]
+    #: Radius of the circle the tube follows.
     major: float = Field(1.0, gt=0, allow_inf_nan=False)
+    #: Radius of the tube.
     minor: float = Field(0.25, gt=0, allow_inf_nan=False)
+    #: Segments around the major circle.
     segments: int = Field(32, ge=3, le=4096, description="around the major circle")
+    #: Segments around the tube.
     rings: int = Field(16, ge=3, le=4096, description="around the tube")
 
 
 class Polygons(_Model):
+    """Polygons written out vertex by vertex, as in the course's exercises. Each polygon
+    should be planar and convex; it is cut into a fan of triangles from its first vertex."""
+
     type: Literal["polygons"]
+    #: The corner points, numbered from 0 in the order given.
     vertices: list[Vec3] = Field(min_length=3)
+    #: One list of vertex numbers per polygon (at least 3 each), counter-clockwise as seen
+    #: from the polygon's front.
     faces: list[list[Annotated[int, Field(ge=0)]]] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -276,7 +351,11 @@ class Polygons(_Model):
 
 
 class MeshFile(_Model):
+    """A triangle mesh read from a file (OBJ, PLY, STL, glTF or GLB), used as it is
+    written: the file's coordinates are object space."""
+
     type: Literal["mesh"]
+    #: The mesh file (OBJ, PLY, STL, glTF, GLB), relative to the scene file's folder.
     path: str = Field(min_length=1, description="OBJ / PLY / STL / glTF, relative to the scene file")
 
 
@@ -287,7 +366,12 @@ SHAPE_TYPES = ("sphere", "uv_sphere", "cube", "plane", "cylinder", "cone", "toru
 
 
 class Rotation(_Model):
+    """One rotation about an axis through the origin."""
+
+    #: The axis direction (any length but zero).
     axis: Vec3
+    #: Degrees, right-handed: counter-clockwise seen from the axis's tip looking back at
+    #: the origin.
     angle: FiniteFloat = Field(description="degrees, counter-clockwise about axis")
 
     @field_validator("axis")
@@ -312,12 +396,16 @@ def _rotate_kind(value) -> str:
 
 
 class Transform(_Model):
-    """Applied scale, then rotate (in list order), then translate."""
+    """Places a shape in the world: scale first, then the rotations in list order, then
+    translate. A negative scale mirrors the shape (its faces stay outward)."""
 
+    #: Factors along x, y and z, or one number for all three; none may be zero.
     scale: Annotated[Vec3, BeforeValidator(_scale_to_vec)] = (1.0, 1.0, 1.0)
+    #: One rotation, or a list of them applied in order.
     rotate: Annotated[Union[Annotated[Rotation, Tag("mapping")],
                             Annotated[list[Rotation], Tag("list")]],
                       Discriminator(_rotate_kind)] = Field(default_factory=list)
+    #: Moves the shape by this vector, last.
     translate: Vec3 = (0.0, 0.0, 0.0)
 
     @field_validator("scale")
@@ -337,25 +425,49 @@ class Transform(_Model):
 
 
 class SceneObject(_Model):
+    """One thing in the scene: a shape, the material it is made of, and where it is."""
+
+    #: A unique name for messages, the run record and ``camera.fit``; unset, the object is
+    #: ``object<i>``.
     name: Optional[str] = None
+    #: What it is: a mapping whose ``type`` picks one of the shapes below.
     shape: Shape
+    #: The name of one of ``materials``.
     material: str = Field(min_length=1)
+    #: Give the object smooth vertex normals, averaged over the faces that meet at each
+    #: vertex, so that Gouraud and Phong shading hide the facets; false keeps each
+    #: polygon's own normal.
     smooth: bool = Field(False, description="vertex normals (Gouraud / Phong) instead of face normals")
+    #: This object's shading method, instead of ``render.shading``.
     shading: Optional[Shading] = Field(None, description="overrides render.shading for this object")
+    #: How a smooth vertex normal averages its faces' normals: weighted by the corner
+    #: angle (independent of how the surface was cut into triangles) or by face area.
     normal_weighting: Literal["angle", "area"] = "angle"
+    #: Scale, rotation and translation from the shape's canonical place to the world.
     transform: Transform = Field(default_factory=Transform)
 
 
 # --------------------------------------------------------------------------- lights
 class AmbientLight(_Model):
+    """The course's ambient term Ia: light from everywhere, added as Ia Ka to every
+    surface. Several ambient lights add up."""
+
     type: Literal["ambient"]
+    #: Ia, per channel.
     intensity: Color
 
 
 class PointLight(_Model):
+    """A point source: light from one position in every direction, weakened with distance
+    by the attenuation factor."""
+
     type: Literal["point"]
+    #: Where the light is, in world space.
     position: Vec3
+    #: IL, per channel.
     intensity: Color
+    #: [a0, a1, a2] of fatt = 1 / (a0 + a1 d + a2 d^2), d the distance to the light: the
+    #: default is the inverse square law, [1, 0, 0] no falloff. Not all zero.
     attenuation: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = (0.0, 0.0, 1.0)
 
     @field_validator("attenuation")
@@ -368,8 +480,14 @@ class PointLight(_Model):
 
 
 class DirectionalLight(_Model):
+    """The course's parallel source: a light so far away that its rays are parallel and it
+    does not fall off with distance."""
+
     type: Literal["directional"]
+    #: The direction the light travels (from the light toward the scene), any length but
+    #: zero.
     direction: Vec3 = Field(description="the direction the light travels")
+    #: IL, per channel.
     intensity: Color
 
     @field_validator("direction")
@@ -379,10 +497,18 @@ class DirectionalLight(_Model):
 
 
 class AreaLight(_Model):
+    """The course's distributed source: a rectangle that emits from one side, rendered as
+    ``samples`` point sub-lights. It has ``radiance``, not ``intensity``."""
+
     type: Literal["area"]
+    #: The rectangle's centre.
     center: Vec3
+    #: One edge vector: the rectangle spans center +- u/2 +- v/2.
     u: Vec3
+    #: The other edge vector; u x v (not zero) is the side the light shines to.
     v: Vec3
+    #: L, per channel: each of the N sub-lights is a point light of intensity
+    #: L (A / N) cos(theta_light), A = |u x v| the area.
     radiance: Color
     samples: int = Field(16, ge=1, le=65536, description=(
         "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
@@ -406,9 +532,17 @@ Light = Annotated[Union[AmbientLight, PointLight, DirectionalLight, AreaLight],
 
 # --------------------------------------------------------------------------- render / output
 class DepthCue(_Model):
+    """Depth cueing: a surface at view depth d keeps the fraction f(d) of its colour and
+    takes the rest from the background, ``f c + (1 - f) background``; f is ``max`` up to
+    ``near``, ``min`` from ``far`` on, linear between."""
+
+    #: View depth (distance along the view direction) where the fade starts.
     near: float = Field(allow_inf_nan=False)
+    #: View depth where it ends; greater than ``near``.
     far: float = Field(allow_inf_nan=False)
+    #: The factor f at and beyond ``far``.
     min: float = Field(0.25, ge=0, allow_inf_nan=False)
+    #: The factor f at and before ``near``.
     max: float = Field(1.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
@@ -427,18 +561,31 @@ def _method_options_models() -> dict:
 
 
 class RenderSettings(_Model):
-    """``render:``; besides the fields below, ``render.<method>`` holds the options of a
-    registered method that has an options model (``render.depth_sort.split``), validated
-    by that model and defaulted when absent."""
+    """How the picture is made: the visible-surface and shading methods and their settings.
+    Besides the keys below, ``render.<method>`` holds the options of a registered method
+    that has some (``render.depth_sort.split``), checked by that method's own model and
+    defaulted when absent."""
 
     model_config = ConfigDict(extra="allow")
 
+    #: The visible-surface method (see the visibility methods).
     visibility: Visibility = "zbuffer"
+    #: Remove faces turned away from the eye before visibility: ``on`` for every object,
+    #: ``off`` for none, ``auto`` for closed, opaque meshes seen from outside (culling an
+    #: open or see-through one would remove surfaces that show).
     backface_culling: Literal["auto", "on", "off"] = "auto"
+    #: The shading method of every object that does not name its own (see the shading
+    #: methods).
     shading: Shading = "phong"
+    #: The specular term: ``phong`` is max(R.V, 0)^n, ``blinn`` max(N.H, 0)^n.
     specular: Literal["phong", "blinn"] = "phong"
+    #: Samples per pixel on a stratified grid, averaged (anti-aliasing; the A-buffer's
+    #: coverage masks).
     samples: int = Field(1, ge=1, le=64)
+    #: Fade distant surfaces toward the background (see depth cue); unset, none.
     depth_cue: Optional[DepthCue] = None
+    #: Always false: the course's local illumination model casts no shadows (a
+    #: ``reference.kind: physical`` reference shows them).
     shadows: bool = False
 
     @classmethod
@@ -505,39 +652,78 @@ def _init_errors(exc: ValidationError, prefix: tuple = ()) -> list:
 
 
 class Output(_Model):
+    """The files a render writes, beside ``run.json``."""
+
+    #: ``png`` is 8-bit sRGB, ``exr`` linear float RGB with a depth channel, ``tiff_cmyk``
+    #: an 8-bit CMYK TIFF plus one PNG per ink (needs ``color_model: cmyk``).
     formats: list[Literal["png", "exr", "tiff_cmyk"]] = Field(default_factory=lambda: ["png", "exr"],
                                                             min_length=1)
+    #: ``cmyk`` goes with the ``tiff_cmyk`` format (each needs the other).
     color_model: Literal["rgb", "cmyk"] = "rgb"
 
 
 class Reference(_Model):
+    """The Mitsuba 3 ground truth a render is measured against (``renderlab reference``,
+    ``compare``, ``report``); it does not change the render itself."""
+
+    #: ``textbook``: the course's illumination model on the same triangles, ray cast;
+    #: ``analytic``: the same on Mitsuba's exact shapes where a shape has one; ``physical``:
+    #: Mitsuba's path tracer, with shadows and indirect light.
     kind: Literal["textbook", "analytic", "physical"] = "textbook"
+    #: Samples per pixel of the reference render.
     spp: int = Field(256, ge=1, le=1 << 16)
+    #: Mitsuba's variant: ``auto`` takes the fast ``llvm_ad_rgb`` where it works here,
+    #: else ``scalar_rgb``.
     variant: Literal["auto", "llvm_ad_rgb", "scalar_rgb"] = "auto"
+    #: The longest light path the ``physical`` kind's path tracer follows; the other kinds
+    #: ignore it.
     max_depth: int = Field(8, ge=1, le=64, description="path depth for kind: physical")
 
 
 class Expect(_Model):
+    """Accuracy gates against the reference, checked by ``renderlab report --check``
+    (``make check``); each one left unset is not checked."""
+
+    #: Upper bound on the RMSE of the linear image against the reference.
     max_rmse: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    #: Upper bound on the fraction of pixels whose visible object differs from the
+    #: reference's.
     max_visibility_mismatch: Optional[float] = Field(None, ge=0, le=1, allow_inf_nan=False)
-    #: Upper bounds on percentiles of the per-pixel absolute error (metrics.json's image).
+    #: Upper bound on the median per-pixel absolute error (metrics.json's image).
     p50_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    #: Upper bound on the 95th percentile of the per-pixel absolute error.
     p95_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
+    #: Upper bound on the 99th percentile of the per-pixel absolute error.
     p99_abs_error: Optional[float] = Field(None, ge=0, allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------- scene
 class Scene(_Model):
+    """A whole scene file."""
+
+    #: The scene's name, and its output folder's (``out/<name>/``); unset, the file's stem.
     name: Optional[str] = None
+    #: The picture's size and background.
     image: Image
+    #: Where the eye is and how it projects (``type`` perspective or orthographic).
     camera: Camera
+    #: Named materials (at least one), each a mapping of the model's coefficients.
     materials: dict[str, Material] = Field(min_length=1)
+    #: The objects (at least one).
     objects: list[SceneObject] = Field(min_length=1)
+    #: The lights, each a mapping whose ``type`` picks the kind; with none, every object
+    #: is black.
     lights: list[Light] = Field(default_factory=list)
+    #: The methods and their settings.
     render: RenderSettings = Field(default_factory=RenderSettings)
+    #: The files written.
     output: Output = Field(default_factory=Output)
+    #: The ground truth renders are measured against.
     reference: Reference = Field(default_factory=Reference)
+    #: Accuracy gates; unset, none.
     expect: Optional[Expect] = None
+    #: Makes the file a sweep: dotted paths, each with a list of values; every
+    #: combination is one render (``renderlab sweep``).
     sweep: Optional[dict[str, list]] = None
 
     #: The file this was loaded from (absolute), set by the loader; None if built in Python.

@@ -15,9 +15,10 @@ from renderlab.config import (
 )
 
 REPO = Path(__file__).resolve().parents[2]
-DOC = REPO.parent / "shared" / "design" / "scene-format.md"
+DOC = REPO / "docs" / "scene-format.md"
 
-#: The big example of ``shared/design/scene-format.md``, verbatim.
+#: A scene holding nearly every key of the format at once (the orthographic camera's
+#: ``height`` beside the perspective keys: each camera test keeps its own).
 DOC_EXAMPLE = """\
 name: spheres-phong            # optional; defaults to the file's stem
 image:
@@ -177,11 +178,17 @@ def test_doc_example_orthographic_camera(tmp_path, write):
     assert scene.camera.type == "orthographic" and scene.camera.height == 4.0
 
 
-@pytest.mark.skipif(not DOC.is_file(), reason="shared/design/scene-format.md not checked out")
-def test_live_doc_example_parses(tmp_path, write):
-    """The contract document itself (not the copy above) still validates."""
+def test_documented_example_parses(tmp_path, write):
+    """The repository's own scene-format page: its complete scene (the first YAML block)
+    validates as printed, with the mesh it names beside it."""
     block = DOC.read_text().split("```yaml\n", 1)[1].split("```", 1)[0]
-    load_scene(write(_with_mesh(tmp_path, _as_perspective(block))))
+    (tmp_path / "meshes").mkdir(exist_ok=True)
+    (tmp_path / "meshes" / "house.obj").write_text(
+        (REPO / "configs" / "meshes" / "house.obj").read_text())
+    scene = load_scene(write(block))
+    assert {o.shape.type for o in scene.objects} >= {"plane", "sphere", "cube", "mesh",
+                                                     "polygons"}
+    assert {light.type for light in scene.lights} == {"ambient", "point", "directional", "area"}
 
 
 def test_repository_configs_are_valid():
