@@ -261,7 +261,7 @@ def load_scene(path, overrides: Iterable = ()) -> Scene:
     Parameters
     ----------
     path : str or Path
-        The YAML scene file (``shared/design/scene-format.md``), or a mesh file (OBJ,
+        The YAML scene file (``docs/scene-format.md``), or a mesh file (OBJ,
         PLY, STL, glTF): its default scene (``config/mesh_scene.py``), the mesh framed.
     overrides : iterable of str or (str, object)
         ``"dotted.path=value"`` strings applied before validation (see

@@ -1,6 +1,6 @@
 """Object-space triangle meshes of the scene's shapes: one module per primitive, one registry.
 
-Every builder produces the shape's canonical form (``shared/design/scene-format.md``):
+Every builder produces the shape's canonical form (``docs/scene-format.md``):
 ``(vertices (n, 3) float64, faces (m, 3) int64, face_polygon (m,) int64)``, faces
 counter-clockwise seen from outside (outward normals by the right-hand rule), and
 ``face_polygon`` numbering the source polygons ``0 .. npoly - 1`` locally (a primitive's
