@@ -58,7 +58,14 @@ def _polygon_area(p):
 
 
 # --------------------------------------------------------------------------- the build
-def test_the_tree_is_built_once_per_geometry(monkeypatch):
+def test_the_tree_is_built_once_per_scene(monkeypatch):
+    """Built once for a scene's triangles: a second render (another camera, another
+    Geometry object holding the same triangles) finds it; other triangles get their own."""
+    from collections import OrderedDict
+
+    import renderlab.scene.derived as derived
+
+    monkeypatch.setattr(derived, "_KEPT", OrderedDict())
     built = []
     real = tree.build_tree
 
@@ -73,9 +80,12 @@ def test_the_tree_is_built_once_per_geometry(monkeypatch):
     first = tree.scene_tree(g)
     _run(g, look_at((1.0, 2.0, -5.0), (0, 0, 0), fov=45, width=W, height=H), samples=4)
     assert tree.scene_tree(g) is first and built == [6]
-    other = _bars()                                   # equal faces, another Geometry
-    _run(other, cam)
-    assert tree.scene_tree(other) is not first and built == [6, 6]
+    same = _bars()                                    # the same triangles, another Geometry
+    _run(same, cam)
+    assert same is not g and tree.scene_tree(same) is first and built == [6]
+    moved = mesh(g.vertices + 1.0, g.faces)           # other triangles
+    _run(moved, cam)
+    assert tree.scene_tree(moved) is not first and built == [6, 6]
 
 
 def test_every_face_is_in_the_tree_and_its_pieces_tile_it():

@@ -37,15 +37,13 @@ every face of a convex object has all the others behind its plane, so a 20k-tria
 sphere is a tree 20k nodes deep, built in O(n^2) plane tests (about a second compiled;
 a million triangles would take hours). That is the method's nature, not the build's.
 
-The tree depends only on the geometry, so :func:`scene_tree` builds it once per
-:class:`~renderlab.scene.geometry.Geometry` and keeps it while that geometry lives.
+The tree depends only on the triangles, so :func:`scene_tree` builds it once per scene and
+finds it again by their content (:mod:`renderlab.scene.derived`).
 """
 
 from __future__ import annotations
 
-import threading
 import time
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -537,21 +535,12 @@ def build_tree(vertices, faces) -> BspTree:
                    depth=int(depth), seconds=time.perf_counter() - t0)
 
 
-_CACHE: dict = {}
-_LOCK = threading.Lock()
-
-
 def scene_tree(geometry) -> BspTree:
-    """The BSP tree of ``geometry``'s faces, built on first use and kept while it lives."""
-    key = id(geometry)
-    with _LOCK:
-        hit = _CACHE.get(key)
-        if hit is not None and hit[0]() is geometry:
-            return hit[1]
-    tree = build_tree(geometry.vertices, geometry.faces)
-    with _LOCK:
-        _CACHE[key] = (weakref.ref(geometry, lambda _, k=key: _CACHE.pop(k, None)), tree)
-    return tree
+    """The BSP tree of ``geometry``'s faces, built the first time these triangles are seen
+    (:func:`renderlab.scene.derived.derived`)."""
+    from renderlab.scene.derived import derived
+
+    return derived(geometry, "bsp_tree", lambda g: build_tree(g.vertices, g.faces))
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

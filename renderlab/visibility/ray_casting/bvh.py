@@ -9,16 +9,13 @@ centres along the widest axis of those centres and halved, down to leaves of at 
 never lets a ray miss the box of a triangle it touches (the decision whether it hits is
 made elsewhere, exactly).
 
-The tree depends only on the geometry, so it is built once per
-:class:`~renderlab.scene.geometry.Geometry` and kept while that geometry lives
-(:func:`scene_bvh`); a new camera, new methods or new lights reuse it.
+The tree depends only on the triangles, so it is built once per scene and found again by
+their content (:func:`scene_bvh`); a new camera, new methods or new lights reuse it.
 """
 
 from __future__ import annotations
 
-import threading
 import time
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -161,21 +158,12 @@ def build_bvh(vertices, faces, leaf_size: int = LEAF_SIZE) -> Bvh:
                seconds=time.perf_counter() - t0)
 
 
-_CACHE: dict = {}
-_LOCK = threading.Lock()
-
-
 def scene_bvh(geometry) -> Bvh:
-    """The BVH of ``geometry``'s faces, built on first use and kept while it lives."""
-    key = id(geometry)
-    with _LOCK:
-        hit = _CACHE.get(key)
-        if hit is not None and hit[0]() is geometry:
-            return hit[1]
-    bvh = build_bvh(geometry.vertices, geometry.faces)
-    with _LOCK:
-        _CACHE[key] = (weakref.ref(geometry, lambda _, k=key: _CACHE.pop(k, None)), bvh)
-    return bvh
+    """The BVH of ``geometry``'s faces, built the first time these triangles are seen
+    (:func:`renderlab.scene.derived.derived`)."""
+    from renderlab.scene.derived import derived
+
+    return derived(geometry, "bvh", lambda g: build_bvh(g.vertices, g.faces))
 
 
 @njit(cache=True, inline="always")
