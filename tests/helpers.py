@@ -715,3 +715,34 @@ def rel_err(a, b):
     """Largest relative difference of a from b (absolute where |b| < ``tol.rel_floor``)."""
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     return np.max(np.abs(a - b) / np.maximum(np.abs(b), tol.rel_floor))
+
+
+def random_triangles(seed, n) -> Geometry:
+    """``n`` random triangles around the view axis, some crossing the near plane."""
+    rng = np.random.default_rng(seed)
+    c = rng.uniform([-2, -2, -6], [2, 2, 1.5], (n, 1, 3))
+    v = c + rng.normal(0, 1.2, (n, 3, 3))
+    return mesh(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
+
+
+def random_cubes(seed, n) -> Geometry:
+    """``n`` randomly sized, rotated and placed cubes (they may cut through each other)."""
+    rng = np.random.default_rng(seed)
+    cubes = []
+    for _ in range(n):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        size = rng.uniform(0.3, 1.2, 3)
+        cubes.append(cube(rng.uniform([-2, -2, -5], [2, 2, 0]), size, q, interleaved=False))
+    return mesh(*stack(*cubes))
+
+
+def cyclic_bars() -> Geometry:
+    """Three bars each over the next and under the one before: no depth order exists."""
+    bars = []
+    for k in range(3):
+        a = 2 * np.pi * k / 3
+        rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        v = np.array([[-1.6, -0.25, 0.3], [1.6, -0.25, -0.3], [1.6, 0.25, -0.3],
+                      [-1.6, 0.25, 0.3]]) @ rot.T + rot @ [0, 0.5, 0]
+        bars.append((v, np.array([[0, 1, 2], [0, 2, 3]])))
+    return mesh(*stack(*bars))

@@ -28,7 +28,7 @@ from numba import njit, prange
 from renderlab.raster.rasterize import edge_setup
 from renderlab.raster.setup import canonical_area2
 
-__all__ = ["triangle_table", "covers", "depth_at", "nearer"]
+__all__ = ["triangle_table", "table_of", "covers", "depth_at", "nearer"]
 
 
 @njit(cache=True, parallel=True)
@@ -69,6 +69,30 @@ def triangle_table(xy, E, TL, inva, valid):
         E[t, 0, 0], E[t, 0, 1], E[t, 0, 2], E[t, 0, 3], TL[t, 0] = a0, b0, ox0, oy0, t0
         E[t, 1, 0], E[t, 1, 1], E[t, 1, 2], E[t, 1, 3], TL[t, 1] = a1, b1, ox1, oy1, t1
         E[t, 2, 0], E[t, 2, 1], E[t, 2, 2], E[t, 2, 3], TL[t, 2] = a2, b2, ox2, oy2, t2
+
+
+def table_of(tris):
+    """The table of a :class:`~renderlab.raster.triangles.TriangleList`.
+
+    Returns
+    -------
+    E : (m, 3, 4) float64
+    TL : (m, 3) bool
+    inva : (m,) float64
+    valid : (m,) bool
+        See :func:`triangle_table`.
+    z : (m, 3) float64
+        The corners' NDC z (for :func:`depth_at`).
+    """
+    from renderlab._threads import threads_for
+
+    m = len(tris)
+    E, TL = np.empty((m, 3, 4)), np.empty((m, 3), np.bool_)
+    inva, valid = np.empty(m), np.empty(m, np.bool_)
+    if m:
+        with threads_for(m):  # one thread for a few triangles: no pause to wake the others
+            triangle_table(tris.xy, E, TL, inva, valid)
+    return E, TL, inva, valid, np.ascontiguousarray(tris.z, np.float64)
 
 
 @njit(cache=True, inline="always")

@@ -8,8 +8,9 @@ from hypothesis import strategies as st
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.scanline import scanline
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (CONFIGS, ROOT, config_view, cube, interpenetrating_pair, look_at,
-                           mesh, pixel_ortho, raster_quad, raster_to_world, stack)
+from tests.helpers import (CONFIGS, ROOT, config_view, interpenetrating_pair, look_at,
+                           mesh, pixel_ortho, random_cubes, random_triangles, raster_quad,
+                           raster_to_world, stack)
 
 W, H = 96, 72
 
@@ -41,28 +42,11 @@ def test_configs_equal_zbuffer(path):
             assert (ref.prim >= 0).any()
 
 
-def _random_triangles(seed, n):
-    rng = np.random.default_rng(seed)
-    c = rng.uniform([-2, -2, -6], [2, 2, 1.5], (n, 1, 3))   # some cross the near plane
-    v = c + rng.normal(0, 1.2, (n, 3, 3))
-    return mesh(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
-
-
-def _random_cubes(seed, n):
-    rng = np.random.default_rng(seed)
-    cubes = []
-    for _ in range(n):
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        size = rng.uniform(0.3, 1.2, 3)
-        cubes.append(cube(rng.uniform([-2, -2, -5], [2, 2, 0]), size, q, interleaved=False))
-    return mesh(*stack(*cubes))
-
-
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 30),
        kind=st.sampled_from(["perspective", "orthographic"]), samples=st.sampled_from([1, 4]))
 def test_random_triangles_equal_zbuffer(seed, n, kind, samples):
-    g = _random_triangles(seed, n)
+    g = random_triangles(seed, n)
     cam = look_at((0.2, 0.1, 4.0), (0, 0, -1), fov=60, width=64, height=48, near=0.5,
                   kind=kind, ortho_height=6.0)
     _same(g, cam, None, samples)
@@ -72,7 +56,7 @@ def test_random_triangles_equal_zbuffer(seed, n, kind, samples):
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 6), cull=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_cubes_equal_zbuffer(seed, n, cull, samples):
-    g = _random_cubes(seed, n)
+    g = random_cubes(seed, n)
     cam = look_at((0.0, 0.5, 5.0), (0, 0, -2), fov=55, width=64, height=48, near=0.5)
     _same(g, cam, front_facing(g, cam) if cull else None, samples)
 

@@ -14,32 +14,14 @@ import renderlab
 from renderlab.registry import VISIBILITY
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.bsp_tree import kernel, reference, tree
-from tests.helpers import (ROOT, cube, look_at, mesh, pixel_ortho, raster_square, stack, tol)
+from tests.helpers import (ROOT, cube, cyclic_bars, look_at, mesh, pixel_ortho,
+                           random_triangles, raster_square, stack, tol)
 
 W, H = 24, 18
 
 
 def _run(g, cam, mask=None, samples=1, **kw):
     return VISIBILITY["bsp_tree"](g, cam, mask, samples, **kw)
-
-
-def _bars():
-    """Three bars each over the next and under the one before (no depth order exists)."""
-    bars = []
-    for k in range(3):
-        a = 2 * np.pi * k / 3
-        rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-        v = np.array([[-1.6, -0.25, 0.3], [1.6, -0.25, -0.3], [1.6, 0.25, -0.3],
-                      [-1.6, 0.25, 0.3]]) @ rot.T + rot @ [0, 0.5, 0]
-        bars.append((v, np.array([[0, 1, 2], [0, 2, 3]])))
-    return mesh(*stack(*bars))
-
-
-def _random_triangles(seed, n):
-    rng = np.random.default_rng(seed)
-    c = rng.uniform([-2, -2, -6], [2, 2, 1.5], (n, 1, 3))
-    v = c + rng.normal(0, 1.2, (n, 3, 3))
-    return mesh(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
 
 
 def _parallel_quads():
@@ -74,13 +56,13 @@ def test_the_tree_is_built_once_per_scene(monkeypatch):
         return real(vertices, faces)
 
     monkeypatch.setattr(tree, "build_tree", counting)
-    g = _bars()
+    g = cyclic_bars()
     cam = look_at((0.0, 0.0, 6.0), (0, 0, 0), fov=45, width=W, height=H)
     _run(g, cam)
     first = tree.scene_tree(g)
     _run(g, look_at((1.0, 2.0, -5.0), (0, 0, 0), fov=45, width=W, height=H), samples=4)
     assert tree.scene_tree(g) is first and built == [6]
-    same = _bars()                                    # the same triangles, another Geometry
+    same = cyclic_bars()                                    # the same triangles, another Geometry
     _run(same, cam)
     assert same is not g and tree.scene_tree(same) is first and built == [6]
     moved = mesh(g.vertices + 1.0, g.faces)           # other triangles
@@ -89,7 +71,7 @@ def test_the_tree_is_built_once_per_scene(monkeypatch):
 
 
 def test_every_face_is_in_the_tree_and_its_pieces_tile_it():
-    g = _random_triangles(7, 30)
+    g = random_triangles(7, 30)
     t = tree.build_tree(g.vertices, g.faces)
     pieces = t.pieces()
     faces = np.array([f for f, _, _ in pieces])
@@ -113,7 +95,7 @@ def test_every_face_is_in_the_tree_and_its_pieces_tile_it():
 
 
 def test_a_cyclic_overlap_is_split():
-    g = _bars()
+    g = cyclic_bars()
     t = tree.build_tree(g.vertices, g.faces)
     assert t.splits > 0 and t.n_pieces > g.n_faces
     cam = look_at((0.0, 0.0, 6.0), (0, 0, 0), fov=45, width=W, height=H)
@@ -181,10 +163,10 @@ def test_coplanar_polygons_meet_as_in_the_depth_buffer():
 @pytest.mark.parametrize("case", ["bars", "triangles", "triangles-ortho", "cubes-culled"])
 def test_reference_builds_and_paints_what_the_kernel_does(case):
     if case == "bars":
-        g, cam, mask = _bars(), look_at((0.5, -0.4, 6.0), (0, 0, 0), fov=45, width=W,
+        g, cam, mask = cyclic_bars(), look_at((0.5, -0.4, 6.0), (0, 0, 0), fov=45, width=W,
                                         height=H), None
     elif case.startswith("triangles"):
-        g = _random_triangles(11, 24)
+        g = random_triangles(11, 24)
         cam = look_at((0.2, 0.1, 4.0), (0, 0, -1), fov=60, width=W, height=H, near=0.5,
                       kind="orthographic" if case.endswith("ortho") else "perspective",
                       ortho_height=6.0)

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 from renderlab.registry import VISIBILITY, Method
 from renderlab.visibility.backface import front_facing
-from tests.helpers import (cube, interpenetrating_pair, look_at, mesh, pixel_ortho,
-                           raster_square, stack)
+from tests.helpers import (cyclic_bars, interpenetrating_pair, look_at, mesh, pixel_ortho,
+                           random_cubes, random_triangles, raster_square, stack)
 
 W, H = 24, 18
 
@@ -101,51 +101,26 @@ def test_interpenetrating_triangles():
 def test_cyclic_overlap_of_three_bars():
     """Three bars each over the next and under the one before: no depth order exists
     (the painter must split), yet the visible surface at each sample is plain."""
-    bars = []
-    for k in range(3):
-        a = 2 * np.pi * k / 3
-        rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-        v = np.array([[-1.6, -0.25, 0.3], [1.6, -0.25, -0.3], [1.6, 0.25, -0.3],
-                      [-1.6, 0.25, 0.3]]) @ rot.T + rot @ [0, 0.5, 0]
-        bars.append((v, np.array([[0, 1, 2], [0, 2, 3]])))
-    g = mesh(*stack(*bars))
     cam = look_at((0.0, 0.0, 6.0), (0, 0, 0), fov=45, width=W, height=H)
     for samples in (1, 4):
-        check_every_method(g, cam, None, samples)
+        check_every_method(cyclic_bars(), cam, None, samples)
 
 
 # --------------------------------------------------------------------------- generated
-def _random_triangles(seed, n):
-    rng = np.random.default_rng(seed)
-    c = rng.uniform([-2, -2, -6], [2, 2, 1.5], (n, 1, 3))   # some cross the near plane
-    v = c + rng.normal(0, 1.2, (n, 3, 3))
-    return mesh(v.reshape(-1, 3), np.arange(3 * n).reshape(n, 3))
-
-
-def _random_cubes(seed, n):
-    rng = np.random.default_rng(seed)
-    cubes = []
-    for _ in range(n):
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        size = rng.uniform(0.3, 1.2, 3)
-        cubes.append(cube(rng.uniform([-2, -2, -5], [2, 2, 0]), size, q, interleaved=False))
-    return mesh(*stack(*cubes))
-
-
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 20),
        kind=st.sampled_from(["perspective", "orthographic"]), samples=st.sampled_from([1, 4]))
-def test_random_triangles(seed, n, kind, samples):
+def testrandom_triangles(seed, n, kind, samples):
     cam = look_at((0.2, 0.1, 4.0), (0, 0, -1), fov=60, width=W, height=H, near=0.5,
                   kind=kind, ortho_height=6.0)
-    check_every_method(_random_triangles(seed, n), cam, None, samples)
+    check_every_method(random_triangles(seed, n), cam, None, samples)
 
 
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 5), cull=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_intersecting_cubes(seed, n, cull, samples):
-    g = _random_cubes(seed, n)
+    g = random_cubes(seed, n)
     cam = look_at((0.0, 0.5, 5.0), (0, 0, -2), fov=55, width=W, height=H, near=0.5)
     check_every_method(g, cam, front_facing(g, cam) if cull else None, samples)
 

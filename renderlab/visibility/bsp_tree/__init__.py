@@ -38,20 +38,6 @@ class BspTreeOptions(MethodOptions):
     implementation: Literal["kernel", "reference"] = "kernel"
 
 
-def _triangle_table(tris):
-    """The raster core's table of the listed triangles: (E, TL, inva, valid, z)."""
-    from renderlab._threads import threads_for
-    from renderlab.raster.core import triangle_table
-
-    m = len(tris)
-    E, TL = np.empty((m, 3, 4)), np.empty((m, 3), np.bool_)
-    inva, valid = np.empty(m), np.empty(m, np.bool_)
-    if m:
-        with threads_for(m):  # one thread for a few triangles: no pause to wake the others
-            triangle_table(tris.xy, E, TL, inva, valid)
-    return E, TL, inva, valid, np.ascontiguousarray(tris.z, np.float64)
-
-
 def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
              implementation: str = "kernel", record: dict | None = None):
     """Find every sample's visible surface by painting the BSP tree back to front.
@@ -86,7 +72,9 @@ def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
     from renderlab.visibility.bsp_tree.tree import face_planes, scene_tree
 
     tris = triangle_list(geometry, camera, front_mask, samples)
-    E, TL, inva, valid, z = _triangle_table(tris)
+    from renderlab.raster.core import table_of
+
+    E, TL, inva, valid, z = table_of(tris)
     face_start = np.searchsorted(tris.face, np.arange(geometry.n_faces + 1)).astype(np.int64)
     h, w, n = tris.height, tris.width, len(tris.offsets)
     if implementation == "reference":

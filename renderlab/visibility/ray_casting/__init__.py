@@ -35,17 +35,6 @@ class RayCastingOptions(MethodOptions):
                               "Python version of the same algorithm (slow: small images)")
 
 
-def _triangle_table(tris):
-    from renderlab.raster.core import triangle_table
-
-    m = len(tris)
-    E, TL = np.empty((m, 3, 4)), np.empty((m, 3), np.bool_)
-    inva, valid = np.empty(m), np.empty(m, np.bool_)
-    if m:
-        triangle_table(tris.xy, E, TL, inva, valid)
-    return E, TL, inva, np.ascontiguousarray(tris.z, np.float64)
-
-
 def _depth_inverse(camera):
     """(perspective, p22, p23) and a Python function: NDC depth -> view depth."""
     p = camera.projection_matrix()
@@ -84,13 +73,15 @@ def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
         ``bvh_nodes``, ``bvh_depth``, ``boxes_entered``, ``triangles_tested`` (counts
         only: a render's stats do not depend on the machine).
     """
+    from renderlab.raster.core import table_of
     from renderlab.raster.triangles import fragments_from_ids, triangle_list
     from renderlab.visibility.ray_casting import kernel, reference
     from renderlab.visibility.ray_casting.bvh import scene_bvh
 
     tris = triangle_list(geometry, camera, front_mask, samples)
     bvh = scene_bvh(geometry)
-    table = _triangle_table(tris)
+    E, TL, inva, _, z = table_of(tris)
+    table = (E, TL, inva, z)
     face_start = np.searchsorted(tris.face, np.arange(geometry.n_faces + 1)).astype(np.int64)
     persp, p22, p23, view_depth = _depth_inverse(camera)
     h, w, n = tris.height, tris.width, len(tris.offsets)
@@ -100,7 +91,6 @@ def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
     else:
         ids = np.empty((h, w, n), np.int32)
         visits, tests = np.empty((h, w), np.int32), np.empty((h, w), np.int32)
-        E, TL, inva, z = table
         kernel.cast(E, TL, inva, z, face_start, bvh.lo, bvh.hi, bvh.left, bvh.right,
                     bvh.start, bvh.count, bvh.order, tris.offsets, w, h,
                     np.asarray(camera.eye, np.float64), np.asarray(camera.forward, np.float64),
