@@ -73,7 +73,7 @@ def explain_part(ctx):
     show_image(ax0, srgb_image(r.image), "the render")
     show_image(ax1, np.full((h, w, 3), 255, np.uint8),
                f"{int(culled.sum())} of {nf} faces culled (red), kept faces as wireframe"
-               + (f" (every {stride}th face drawn)" if stride > 1 else ""))
+               + (f" (every {_ordinal(stride)} face drawn)" if stride > 1 else ""))
     ax1.add_collection(PolyCollection(xy[ok & culled], facecolors=(0.9, 0.1, 0.1, 0.25),
                                       edgecolors=(0.8, 0.0, 0.0, 0.5), linewidths=0.3))
     ax1.add_collection(PolyCollection(xy[ok & ~culled], facecolors="none",
@@ -102,3 +102,9 @@ def describe(numbers: dict, name: str) -> str:
     if name != "backface":
         return ""
     return f"{numbers['faces_culled']} of {numbers['faces']} faces culled"
+
+
+def _ordinal(n: int) -> str:
+    """``2nd``, ``3rd``, ``11th``, ``21st``."""
+    suffix = {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else suffix}"

@@ -63,6 +63,14 @@ def explain_command(scene_path, overrides, out, row, root) -> int:
     from renderlab.io.outputs import output_folder_name
 
     scene = renderlab.load_scene(scene_path, overrides)
+    if scene.sweep:  # explain draws one run: name the point, in this command's words
+        from renderlab.errors import RenderlabError
+
+        axis, values = next(iter(scene.sweep.items()))
+        raise RenderlabError(
+            f"sweep: {scene_path} is a sweep ({' x '.join(scene.sweep)}); explain one point "
+            f"of it with overrides, e.g. `renderlab explain {scene_path} sweep=null "
+            f"{axis}={values[0]}`")
     if out is None:
         out = Path("out") / output_folder_name(scene.name or Path(scene_path).stem,
                                                fallback=Path(scene_path).stem) / "explain"

@@ -68,6 +68,28 @@ def test_a_row_outside_the_image_is_one_line_error(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_a_sweep_scene_is_told_to_explain_one_point(tmp_path, capsys):
+    from renderlab.cli import main
+
+    sweep = ROOT / "configs/experiments/samples.yaml"
+    code = main(["explain", str(sweep), *SMALL, "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1
+    assert f"renderlab explain {sweep} sweep=null render.visibility=zbuffer" in err[0]
+    assert "renderlab render" not in err[0] and not (tmp_path / "x").exists()
+    # and the suggested command works
+    assert main(["explain", str(sweep), *SMALL, "sweep=null", "render.visibility=zbuffer",
+                 "--out", str(tmp_path / "y")]) == 0
+
+
+def test_ordinals_in_figure_captions():
+    from renderlab.explain.backface import _ordinal
+
+    assert [_ordinal(n) for n in (1, 2, 3, 4, 11, 12, 13, 21, 22, 23, 101, 111, 112)] == [
+        "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "23rd", "101st",
+        "111th", "112th"]
+
+
 def test_help_has_an_example():
     from renderlab.cli import _parser
 
