@@ -32,7 +32,8 @@ def triangles_key(geometry) -> str:
     for a in (geometry.vertices, geometry.faces):
         a = np.ascontiguousarray(a)
         h.update(f"{a.dtype.str}{a.shape}".encode())
-        h.update(memoryview(a).cast("B"))
+        if a.size:  # an empty array has no bytes to view (a scene with no faces)
+            h.update(memoryview(a).cast("B"))
     return h.hexdigest()
 
 
