@@ -59,8 +59,8 @@ def _gates(job, metrics, check_expectations):
     """[{gate, bound, passed, message}] for each ``expect`` key set in the job's scene."""
     from renderlab.config.loader import load_scene
 
-    if not Path(job.scene).is_file():
-        return []           # results whose scene file is gone: their gates are unknown
+    if not Path(job.scene).is_file() or Path(job.scene).name == "run.json":
+        return []           # results whose scene file is gone or unnamed: gates unknown
     try:
         scene = load_scene(job.scene, job.overrides)
     except Exception as exc:  # noqa: BLE001 - the row shows why

@@ -113,6 +113,18 @@ def test_an_empty_folder_is_one_line_and_exit_1(tmp_path, capsys):
     assert len(err) == 1 and "nothing to report" in err[0]
 
 
+def test_a_run_json_naming_no_scene_is_listed_without_gates(tmp_path):
+    """A crafted run.json (no scene file read, a NaN time) is listed, not loaded as a
+    scene, and its time is no figure."""
+    (tmp_path / "res" / "a").mkdir(parents=True)
+    (tmp_path / "res" / "a" / "run.json").write_text(
+        '{"timing": {"render": {"median_s": NaN}}, "name": 3}')
+    assert main(["report", str(tmp_path / "res"), "--out", str(tmp_path / "rep"),
+                 "--no-mitsuba-curve"]) == 0
+    (row,) = json.loads((tmp_path / "rep" / "results.json").read_text())["rows"]
+    assert row["gates"] == [] and row["render_s"] is None
+
+
 def test_an_unchanged_rerun_marks_no_regression(tmp_path):
     scene = ROOT / "configs/depth-buffer-s1-s2.yaml"
     args = [str(scene), "image.width=48", "image.height=32", "--root", str(tmp_path / "refs"),
