@@ -40,7 +40,7 @@ from renderlab.config.loader import scene_dir
 from renderlab.scene.build import build_geometry
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.lights import light_table, material_table
-from renderlab.shading.fast_phong import shade_fast_phong
+from renderlab.shading.fast_phong.kernel import shade_fast_phong
 from renderlab.shading.phong import shade_phong
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer

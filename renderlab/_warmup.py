@@ -157,7 +157,7 @@ def main(argv=None) -> int:
         label = "fast Phong's parallel set-up"   # above _PARALLEL_SETUP visible faces only
         from renderlab.scene.camera import camera_from_config
         from renderlab.scene.lights import light_table
-        from renderlab.shading import fast_phong
+        from renderlab.shading.fast_phong import kernel as fast_phong
 
         scene = scene_from_dict(tiny_scene(shading="fast_phong"))
         geometry = build_geometry(scene)

@@ -130,7 +130,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     from renderlab.culling import (cull_objects, describe_culling, outside_frustum,
                                    reachable_lights, seen_faces)
     from renderlab.raster.resolve import resolve
-    from renderlab.registry import VISIBILITY
+    from renderlab.registry import SHADING, VISIBILITY
     from renderlab.scene.build import build_geometry_report, describe_sources
     from renderlab.scene.camera import camera_from_config, fit_to_geometry
     from renderlab.scene.lights import light_table, material_table
@@ -234,7 +234,9 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     with timer("shading"):
         stats["shading"] = {}
         rgb, alpha = shade(fragments, geometry, camera, materials, lights, plan.specular,
-                           plan.object_shading, stats["shading"])
+                           plan.object_shading, stats["shading"],
+                           {name: getattr(scene.render, name) for name in plan.shading_methods
+                            if SHADING[name].options is not None})
     with timer("composite"):
         image, coverage, depth, object_id = resolve(
             fragments, rgb, geometry.face_object, scene.image.background, alpha)

@@ -116,6 +116,17 @@ class Tolerances:
     #: sliver pixels, while a wrong method (back-face culling alone on a concave object)
     #: shows a whole inner surface, percents of the image.
     visibility_interior_mismatch: float = 1e-3
+    #: Fast Phong: the readable reference against the kernel, relative to the pixel's
+    #: value (and absolute below 1). Both evaluate the same quadratics in float64 but in
+    #: a different order (the Taylor coefficients from truncated series in numpy, against
+    #: the kernel's derivative jets; forward differences in one chain per run, against
+    #: four interleaved ones; ``**`` against repeated squaring), so they agree to ~1e-13
+    #: relative before the result is rounded to float32; a difference that close to a
+    #: float32 rounding boundary flips one unit in the last place (6e-8 relative). 1e-6
+    #: leaves room for that and for shininess raising a 1e-13 cosine error a hundredfold,
+    #: and is far below a wrong term (a dropped Taylor coefficient changes highlights by
+    #: percents).
+    fast_phong_reference: float = 1e-6
 
 
 TOL = Tolerances()

@@ -214,7 +214,7 @@ def test_each_closure_holds_the_kernels_and_modules_the_module_refers_to():
                 assert origin in closure, (mod.__name__, origin)
     expected = {
         "renderlab.shading.phong": {"shading.illumination", "tolerances"},
-        "renderlab.shading.fast_phong": {"shading.illumination", "tolerances"},
+        "renderlab.shading.fast_phong.kernel": {"shading.illumination", "tolerances"},
         "renderlab.shading.composite": {"raster.fragment_lists"},
         "renderlab.raster.rasterize": {"raster.setup", "tolerances"},
         "renderlab.visibility.abuffer": {"raster.rasterize", "raster.setup",

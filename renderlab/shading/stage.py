@@ -19,13 +19,14 @@ __all__ = ["shade"]
 
 
 def _shade_by_object(fragments, geometry, camera, materials, lights, specular, face_method,
-                     methods, stats):
+                     methods, options, stats):
     """Each method shades only the fragments of its own objects; the results add up.
 
-    ``face_method`` (nf,) int16 is each face's index into ``methods``."""
+    ``face_method`` (nf,) int16 is each face's index into ``methods``; ``options`` maps a
+    method's name to its keyword options."""
     if len(methods) == 1:
         return SHADING[methods[0]](fragments, geometry, camera, materials, lights, specular,
-                                   stats=stats)
+                                   stats=stats, **options.get(methods[0], {}))
     rgb = np.zeros(fragments.prim.shape[:2] + (3,), np.float32)
     for k, method in enumerate(methods):
         mine = fragments.prim >= 0
@@ -35,13 +36,13 @@ def _shade_by_object(fragments, geometry, camera, materials, lights, specular, f
                               offsets=fragments.offsets)
         counters: dict = {}
         rgb += SHADING[method](part, geometry, camera, materials, lights, specular,
-                               stats=counters)
+                               stats=counters, **options.get(method, {}))
         stats[method] = counters
     return rgb
 
 
 def shade(fragments, geometry, camera, materials, lights, specular, object_methods,
-          stats=None):
+          stats=None, options=None):
     """Shade the visible fragments, compositing fragment lists where there are any.
 
     Parameters
@@ -58,6 +59,9 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
     stats : dict, optional
         Receives the methods' counters (under each method's name when objects use several)
         and, for fragment lists, ``composite_layers`` and ``samples_composited``.
+    options : dict, optional
+        {method name: its options model (``render.<method>``)} for the shading methods that
+        declare one; absent methods run with their defaults.
 
     Returns
     -------
@@ -68,13 +72,14 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
         (the coverage of ``fragments`` is then the alpha).
     """
     stats = {} if stats is None else stats
+    options = {name: dict(model) for name, model in (options or {}).items()}
     methods = tuple(sorted(set(object_methods)))
     codes = np.array([methods.index(m) for m in object_methods], np.int16)
     face_method = codes[np.asarray(geometry.face_object, np.int64)]
 
     def shade_buffer(frags, geometry, camera, materials, lights, specular, *, stats):
         return _shade_by_object(frags, geometry, camera, materials, lights, specular,
-                                face_method, methods, stats)
+                                face_method, methods, options, stats)
 
     if fragments.lists is None:
         return shade_buffer(fragments, geometry, camera, materials, lights, specular,

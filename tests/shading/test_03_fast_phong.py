@@ -1,7 +1,7 @@
 """Fast Phong shading (Bishop and Weimer) against exact Phong and against its derived bound.
 
-The bound is the one derived in :mod:`renderlab.shading.fast_phong`'s docstring; everything
-it needs is computed here from the geometry alone, in numpy, per triangle:
+The bound is the one derived in :mod:`renderlab.shading.fast_phong.kernel`'s docstring;
+everything it needs is computed here from the geometry alone, in numpy, per triangle:
 
 * the turning rate omega_X = max_k |X_k - X_c| / m_X of each interpolated vector X (N, and
   for point lights and perspective cameras L = p_light - P and V = eye - P), m_X a lower
@@ -27,7 +27,7 @@ from renderlab.plan import make_plan
 from renderlab.registry import SHADING
 from renderlab.scene.build import build_geometry
 from renderlab.scene.camera import camera_from_config
-from renderlab.shading.fast_phong import shade_fast_phong
+from renderlab.shading.fast_phong.kernel import shade_fast_phong
 from renderlab.shading.illumination import illuminate_points
 from renderlab.shading.phong import shade_phong
 from renderlab.visibility.backface import front_facing

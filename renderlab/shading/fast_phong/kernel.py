@@ -1,4 +1,8 @@
-"""Fast Phong shading (Bishop and Weimer, SIGGRAPH 1986), as section 5.2.2.4 gives it.
+"""Fast Phong shading (Bishop and Weimer, SIGGRAPH 1986): the compiled kernel.
+
+The course's steps, stated plainly, are :mod:`.reference`; this module is the same method
+arranged for speed (a parallel per-triangle set-up table, runs of forward differences in
+four interleaved chains, branch-free lighting over a row's samples).
 
 Formulation
 -----------
@@ -52,8 +56,8 @@ corners' clip w) and the same quadratics are evaluated at it directly. Where the
 interpolated normal is shorter than ``TOL.zero_normal`` (cancelling vertex normals) a
 sample is lit exactly with the face normal at its perspective-correct point, as in Phong.
 
-The bound (what ``tests/shading/test_03_fast_phong.py`` asserts)
----------------------------------------------------------------
+The bound (what ``tests/shading/test_fast_phong_bound.py`` asserts)
+-------------------------------------------------------------------
 For a sample p of triangle T let g(t) = c(p_c + t (p - p_c)), t in [0, 1], along the
 segment from the centroid. Taylor's theorem with the Lagrange remainder:
 ``|c^(p) - c(p)| = |g'''(xi)| / 6`` for some xi in (0, 1).
@@ -123,13 +127,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..registry import Method
-from ..tolerances import TOL
-from .illumination import (KERNEL, _int_power, combine, face_side, illuminate, integer_shininess,
-                           pack_camera, pack_lights, pack_materials, specular_code,
-                           view_vector)
+from renderlab.shading.illumination import (KERNEL, _int_power, combine, face_side,
+                                            illuminate, integer_shininess, pack_camera,
+                                            pack_lights, pack_materials, specular_code,
+                                            view_vector)
+from renderlab.tolerances import TOL
 
-__all__ = ["shade_fast_phong", "taylor_coefficients", "METHOD"]
+__all__ = ["shade_fast_phong", "taylor_coefficients"]
 
 _DEV = dict(cache=True, inline="always", error_model="numpy")
 
@@ -723,13 +727,6 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
         stats["scanline_runs"] = int(runs.sum())
         stats["triangles_by_barycentrics"] = int(np.count_nonzero(coef[:, 0] != 0.0))
     return out
-
-
-METHOD = Method("fast_phong", "shading", shade_fast_phong,
-                "fast Phong (Bishop and Weimer): N = Ax + By + C per triangle, the diffuse "
-                "ratio incremental along the scan line, the specular term a 2nd-order Taylor "
-                "expansion (section 5.2.2.4)",
-                needs=frozenset({"vertex_normals"}))
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
