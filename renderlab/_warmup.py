@@ -154,18 +154,6 @@ def main(argv=None) -> int:
         from renderlab.raster.triangles import _warm_kernels
 
         _warm_kernels()
-        label = "fast Phong's parallel set-up"   # above _PARALLEL_SETUP visible faces only
-        from renderlab.scene.camera import camera_from_config
-        from renderlab.scene.lights import light_table
-        from renderlab.shading.fast_phong import kernel as fast_phong
-
-        scene = scene_from_dict(tiny_scene(shading="fast_phong"))
-        geometry = build_geometry(scene)
-        camera = camera_from_config(scene.camera, scene.image.width, scene.image.height,
-                                    geometry)
-        many = np.resize(np.arange(len(geometry.faces), dtype=np.int32),
-                         fast_phong._PARALLEL_SETUP + 1)
-        fast_phong.taylor_coefficients(many, geometry, camera, light_table(scene.lights))
         label = "depth sort tie groups"   # only coplanar overlapping faces reach them
         decal = tiny_scene("depth_sort")
         decal["objects"].append({"name": "decal", "shape": {"type": "plane", "size": [2, 2]},

@@ -1,6 +1,7 @@
 """Shading: the course's illumination model under flat, Gouraud, Phong and fast Phong shading.
 
-Each shading method is one file, registered in :data:`renderlab.registry.SHADING`::
+Each shading method is one module (or a package: fast Phong), registered in
+:data:`renderlab.registry.SHADING`::
 
     method(fragments, geometry, camera, materials, lights, specular="phong", *, stats=None)
         -> (H, W, 3) float32

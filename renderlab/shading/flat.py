@@ -96,24 +96,10 @@ def shade_flat(fragments, geometry, camera, materials, lights, specular="phong",
                stats=None):
     """Flat-shade a fragment buffer.
 
-    Parameters
-    ----------
-    fragments : FragmentBuffer
-        ``prim`` (H, W, S) int32.
-    geometry : Geometry
-        ``face_polygon``, ``face_material`` (nf,); ``polygon_centroids``,
-        ``polygon_normals`` (npoly, 3).
-    camera : CameraModel
-    materials : MaterialTable
-    lights : LightTable
-    specular : {"phong", "blinn"}
-    stats : dict, optional
-        Filled with ``polygons_lit`` (visible source polygons, each lit once).
-
-    Returns
-    -------
-    (H, W, 3) float32
-        Linear RGB averaged over the S samples of each pixel, uncovered samples counting 0.
+    ``fragments, geometry, camera, materials, lights, specular, stats``: as every shading
+    method (:mod:`renderlab.shading`). Reads the buffer's ``prim`` and the geometry's
+    ``face_polygon``, ``face_material``, ``polygon_centroids`` and ``polygon_normals``;
+    ``stats`` gets ``polygons_lit`` (visible source polygons, each lit once).
     """
     specular_code(specular)  # validate before any work
     prim = np.ascontiguousarray(fragments.prim, np.int32)

@@ -142,24 +142,11 @@ def shade_gouraud(fragments, geometry, camera, materials, lights, specular="phon
                   stats=None):
     """Gouraud-shade a fragment buffer.
 
-    Parameters
-    ----------
-    fragments : FragmentBuffer
-        ``prim`` (H, W, S) int32, ``bary`` (H, W, S, 2) float32.
-    geometry : Geometry
-        ``vertices``, ``normals`` (nv, 3); ``faces`` (nf, 3); ``face_normals`` (nf, 3);
-        ``face_material`` (nf,).
-    camera : CameraModel
-    materials : MaterialTable
-    lights : LightTable
-    specular : {"phong", "blinn"}
-    stats : dict, optional
-        Filled with ``vertices_lit`` (lit (vertex, side, material) combinations).
-
-    Returns
-    -------
-    (H, W, 3) float32
-        Linear RGB averaged over the S samples of each pixel, uncovered samples counting 0.
+    ``fragments, geometry, camera, materials, lights, specular, stats``: as every shading
+    method (:mod:`renderlab.shading`). Reads the buffer's ``prim`` and ``bary`` and the
+    geometry's ``vertices``, ``normals``, ``faces``, ``face_normals`` and
+    ``face_material``; ``stats`` gets ``vertices_lit`` (lit (vertex, side, material)
+    combinations).
     """
     specular_code(specular)  # validate before any work
     prim = np.ascontiguousarray(fragments.prim, np.int32)

@@ -56,7 +56,7 @@ __all__ = [
     "integer_shininess", "view_vector", "face_side", "power", "specular_term", "illuminate",
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
     "illuminate_points", "BLOCK", "SPECULAR_NONE",
-    "specular_materials",
+    "specular_materials", "light_source", "specular_power", "combine_block",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
@@ -370,6 +370,28 @@ def illuminate_two_sided(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, p
 
 # --------------------------------------------------------------------------- block evaluator
 @njit(**_DEVICE)
+def light_source(points, dirs, k):
+    """Light ``k`` of the packed tables, point lights first.
+
+    Returns
+    -------
+    (point, lx, ly, lz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided)
+        ``point`` True for a point light, whose position is (lx, ly, lz); a parallel
+        light gives its constant unit L (minus the travel direction) there, attenuation
+        (1, 0, 0) and no emitter normal. IL is (ir, ig, ib); ``one_sided`` where the
+        emitter normal (ex, ey, ez) is nonzero.
+    """
+    if k < points.shape[0]:
+        ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
+        return (True, points[k, 0], points[k, 1], points[k, 2], points[k, 3], points[k, 4],
+                points[k, 5], points[k, 6], points[k, 7], points[k, 8], ex, ey, ez,
+                ex * ex + ey * ey + ez * ez > 0.0)
+    kd = k - points.shape[0]
+    return (False, -dirs[kd, 0], -dirs[kd, 1], -dirs[kd, 2], dirs[kd, 3], dirs[kd, 4],
+            dirs[kd, 5], 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
+
+
+@njit(**_DEVICE)
 def _int_power(x, n):
     """``x**n`` for x >= 0 and integer-valued 0 <= n <= 2047, branch-free (0**0 = 1)."""
     k = np.int64(n)
@@ -378,6 +400,16 @@ def _int_power(x, n):
         r = r * x if (k >> bit) & 1 else r
         x = x * x
     return r
+
+
+@njit(**_DEVICE)
+def specular_power(c, shininess, int_shin):
+    """``c**n`` for a cosine c >= 0: :func:`_int_power` where ``int_shin`` (every shininess
+    an integer in [0, 2047], :func:`integer_shininess`: exact and vectorizable), else
+    ``pow``."""
+    if int_shin:
+        return _int_power(c, shininess)
+    return c ** shininess
 
 
 @njit(**KERNEL)
@@ -424,101 +456,71 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
             dr[t] = dg[t] = db[t] = sr[t] = sg[t] = sb[t] = 0.0
     for k in range(nl):
         keep = k > 0 or not overwrite
-        point = k < points.shape[0]
-        if point:
-            lpx, lpy, lpz = points[k, 0], points[k, 1], points[k, 2]
-            ir, ig, ib = points[k, 3], points[k, 4], points[k, 5]
-            a0, a1, a2 = points[k, 6], points[k, 7], points[k, 8]
-            ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
-            one_sided = ex * ex + ey * ey + ez * ez > 0.0
-        else:
-            kd = k - points.shape[0]
-            lpx, lpy, lpz = -dirs[kd, 0], -dirs[kd, 1], -dirs[kd, 2]  # L, constant
-            ir, ig, ib = dirs[kd, 3], dirs[kd, 4], dirs[kd, 5]
-            a0, a1, a2 = 1.0, 0.0, 0.0
-            ex, ey, ez = 0.0, 0.0, 0.0
-            one_sided = False
-        # two copies of the loop, so that neither tests `spec` inside (they vectorize)
+        light = light_source(points, dirs, k)
+        sums = (dr, dg, db, sr, sg, sb)
+        # one loop per case, so that neither tests `spec` inside (they vectorize); both
+        # run the one inlined sample function, whose `with_specular` is then a constant
         if spec:
             for t in range(n):
-                if point:
-                    lx = lpx - px[t]
-                    ly = lpy - py[t]
-                    lz = lpz - pz[t]
-                    d2 = lx * lx + ly * ly + lz * lz
-                    d = math.sqrt(d2)
-                    den = a0 + a1 * d + a2 * d2
-                    # one division for both 1/d and fatt = 1/den
-                    q = 1.0 / (d * den) if d2 > 0.0 else 0.0
-                    inv = den * q
-                    w = d * q
-                    lx *= inv
-                    ly *= inv
-                    lz *= inv
-                    if one_sided:
-                        c = -(ex * lx + ey * ly + ez * lz)
-                        w = w * c if c > 0.0 else 0.0
-                else:
-                    lx, ly, lz = lpx, lpy, lpz
-                    w = 1.0
-                ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
-                if blinn:
-                    hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
-                    h2 = hx * hx + hy * hy + hz * hz
-                    hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
-                    c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
-                else:
-                    c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
-                        - (lx * vx[t] + ly * vy[t] + lz * vz[t])
-                c = c if c > 0.0 else 0.0
-                if int_shin:
-                    s = _int_power(c, shin[t])
-                else:
-                    s = c ** shin[t]
-                lit = ndl > 0.0
-                wd = w * ndl if lit else 0.0
-                ws = w * s if lit else 0.0
-                # selects, not branches: the old contents may be garbage when not kept
-                dr[t] = (dr[t] if keep else 0.0) + ir * wd
-                dg[t] = (dg[t] if keep else 0.0) + ig * wd
-                db[t] = (db[t] if keep else 0.0) + ib * wd
-                sr[t] = (sr[t] if keep else 0.0) + ir * ws
-                sg[t] = (sg[t] if keep else 0.0) + ig * ws
-                sb[t] = (sb[t] if keep else 0.0) + ib * ws
+                _light_sample(t, True, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy,
+                              vz, shin, int_shin, sums)
         else:  # SPECULAR_NONE: S = 0
             for t in range(n):
-                if point:
-                    lx = lpx - px[t]
-                    ly = lpy - py[t]
-                    lz = lpz - pz[t]
-                    d2 = lx * lx + ly * ly + lz * lz
-                    d = math.sqrt(d2)
-                    den = a0 + a1 * d + a2 * d2
-                    # one division for both 1/d and fatt = 1/den
-                    q = 1.0 / (d * den) if d2 > 0.0 else 0.0
-                    inv = den * q
-                    w = d * q
-                    lx *= inv
-                    ly *= inv
-                    lz *= inv
-                    if one_sided:
-                        c = -(ex * lx + ey * ly + ez * lz)
-                        w = w * c if c > 0.0 else 0.0
-                else:
-                    lx, ly, lz = lpx, lpy, lpz
-                    w = 1.0
-                ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
-                s = 0.0
-                lit = ndl > 0.0
-                wd = w * ndl if lit else 0.0
-                ws = w * s if lit else 0.0
-                # selects, not branches: the old contents may be garbage when not kept
-                dr[t] = (dr[t] if keep else 0.0) + ir * wd
-                dg[t] = (dg[t] if keep else 0.0) + ig * wd
-                db[t] = (db[t] if keep else 0.0) + ib * wd
-                sr[t] = (sr[t] if keep else 0.0) + ir * ws
-                sg[t] = (sg[t] if keep else 0.0) + ig * ws
-                sb[t] = (sb[t] if keep else 0.0) + ib * ws
+                _light_sample(t, False, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy,
+                              vz, shin, int_shin, sums)
+
+
+@njit(**_DEVICE)
+def _light_sample(t, with_specular, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy, vz,
+                  shin, int_shin, sums):
+    """One light's terms (``light``: :func:`light_source`) at point ``t`` of
+    :func:`light_block`'s buffers, added to (or, where not ``keep``, stored in) its
+    ``sums`` (dr, dg, db, sr, sg, sb); ``with_specular`` False: S gets 0. (Few enough
+    arguments that Python passes them one by one: numba inlines no ``*args`` call.)"""
+    point, lpx, lpy, lpz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided = light
+    dr, dg, db, sr, sg, sb = sums
+    if point:
+        lx = lpx - px[t]
+        ly = lpy - py[t]
+        lz = lpz - pz[t]
+        d2 = lx * lx + ly * ly + lz * lz
+        d = math.sqrt(d2)
+        den = a0 + a1 * d + a2 * d2
+        # one division for both 1/d and fatt = 1/den
+        q = 1.0 / (d * den) if d2 > 0.0 else 0.0
+        inv = den * q
+        w = d * q
+        lx *= inv
+        ly *= inv
+        lz *= inv
+        if one_sided:
+            c = -(ex * lx + ey * ly + ez * lz)
+            w = w * c if c > 0.0 else 0.0
+    else:
+        lx, ly, lz = lpx, lpy, lpz
+        w = 1.0
+    ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
+    s = 0.0
+    if with_specular:
+        if blinn:
+            hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
+            h2 = hx * hx + hy * hy + hz * hz
+            hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
+            c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
+        else:
+            c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
+                - (lx * vx[t] + ly * vy[t] + lz * vz[t])
+        s = specular_power(c if c > 0.0 else 0.0, shin[t], int_shin)
+    lit = ndl > 0.0
+    wd = w * ndl if lit else 0.0
+    ws = w * s if lit else 0.0
+    # selects, not branches: the old contents may be garbage when not kept
+    dr[t] = (dr[t] if keep else 0.0) + ir * wd
+    dg[t] = (dg[t] if keep else 0.0) + ig * wd
+    db[t] = (db[t] if keep else 0.0) + ib * wd
+    sr[t] = (sr[t] if keep else 0.0) + ir * ws
+    sg[t] = (sg[t] if keep else 0.0) + ig * ws
+    sb[t] = (sb[t] if keep else 0.0) + ib * ws
 
 
 @njit(**_DEVICE)
@@ -527,6 +529,29 @@ def combine(m, mats, ambient, dr, dg, db, sr, sg, sb):
     return (ambient[0] * mats[m, 0] + mats[m, 3] * dr + mats[m, 6] * sr,
             ambient[1] * mats[m, 1] + mats[m, 4] * dg + mats[m, 7] * sg,
             ambient[2] * mats[m, 2] + mats[m, 5] * db + mats[m, 8] * sb)
+
+
+@njit(**_DEVICE)
+def combine_block(n, bm, mb, mats, ambient, buf, d, s):
+    """``I = Ia*Ka + Kd*D + Ks*S`` over the first ``n`` points of a block, into its D rows.
+
+    ``buf`` (rows, >= n) float64 holds D in rows d, d + 1, d + 2 and S in rows s, s + 1,
+    s + 2. Where every point has material ``bm`` (>= 0, the usual case: materials are per
+    object) the loops run per channel and vectorize; else (``bm`` < 0) each point takes
+    its own material ``mb[t]`` (:func:`combine`).
+    """
+    if bm >= 0:
+        for c in range(3):
+            a = ambient[c] * mats[bm, c]
+            kd = mats[bm, 3 + c]
+            ks = mats[bm, 6 + c]
+            for t in range(n):
+                buf[d + c, t] = a + kd * buf[d + c, t] + ks * buf[s + c, t]
+    else:
+        for t in range(n):
+            r, g, b = combine(np.uint32(mb[t]), mats, ambient, buf[d, t], buf[d + 1, t],
+                              buf[d + 2, t], buf[s, t], buf[s + 1, t], buf[s + 2, t])
+            buf[d, t], buf[d + 1, t], buf[d + 2, t] = r, g, b
 
 
 # --------------------------------------------------------------------------- shared kernels

@@ -29,7 +29,7 @@ from numba import njit, prange
 from .._threads import threads_for
 from ..tolerances import TOL
 from ..registry import Method
-from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, combine, face_side,
+from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, combine_block, face_side,
                            integer_shininess, light_block, pack_camera, pack_lights,
                            pack_materials, specular_code, specular_materials)
 
@@ -149,19 +149,7 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                             buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
                 # 4. I = Ia*Ka + Kd*D + Ks*S into D; vectorized where the block has one
                 #    material (the usual case: materials are per object), else per sample
-                if bm >= 0:
-                    for c in range(3):
-                        a = ambient[c] * mats[bm, c]
-                        kd = mats[bm, 3 + c]
-                        ks = mats[bm, 6 + c]
-                        for t in range(n):
-                            buf[10 + c, t] = a + kd * buf[10 + c, t] + ks * buf[13 + c, t]
-                else:
-                    for t in range(n):
-                        r, g, b = combine(np.uint32(mb[t]), mats, ambient, buf[10, t],
-                                          buf[11, t], buf[12, t], buf[13, t], buf[14, t],
-                                          buf[15, t])
-                        buf[10, t], buf[11, t], buf[12, t] = r, g, b
+                combine_block(n, bm, mb, mats, ambient, buf, 10, 13)
             # 5. the box filter over each pixel's samples (uncovered ones add 0)
             if n == npx * ns and ns == 1:  # every pixel covered once: a plain copy
                 for jj in range(npx):
@@ -186,25 +174,11 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
                 stats=None):
     """Phong-shade a fragment buffer.
 
-    Parameters
-    ----------
-    fragments : FragmentBuffer
-        ``prim`` (H, W, S) int32, ``bary`` (H, W, S, 2) float32.
-    geometry : Geometry
-        ``vertices``, ``normals`` (nv, 3); ``faces`` (nf, 3); ``face_material`` (nf,).
-        (The geometric face normal is recomputed from the vertices, which is cheaper than
-        fetching ``face_normals`` on a large mesh.)
-    camera : CameraModel
-    materials : MaterialTable
-    lights : LightTable
-    specular : {"phong", "blinn"}
-    stats : dict, optional
-        Filled with ``samples_lit`` (covered samples, each lit once).
-
-    Returns
-    -------
-    (H, W, 3) float32
-        Linear RGB averaged over the S samples of each pixel, uncovered samples counting 0.
+    ``fragments, geometry, camera, materials, lights, specular, stats``: as every shading
+    method (:mod:`renderlab.shading`). Reads the buffer's ``prim`` and ``bary`` and the
+    geometry's ``vertices``, ``normals``, ``faces`` and ``face_material`` (the geometric
+    face normal is recomputed from the vertices, cheaper than fetching ``face_normals`` on
+    a large mesh); ``stats`` gets ``samples_lit`` (covered samples, each lit once).
     """
     model = specular_code(specular)
     prim = np.ascontiguousarray(fragments.prim, np.int32)

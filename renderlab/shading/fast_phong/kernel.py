@@ -127,10 +127,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from renderlab.shading.illumination import (KERNEL, _int_power, combine, face_side,
-                                            illuminate, integer_shininess, pack_camera,
+from renderlab._threads import threads_for
+from renderlab.shading.illumination import (KERNEL, combine_block, face_side, illuminate,
+                                            integer_shininess, light_source, pack_camera,
                                             pack_lights, pack_materials, specular_code,
-                                            view_vector)
+                                            specular_power, view_vector)
 from renderlab.tolerances import TOL
 
 __all__ = ["shade_fast_phong", "taylor_coefficients"]
@@ -249,14 +250,6 @@ def _put_product(coef, s, base, xc, xa, xb, yc, ya, yb):
 def _setup_kernel(vis, verts, vnorms, faces, perspective, eye, forward, right, up, hw, hh,
                   width, height, near, points, dirs, model, coef):
     for s in prange(vis.shape[0]):
-        _setup_face(s, vis[s], verts, vnorms, faces, perspective, eye, forward, right, up, hw,
-                    hh, width, height, near, points, dirs, model, coef)
-
-
-@njit(**KERNEL)
-def _setup_serial(vis, verts, vnorms, faces, perspective, eye, forward, right, up, hw, hh,
-                  width, height, near, points, dirs, model, coef):
-    for s in range(vis.shape[0]):
         _setup_face(s, vis[s], verts, vnorms, faces, perspective, eye, forward, right, up, hw,
                     hh, width, height, near, points, dirs, model, coef)
 
@@ -544,16 +537,8 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                 sums[0, t] = sums[1, t] = sums[2, t] = 0.0
                 sums[3, t] = sums[4, t] = sums[5, t] = 0.0
             for lk in range(nl):
-                if lk < npts:
-                    ir, ig, ib = points[lk, 3], points[lk, 4], points[lk, 5]
-                    a0, a1, a2 = points[lk, 6], points[lk, 7], points[lk, 8]
-                    one_sided = (points[lk, 9] * points[lk, 9] + points[lk, 10] * points[lk, 10]
-                                 + points[lk, 11] * points[lk, 11]) > 0.0
-                else:
-                    kd = lk - npts
-                    ir, ig, ib = dirs[kd, 3], dirs[kd, 4], dirs[kd, 5]
-                    a0, a1, a2 = 1.0, 0.0, 0.0
-                    one_sided = False
+                _, _, _, _, ir, ig, ib, a0, a1, a2, _, _, _, one_sided = light_source(points,
+                                                                                   dirs, lk)
                 rln = 1 + _PER_LIGHT * lk
                 for t in range(n):
                     nn = val[0, t]
@@ -569,11 +554,7 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                     rn = 1.0 / math.sqrt(nn) if nn > 0.0 else 0.0
                     ndl = val[rln, t] * inv * rn  # L.N / (|L| |N|)
                     c = val[rln + 2, t]
-                    c = min(max(c, 0.0), 1.0)
-                    if int_shin:
-                        sp = _int_power(c, shin[t])
-                    else:
-                        sp = c ** shin[t]
+                    sp = specular_power(min(max(c, 0.0), 1.0), shin[t], int_shin)
                     lit = ndl > 0.0
                     wd = wgt * ndl if lit else 0.0
                     ws = wgt * sp if lit else 0.0
@@ -584,18 +565,7 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                     sums[4, t] += ig * ws
                     sums[5, t] += ib * ws
             # 3. I = Ia*Ka + Kd*D + Ks*S into sums[0:3]
-            if bm >= 0:
-                for c3 in range(3):
-                    a = ambient[c3] * mats[bm, c3]
-                    kdc = mats[bm, 3 + c3]
-                    ksc = mats[bm, 6 + c3]
-                    for t in range(n):
-                        sums[c3, t] = a + kdc * sums[c3, t] + ksc * sums[3 + c3, t]
-            else:
-                for t in range(n):
-                    r_, g_, b_ = combine(np.uint32(mb[t]), mats, ambient, sums[0, t], sums[1, t],
-                                         sums[2, t], sums[3, t], sums[4, t], sums[5, t])
-                    sums[0, t], sums[1, t], sums[2, t] = r_, g_, b_
+            combine_block(n, bm, mb, mats, ambient, sums, 0, 3)
             # 4. cancelling vertex normals: the face normal, lit exactly (as Phong)
             for t in range(n):
                 if val[0, t] < zn2:
@@ -662,14 +632,15 @@ def taylor_coefficients(faces, geometry, camera, lights, specular="phong"):
     coef = np.empty((len(vis), _HEAD + 6 * nq))
     if len(vis):
         # a few thousand triangles set up faster than a parallel region starts
-        setup = _setup_kernel if len(vis) > _PARALLEL_SETUP else _setup_serial
-        setup(vis, np.ascontiguousarray(geometry.vertices, np.float64),
-              np.ascontiguousarray(geometry.normals, np.float64),
-              np.ascontiguousarray(geometry.faces, np.int32), perspective, eye, forward,
-              np.ascontiguousarray(camera.right, np.float64),
-              np.ascontiguousarray(camera.up, np.float64), float(camera.half_width),
-              float(camera.half_height), float(camera.width), float(camera.height),
-              float(camera.near), points, dirs, specular_code(specular), coef)
+        with threads_for(len(vis), _PARALLEL_SETUP + 1):
+            _setup_kernel(vis, np.ascontiguousarray(geometry.vertices, np.float64),
+                          np.ascontiguousarray(geometry.normals, np.float64),
+                          np.ascontiguousarray(geometry.faces, np.int32), perspective, eye,
+                          forward, np.ascontiguousarray(camera.right, np.float64),
+                          np.ascontiguousarray(camera.up, np.float64),
+                          float(camera.half_width), float(camera.half_height),
+                          float(camera.width), float(camera.height), float(camera.near),
+                          points, dirs, specular_code(specular), coef)
     return coef
 
 
@@ -677,27 +648,13 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
                      stats=None):
     """Fast-Phong-shade a fragment buffer (see the module docstring for the method).
 
-    Parameters
-    ----------
-    fragments : FragmentBuffer
-        ``prim`` (H, W, S) int32, ``bary`` (H, W, S, 2) float32, ``offsets`` (S, 2).
-    geometry : Geometry
-        ``vertices``, ``normals`` (nv, 3); ``faces`` (nf, 3); ``face_material`` (nf,).
-    camera : CameraModel
-        Its raster mapping places the triangles on the screen (image size = the buffer's).
-    materials : MaterialTable
-    lights : LightTable
-    specular : {"phong", "blinn"}
-    stats : dict, optional
-        Filled with ``samples_lit``, ``triangles_set_up`` (visible triangles, each set up
-        once), ``scanline_runs`` (runs of forward differences, each started directly) and
-        ``triangles_by_barycentrics`` (near-clipped or degenerate screen triangles,
-        parametrized by the perspective-correct barycentrics).
-
-    Returns
-    -------
-    (H, W, 3) float32
-        Linear RGB averaged over the S samples of each pixel, uncovered samples counting 0.
+    ``fragments, geometry, camera, materials, lights, specular, stats``: as every shading
+    method (:mod:`renderlab.shading`); the camera's raster mapping places the triangles on
+    the screen (a buffer of another shape has no scan lines: see the module docstring).
+    ``stats`` gets ``samples_lit``, ``triangles_set_up`` (visible triangles, each set up
+    once), ``scanline_runs`` (runs of forward differences, each started directly) and
+    ``triangles_by_barycentrics`` (near-clipped or degenerate screen triangles,
+    parametrized by the perspective-correct barycentrics).
     """
     model = specular_code(specular)
     prim = np.ascontiguousarray(fragments.prim, np.int32)
