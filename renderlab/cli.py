@@ -151,46 +151,36 @@ def _parser() -> argparse.ArgumentParser:
                    help="print the scene (a mesh's default scene, overrides applied) as YAML "
                         "and exit without rendering")
 
-    v = sub.add_parser("validate", help="check scene files; explain every error",
-                       formatter_class=raw, epilog=_EXAMPLES["validate"],
-                       description="Validate each scene file (with the overrides given, "
-                                   "and every point of a sweep); print every problem as "
-                                   "file:line:col: field: message. Exit 1 if any.")
+    v = _command(sub, "validate", "check scene files; explain every error",
+                 "Validate each scene file (with the overrides given, and every point of a "
+                 "sweep); print every problem as file:line:col: field: message. Exit 1 if any.")
     v.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
                    help="scene files, and overrides applied to each")
 
-    ref = sub.add_parser("reference", help="render the Mitsuba ground truth for a scene",
-                         formatter_class=raw, epilog=_EXAMPLES["reference"],
-                         description="Render the scene's Mitsuba reference into "
-                                     "references/<name>/ unless an up-to-date one is there.")
-    ref.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
-                     help="one scene file, and overrides")
-    ref.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
-                     help="reference cache folder (default: references)")
+    ref = _command(sub, "reference", "render the Mitsuba ground truth for a scene",
+                   "Render the scene's Mitsuba reference into references/<name>/ unless an "
+                   "up-to-date one is there.")
+    _one_scene(ref)
+    _root_option(ref)
     ref.add_argument("--force", action="store_true", help="re-render even when cached")
 
-    c = sub.add_parser("compare", help="render, load or make the reference, print metrics",
-                       formatter_class=raw, epilog=_EXAMPLES["compare"],
-                       description="Render SCENE with renderlab, compare it with its Mitsuba "
-                                   "reference; write metrics.json, error heatmap and "
-                                   "side-by-side PNGs into DIR (default out/<name>/compare).")
-    c.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
-                   help="one scene file, and overrides")
+    c = _command(sub, "compare", "render, load or make the reference, print metrics",
+                 "Render SCENE with renderlab, compare it with its Mitsuba reference; write "
+                 "metrics.json, error heatmap and side-by-side PNGs into DIR (default "
+                 "out/<name>/compare).")
+    _one_scene(c)
     c.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="report folder (default: out/<scene name>/compare); gets "
                         "metrics.json (the metrics, also per shading method), error.png "
                         "(per-pixel error heatmap) and side_by_side.png (renderlab | "
                         "reference | error, titled, with a colour bar), each written "
                         "atomically over an earlier one")
-    c.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
-                   help="reference cache folder (default: references)")
+    _root_option(c)
 
-    sw = sub.add_parser("sweep", help="render every point of a sweep (cross product of choices)",
-                        formatter_class=raw, epilog=_EXAMPLES["sweep"],
-                        description="Render every point of SCENE's sweep: block, with the "
-                                    "choices given (path=v1,v2,... adds or replaces an axis). "
-                                    "A failing point is reported in one line; the others "
-                                    "still render; exit 1 if any failed.")
+    sw = _command(sub, "sweep", "render every point of a sweep (cross product of choices)",
+                  "Render every point of SCENE's sweep: block, with the choices given "
+                  "(path=v1,v2,... adds or replaces an axis). A failing point is reported in one "
+                  "line; the others still render; exit 1 if any failed.")
     sw.add_argument("targets", nargs="+", metavar="SCENE.yaml | path=v1,v2,... | key=value",
                     help="one scene file, sweep choices and overrides")
     sw.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -199,44 +189,35 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--compare", action="store_true",
                     help="score each point against its Mitsuba reference (made once per "
                          "reference shared by points; see --root)")
-    sw.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
-                    help="reference cache folder (default: references)")
+    _root_option(sw)
     sw.add_argument("--dry-run", action="store_true",
                     help="list the points and what they share; render nothing")
     _repeat_option(sw)
 
-    b = sub.add_parser("batch", help="render, reference and compare many scenes and sweeps "
-                                     "as independent jobs, in parallel",
-                       formatter_class=raw, epilog=_EXAMPLES["batch"],
-                       description="Run every job of the scenes, folders of scenes (their "
-                                   "*.yaml) and sweeps given: render, reference when "
-                                   "missing, compare. Arguments with '=' apply to every "
-                                   "scene (path=v1,v2 makes a sweep axis). Unchanged jobs "
-                                   "are skipped; a failing job is reported, the others "
-                                   "finish; exit 1 if any failed.")
+    b = _command(sub, "batch", "render, reference and compare many scenes and sweeps as "
+                 "independent jobs, in parallel",
+                 "Run every job of the scenes, folders of scenes (their *.yaml) and sweeps "
+                 "given: render, reference when missing, compare. Arguments with '=' apply to "
+                 "every scene (path=v1,v2 makes a sweep axis). Unchanged jobs are skipped; a "
+                 "failing job is reported, the others finish; exit 1 if any failed.")
     b.add_argument("targets", nargs="+", metavar="SCENE.yaml | FOLDER | key=value",
                    help="scene files, folders of scenes, sweeps, and overrides / choices")
-    b.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes (default 1)")
+    _jobs_option(b)
     b.add_argument("--executor", choices=["local", "dask"], default="local",
                    help="local: worker processes here; dask: dask.distributed (default local)")
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler (tcp://host:8786); default a LocalCluster")
     b.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="batch folder (default: out): DIR/<name>/ per scene")
-    b.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
-                   help="reference cache folder (default: references)")
+    _root_option(b)
     _repeat_option(b)
 
-    rp = sub.add_parser("report", help="run scenes and sweeps, write the accuracy report "
-                                       "(index.html, results.json, results.csv)",
-                        formatter_class=raw, epilog=_EXAMPLES["report"],
-                        description="Run the scenes, folders and sweeps given as a batch "
-                                    "(into DIR/runs/; current jobs are skipped), read folders "
-                                    "of results (run.json records a render, sweep or batch "
-                                    "wrote) as they are, then write DIR/index.html "
-                                    "(self-contained), results.json and results.csv. "
-                                    "Arguments with '=' apply to every scene.")
+    rp = _command(sub, "report", "run scenes and sweeps, write the accuracy report (index.html, "
+                  "results.json, results.csv)",
+                  "Run the scenes, folders and sweeps given as a batch (into DIR/runs/; current "
+                  "jobs are skipped), read folders of results (run.json records a render, sweep "
+                  "or batch wrote) as they are, then write DIR/index.html (self-contained), "
+                  "results.json and results.csv. Arguments with '=' apply to every scene.")
     rp.add_argument("targets", nargs="+", metavar="SCENE.yaml | FOLDER | key=value",
                     help="scene files, folders of scenes, sweeps, and overrides")
     rp.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR",
@@ -247,13 +228,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="an earlier results.json: mark metrics worse beyond the "
                          "reference's noise and times slower beyond both runs' min-max, by "
                          "20%% and 1 ms")
-    rp.add_argument("--jobs", type=int, default=1, metavar="N",
-                    help="worker processes (default 1)")
+    _jobs_option(rp)
     rp.add_argument("--no-mitsuba-curve", action="store_true",
                     help="do not measure Mitsuba's 1-256 spp time-error curve for sweeps "
                          "(points are scored against their own reference)")
-    rp.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
-                    help="reference cache folder (default: references)")
+    _root_option(rp)
     _repeat_option(rp)
 
     from renderlab.explain.command import DESCRIPTION as _EX_DESC, examples as _ex_examples
@@ -261,8 +240,7 @@ def _parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("explain", help="draw the chapter's figures from a real run: back-face, "
                                         "the visibility method at work, shading vs reference",
                         formatter_class=raw, epilog=_ex_examples(), description=_EX_DESC)
-    ex.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
-                    help="one scene file, and overrides")
+    _one_scene(ex)
     ex.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder (default: out/<scene name>/explain)")
     ex.add_argument("--row", type=int, default=None, metavar="N",
@@ -271,13 +249,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="reference cache folder: render the Mitsuba reference there when "
                          "missing (default: a cached one under references/, else a stand-in)")
 
-    lab = sub.add_parser("lab", help="a local web page to change a scene's methods, lights and "
-                                     "materials and see render, reference, error and figures",
-                         formatter_class=raw, epilog=_EXAMPLES["lab"],
-                         description="Serve the lab page on http://127.0.0.1:PORT/ for the "
-                                     "scene files of the folders and files given (default "
-                                     "configs/). Arguments with '=' are overrides applied "
-                                     "to every render before the page's own.")
+    lab = _command(sub, "lab", "a local web page to change a scene's methods, lights and "
+                   "materials and see render, reference, error and figures",
+                   "Serve the lab page on http://127.0.0.1:PORT/ for the scene files of the "
+                   "folders and files given (default configs/). Arguments with '=' are overrides "
+                   "applied to every render before the page's own.")
     lab.add_argument("targets", nargs="*", metavar="SCENE.yaml | FOLDER | key=value",
                      help="scene files and folders of scenes (default configs/), overrides")
     lab.add_argument("--port", type=int, default=8765, metavar="N",
@@ -586,6 +562,28 @@ class _SweepReport:
                           f"{entry['out']}/")
         if self.bar is not None and self.task is not None:
             self.bar.advance(self.task)
+
+
+def _command(sub, name, help, description):
+    """A subcommand's parser: its one-line help, its description and ``_EXAMPLES[name]``
+    (kept as written) after the options."""
+    return sub.add_parser(name, help=help, epilog=_EXAMPLES[name], description=description,
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def _root_option(parser) -> None:
+    parser.add_argument("--root", type=Path, default=Path("references"), metavar="DIR",
+                        help="reference cache folder (default: references)")
+
+
+def _jobs_option(parser) -> None:
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="worker processes (default 1)")
+
+
+def _one_scene(parser) -> None:
+    parser.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
+                        help="one scene file, and overrides")
 
 
 def _repeat_option(parser) -> None:

@@ -205,6 +205,17 @@ def _facing(nx, ny, nz, dx, dy, dz, scale2):
     return dot * dot < _LIGHT_MARGIN * _LIGHT_MARGIN * nn2 * scale2
 
 
+@njit(cache=True, inline="always")
+def _towards_light(kind, lx, ly, lz, px, py, pz):
+    """D, from the point P towards the light (``kind`` 0: a point light at (lx, ly, lz);
+    else a parallel light travelling along it), and :func:`_facing`'s ``scale2`` there."""
+    if kind == 0:
+        dx, dy, dz = lx - px, ly - py, lz - pz
+    else:
+        dx, dy, dz = -lx, -ly, -lz
+    return dx, dy, dz, 2.0 * (dx * dx + dy * dy + dz * dz + px * px + py * py + pz * pz)
+
+
 @njit(cache=True)
 def _light_reaches(kind, lx, ly, lz, verts, vnorms, faces, face_polygon, pnormals,
                    pcentroids, mask, perspective, eye, forward):
@@ -235,12 +246,8 @@ def _light_reaches(kind, lx, ly, lz, verts, vnorms, faces, face_polygon, pnormal
         # vertices' (Phong, fast Phong and Gouraud interpolate them with convex weights)
         for c in range(3):
             v = faces[f, c]
-            px, py, pz = verts[v, 0], verts[v, 1], verts[v, 2]
-            if kind == 0:
-                dx, dy, dz = lx - px, ly - py, lz - pz
-            else:
-                dx, dy, dz = -lx, -ly, -lz
-            scale2 = 2.0 * (dx * dx + dy * dy + dz * dz + px * px + py * py + pz * pz)
+            dx, dy, dz, scale2 = _towards_light(kind, lx, ly, lz, verts[v, 0], verts[v, 1],
+                                                verts[v, 2])
             if _facing(side * fx, side * fy, side * fz, dx, dy, dz, scale2):
                 return True
             for k in range(3):
@@ -258,11 +265,7 @@ def _light_reaches(kind, lx, ly, lz, verts, vnorms, faces, face_polygon, pnormal
         if nv * nv <= 1e-18 * (nx * nx + ny * ny + nz * nz) * (vx * vx + vy * vy + vz * vz):
             return True
         s = -1.0 if nv < 0.0 else 1.0
-        if kind == 0:
-            dx, dy, dz = lx - cx, ly - cy, lz - cz
-        else:
-            dx, dy, dz = -lx, -ly, -lz
-        scale2 = 2.0 * (dx * dx + dy * dy + dz * dz + cx * cx + cy * cy + cz * cz)
+        dx, dy, dz, scale2 = _towards_light(kind, lx, ly, lz, cx, cy, cz)
         if _facing(s * nx, s * ny, s * nz, dx, dy, dz, scale2):
             return True
     return False

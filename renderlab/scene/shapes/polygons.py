@@ -60,10 +60,7 @@ def polygons(vertices, faces):
 def polygon_problems(vertices, faces):
     """Which polygons fan triangulation does not represent exactly.
 
-    Parameters
-    ----------
-    vertices : (n, 3) array_like of float
-    faces : sequence of sequences of int
+    ``vertices`` and ``faces`` as :func:`polygons` takes them.
 
     Returns
     -------

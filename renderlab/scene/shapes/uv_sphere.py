@@ -56,6 +56,22 @@ def uv_sphere(stacks: int = 16, slices: int = 32):
                            int(stacks), int(slices))
 
 
+@njit(cache=True, inline="always")
+def _poles(v):
+    """Rows 0 and 1 of the vertices: the north (+y) and south (-y) poles."""
+    v[0, 0], v[0, 1], v[0, 2] = 0.0, 1.0, 0.0
+    v[1, 0], v[1, 1], v[1, 2] = 0.0, -1.0, 0.0
+
+
+@njit(cache=True, inline="always")
+def _ring_point(out, k, st, ct, cp, sp, i, j):
+    """Row ``k`` of ``out``: ring ``i``'s point at column ``j``, from the rings' sines and
+    cosines (st, ct by ring; cp, sp by column)."""
+    out[k, 0] = st[i] * cp[j]
+    out[k, 1] = ct[i]
+    out[k, 2] = -st[i] * sp[j]
+
+
 @njit(cache=True)
 def _uv_sphere_mesh(st, ct, cp, sp, stacks, slices):
     """Vertices, faces and polygons from the rings' sines and cosines (one pass each).
@@ -69,14 +85,11 @@ def _uv_sphere_mesh(st, ct, cp, sp, stacks, slices):
     cols = slices + 1
     nv = 2 + (stacks - 1) * cols
     v = np.empty((nv, 3))
-    v[0, 0], v[0, 1], v[0, 2] = 0.0, 1.0, 0.0
-    v[1, 0], v[1, 1], v[1, 2] = 0.0, -1.0, 0.0
+    _poles(v)
     for i in range(stacks - 1):
         for j in range(cols):
             k = 2 + i * cols + j
-            v[k, 0] = st[i] * cp[j]
-            v[k, 1] = ct[i]
-            v[k, 2] = -st[i] * sp[j]
+            _ring_point(v, k, st, ct, cp, sp, i, j)
     nf = 2 * slices * (stacks - 1)
     f = np.empty((nf, 3), np.int64)
     poly = np.empty(nf, np.int64)
@@ -158,8 +171,7 @@ def _uv_sphere_welded_mesh(st, ct, cp, sp, stacks, slices):
     ring by ring in parallel (each ring's vertices and band's faces are its own)."""
     nv = 2 + (stacks - 1) * slices
     v = np.empty((nv, 3))
-    v[0, 0], v[0, 1], v[0, 2] = 0.0, 1.0, 0.0
-    v[1, 0], v[1, 1], v[1, 2] = 0.0, -1.0, 0.0
+    _poles(v)
     seam = np.empty((stacks - 1, 3))
     partner = np.empty(stacks - 1, np.int64)
     nf = 2 * slices * (stacks - 1)
@@ -168,12 +180,8 @@ def _uv_sphere_welded_mesh(st, ct, cp, sp, stacks, slices):
     for i in prange(stacks - 1):
         for j in range(slices):
             k = 2 + i * slices + j
-            v[k, 0] = st[i] * cp[j]
-            v[k, 1] = ct[i]
-            v[k, 2] = -st[i] * sp[j]
-        seam[i, 0] = st[i] * cp[slices]
-        seam[i, 1] = ct[i]
-        seam[i, 2] = -st[i] * sp[slices]
+            _ring_point(v, k, st, ct, cp, sp, i, j)
+        _ring_point(seam, i, st, ct, cp, sp, i, slices)
         partner[i] = 2 + i * slices
         if i < stacks - 2:                    # band i: faces after the top fan
             n = slices + 2 * slices * i

@@ -66,12 +66,8 @@ def fast_phong(fragments, geometry, camera, materials, lights, specular="phong",
                                    stats=stats)
 
 
-def _note(options) -> str:
-    return f"fast_phong ({options.implementation})"
-
-
 METHOD = Method("fast_phong", "shading", fast_phong,
                 "fast Phong (Bishop and Weimer): N = Ax + By + C per triangle, the diffuse "
                 "ratio incremental along the scan line, the specular term a 2nd-order Taylor "
                 "expansion (section 5.2.2.4)",
-                options=FastPhongOptions, note=_note, needs=frozenset({"vertex_normals"}))
+                options=FastPhongOptions, needs=frozenset({"vertex_normals"}))

@@ -42,20 +42,12 @@ def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
              implementation: str = "kernel", record: dict | None = None):
     """Find every sample's visible surface by painting the BSP tree back to front.
 
-    Parameters
-    ----------
-    geometry : Geometry
-    camera : CameraModel
-    front_mask : (nf,) bool or None
-        Faces kept by back-face detection; None keeps every face.
-    samples : int
-        Samples per pixel.
-    implementation : {"kernel", "reference"}
-    record : dict, optional
-        ``renderlab explain``: filled with ``paint_step`` ((H, W) int32: the painting step,
-        back to front, that left sample 0 of each pixel, -1 for none), ``steps`` (nodes
-        painted), ``listed_faces`` (the faces drawn after culling and clipping) and
-        ``tree`` (the compiled tree, for its pieces).
+    ``geometry, camera, front_mask, samples``: as every visible-surface method
+    (:mod:`renderlab.visibility`); ``implementation``: see :class:`BspTreeOptions`. A
+    ``record`` dict (``renderlab explain``) is filled with ``paint_step`` ((H, W) int32: the
+    painting step, back to front, that left sample 0 of each pixel, -1 for none), ``steps``
+    (nodes painted), ``listed_faces`` (the faces drawn after culling and clipping) and
+    ``tree`` (the compiled tree, for its pieces).
 
     Returns
     -------

@@ -52,19 +52,11 @@ def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
                 implementation: str = "kernel", record: dict | None = None):
     """Find every sample's visible surface by casting a ray through it.
 
-    Parameters
-    ----------
-    geometry : Geometry
-    camera : CameraModel
-    front_mask : (nf,) bool or None
-        Faces kept by back-face detection; None keeps every face.
-    samples : int
-        Samples per pixel.
-    implementation : {"kernel", "reference"}
-    record : dict, optional
-        ``renderlab explain``: filled with ``ray_visits`` and ``ray_tests`` ((H, W) int32:
-        BVH boxes entered and triangles tested per pixel), ``listed`` (the triangles after
-        culling and clipping) and ``bvh`` (its size).
+    ``geometry, camera, front_mask, samples``: as every visible-surface method
+    (:mod:`renderlab.visibility`); ``implementation``: see :class:`RayCastingOptions`. A
+    ``record`` dict (``renderlab explain``) is filled with ``ray_visits`` and ``ray_tests``
+    ((H, W) int32: BVH boxes entered and triangles tested per pixel), ``listed`` (the
+    triangles after culling and clipping) and ``bvh`` (its size).
 
     Returns
     -------
