@@ -54,7 +54,7 @@ stress: $(STAMP) ## numerical stress cases at full strength (STRESS_EXAMPLES=200
 	STRESS=1 STRESS_EXAMPLES=$(or $(STRESS_EXAMPLES),200) $(PY) -m pytest -q -p no:cacheprovider tests/stress
 
 fuzz: $(STAMP) ## fuzz validate + render with thousands of valid and mutated scenes (FUZZ_EXAMPLES=3000)
-	$(PY) -m tests.test_09_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)
+	$(PY) -m tests.test_scene_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)
 
 report: $(STAMP) ## run configs/ and configs/experiments/, measure Mitsuba's curve, print each sweep's equal-error table, write reports/
 	$(VENV)/bin/renderlab report configs/ configs/experiments/ --out reports

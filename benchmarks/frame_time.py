@@ -52,7 +52,7 @@ TRIANGLES = (10_000, 30_000, 100_000, 300_000, 1_000_000)
 PIXELS = (256, 512, 1024, 2048)
 QUICK_TRIANGLES = (10_000, 30_000, 100_000)
 QUICK_PIXELS = (256, 512, 1024)
-#: Goal 4 of issue 8: peak RSS of the 1M sphere at most this times mesh + frame buffers.
+#: The memory goal: peak RSS of the 1M sphere at most this times mesh + frame buffers.
 MEMORY_GOAL = 2.0
 
 

@@ -27,7 +27,7 @@ import statements: nothing is listed by hand). numba then treats a change in any
 files as it treats one in the defining file: the cache index no longer matches, and the
 kernel is compiled and cached again. Only numba's own files are written.
 
-``tests/test_15_kernel_cache.py`` checks that every cached kernel of the package is keyed
+``tests/test_kernel_cache.py`` checks that every cached kernel of the package is keyed
 this way, and that a kernel whose helper changed in another module runs the new code.
 """
 

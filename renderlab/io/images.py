@@ -64,7 +64,7 @@ def _srgb8_thresholds() -> np.ndarray:
     the float32 bit patterns of [0, 1] with colour-science's own encoding, so the codes are
     colour's wherever that encoding is monotone in x: clamping, the sRGB curve (its tiny
     step at the 0.0031308 break falls inside code 10), rounding to float32 and to 8 bits
-    all are (``tests/io/test_01_outputs.py`` compares them on many values).
+    all are (``tests/io/test_outputs_hostile.py`` compares them on many values).
     """
     k = np.arange(1, 256)
     lo = np.zeros(255, np.uint32)                                   # code(0.0) = 0 < k

@@ -112,7 +112,7 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                     ny = my + b1 * d1y + b2 * d2y
                     nz = mz + b1 * d1z + b2 * d2z
                     if nx * nx + ny * ny + nz * nz < zn2:  # cancelling vertex normals:
-                        nx, ny, nz = fx, fy, fz  # the face normal (normalized in pass 2)
+                        nx, ny, nz = fx, fy, fz  # the face normal (normalized in step 2)
                     buf[0, n] = ox + b1 * e1x + b2 * e2x
                     buf[1, n] = oy + b1 * e1y + b2 * e2y
                     buf[2, n] = oz + b1 * e1z + b2 * e2z

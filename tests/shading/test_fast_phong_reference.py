@@ -17,7 +17,7 @@ from renderlab.tolerances import TOL
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
 from tests.helpers import make_scene, tol
-from tests.shading.test_03_fast_phong import (CLOSE, DIR_LIGHT, GENERAL_LIGHTS, ORTHO, PERSP,
+from tests.shading.test_fast_phong_bound import (CLOSE, DIR_LIGHT, GENERAL_LIGHTS, ORTHO, PERSP,
                                               _materials, _sphere)
 
 

@@ -101,10 +101,7 @@ def test_analytic_matches_tessellation_for_flat_shapes(tmp_path):
              "transform": {"scale": 0.5, "rotate": {"axis": [0, 1, 0], "angle": 20},
                            "translate": [0.2, 0.5, 0]}}]
     scene = make_scene(objs, {"m": {}}, [], CAM, 48, 36)
-    try:
-        geo = build.build_geometry(scene, tmp_path)
-    except Exception as exc:  # the geometry stage is another issue's work in progress
-        pytest.skip(f"build_geometry not usable yet: {exc!r}")
+    geo = build.build_geometry(scene, tmp_path)
     a, _ = render_job(scene, geo, pixel_centres=True)
     b, info = render_job(scene, geo, kind="analytic", pixel_centres=True)
     assert info["analytic_objects"] == [0, 1]

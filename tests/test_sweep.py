@@ -27,7 +27,7 @@ def _records(folder: Path) -> dict:
     return {p.parent.name: json.loads(p.read_text()) for p in folder.glob("*/run.json")}
 
 
-# --------------------------------------------------------------------------- the test
+# --------------------------------------------------------------------------- a 2 x 2 sweep
 def test_a_2x2_sweep_gives_4_records_with_the_right_methods(tmp_path, capsys):
     code = main(["sweep", str(SCENE), "render.shading=flat,gouraud",
                  "render.visibility=zbuffer,scanline", *TINY, "--out", str(tmp_path)])

@@ -1,10 +1,10 @@
-"""The compiled geometry builders give bit-for-bit the results of the numpy code they replaced.
+"""The compiled geometry builders give bit for bit the results of plain numpy versions.
 
-The references below are the previous implementations (vectorized numpy and a serial
-vertex-normal kernel), kept verbatim: merge_vertices (sort + sweep + components),
-vertex_normals, the one-triangle-per-polygon path of polygon_normals_centroids, the
-gather of signed_volume, the closedness test, the icosphere subdivision, the UV sphere. Each is compared with the new code
-on primitives, meshes with exact and near duplicates, degenerate and cancelling faces, on
+The references below are the same algorithms written plainly (vectorized numpy and a
+serial vertex-normal kernel): merge_vertices (sort + sweep + components), vertex_normals,
+the one-triangle-per-polygon path of polygon_normals_centroids, the gather of
+signed_volume, the closedness test, the icosphere subdivision, the UV sphere. Each is
+compared with the compiled code on primitives, meshes with exact and near duplicates, degenerate and cancelling faces, on
 one thread and on all (``_threads.PARALLEL_MIN`` lowered so small meshes go parallel).
 """
 
@@ -324,7 +324,7 @@ def test_bounds_equal_numpy_min_max(n, parallel):
 
 
 def ref_uv_sphere(stacks: int = 16, slices: int = 32):
-    """The numpy builder the compiled one replaced."""
+    """The UV sphere built with vectorized numpy."""
     if stacks < 2 or slices < 3:
         raise ValueError("uv_sphere needs stacks >= 2 and slices >= 3")
     theta = np.pi * np.arange(1, stacks) / stacks               # polar angle of each ring

@@ -1,4 +1,4 @@
-"""renderlab against its Mitsuba ground truth (issue "Ground truth").
+"""renderlab against its Mitsuba ground truth.
 
 Uses the references committed under references/ (``make references`` renders them), so
 these tests run without Mitsuba except the three-way closed-form check, which renders a

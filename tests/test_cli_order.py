@@ -118,7 +118,7 @@ def test_color_in_any_order(capsys):
 
 
 def test_lab_in_any_order(monkeypatch):
-    """``lab`` serves (tests/lab/test_03_command.py); here only what it is handed."""
+    """``lab`` serves (tests/lab/test_lab_command.py); here only what it is handed."""
     import renderlab.lab.command as command
 
     seen = []

@@ -16,7 +16,7 @@ garbage or given a Latin-1 byte. Each example runs ``renderlab validate F`` and
   depth is +inf by convention).
 
 The test runs a few hundred examples; ``make fuzz`` runs thousands
-(``python -m tests.test_09_fuzz --examples N``) and prints the examples it ran and the
+(``python -m tests.test_scene_fuzz --examples N``) and prints the examples it ran and the
 classes of error it met.
 """
 

@@ -44,7 +44,7 @@ def test_scalar_variant_matches_auto():
 
 def test_scalar_and_jit_map_shapes_to_the_same_objects():
     """shape_index is 1 + position in scene.shapes() in scalar, a registry id in JIT."""
-    from tests.helpers import make_geometry, make_scene
+    from tests.helpers import make_scene
 
     objs = [{"shape": {"type": "plane", "size": [6, 6]}, "material": "m"},
             {"shape": {"type": "torus"}, "material": "m",        # no exact form: the mesh
@@ -57,12 +57,9 @@ def test_scalar_and_jit_map_shapes_to_the_same_objects():
     scene = make_scene(objs, {"m": {}}, [{"type": "point", "position": [1, 3, 2],
                                           "intensity": [5, 5, 5]}], cam, 32, 24,
                        reference={"kind": "analytic"})
-    tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     from renderlab.scene.build import build_geometry
-    try:
-        geo = build_geometry(scene)
-    except Exception:  # the geometry stage is another issue's work in progress
-        geo = make_geometry([(tri, [[0, 1, 2]], False, None, "m") for _ in objs])
+
+    geo = build_geometry(scene)
     a, ia = render_job(scene, geo, pixel_centres=True)
     b, ib = render_job(scene, geo, pixel_centres=True, variant="scalar_rgb")
     assert ia["analytic_objects"] == ib["analytic_objects"] == [0, 2, 3]

@@ -1,5 +1,5 @@
 """NaN and Inf in mesh files, in every format and spelling: always one located line from
-``validate`` and ``render`` (tests/scene/test_06_hostile_meshes.py: ``mesh_error``), never
+``validate`` and ``render`` (tests/scene/test_hostile_meshes.py: ``mesh_error``), never
 a NaN pixel or a traceback. Unused NaN (a normal the loader recomputes anyway, a vertex no
 face uses) is either that error or a clean render: never a non-finite image.
 """
@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from renderlab.config import scene_from_dict
 from renderlab.errors import RenderlabError
-from tests.scene.test_06_hostile_meshes import mesh_error, run, scene_with
+from tests.scene.test_hostile_meshes import mesh_error, run, scene_with
 from tests.stress.common import examples, measure
 
 NONFINITE = "NaN or infinite"

@@ -1,6 +1,5 @@
-"""CMY and CMYK through colour-science (issue "The rest of the course", item 4): the
-conversions, the CMYK TIFF and its separations, run.json, the plan's checks, and the
-``renderlab color`` command."""
+"""CMY and CMYK through colour-science: the conversions, the CMYK TIFF and its separations,
+run.json, the plan's checks, and the ``renderlab color`` command."""
 
 import json
 import warnings
