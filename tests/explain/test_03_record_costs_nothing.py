@@ -45,11 +45,11 @@ def test_record_is_a_declared_input():
 def test_the_method_without_record_does_no_recording(method, monkeypatch):
     """Off, the kernels get zero-size record arrays (nothing is written or allocated per
     pixel); on, per-pixel ones."""
-    import renderlab.visibility.area_subdivision as asd
+    import renderlab.visibility.area_subdivision.kernel as asd
     import renderlab.visibility.scanline as sl
 
     mod, kernel, args = ((sl, "scan_convert", (-2, -1)) if method == "scanline"
-                         else (asd, "_warnock", (-2, -1)))
+                         else (asd, "warnock", (-2, -1)))
     seen = []
     real = getattr(mod, kernel)
 

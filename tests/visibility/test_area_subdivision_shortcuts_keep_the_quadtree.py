@@ -1,19 +1,20 @@
-"""Area subdivision's shortcuts against the plain definitions they replace.
+"""Area subdivision's compiled shortcuts keep every relation, and so the quadtree, the
+plain definitions give.
 
 * the classifier evaluates two corners per edge (the largest and smallest of the monotone
-  edge function) instead of counting all four: compared with a four-corner count written
-  here in Python on the same edge functions;
+  edge function): equal to a count of the area's four extreme samples inside each edge,
+  written here in Python on the same edge functions;
 * the four children of an area are classified in one pass with shared edge products
-  (``_children_relations``): compared with ``_classify`` of each child;
-* the top levels are visited breadth first with parallel classification: compared with a
-  single depth-first descent of the whole image from the root list (``_dfs``), which takes
-  none of the top-level shortcuts, on ids, counters and the recorded quadtree;
-* inside ``_dfs``, one-pixel children and children with fewer than two candidates are
-  visited without a stack entry (with one sample, pixels by their sample alone), surfaces
-  surrounding a parent are carried to its children unclassified and condition 3 is only
-  tried where a surface surrounds the area: compared with a plain recursive walk written
-  here (every candidate classified with ``_classify`` against every child, every area
-  visited by ``_visit``), on ids, counters and the recorded quadtree.
+  (``split``): equal to ``classify`` of each child;
+* the top levels are visited breadth first with parallel classification: equal to a single
+  depth-first descent of the whole image from the root list (``subdivide_area``), on ids,
+  counters and the recorded quadtree;
+* inside ``subdivide_area``, children are visited as their lists are made, surfaces
+  surrounding a parent are carried to its children unclassified, 2 x 2 areas with one
+  sample are split by their samples and the obscuring test is only tried where a surface
+  surrounds the area: equal to a plain recursive walk written here (every candidate
+  classified with ``classify`` against every child, every area visited by ``visit``), on
+  ids, counters and the recorded quadtree.
 """
 
 import numpy as np
@@ -23,7 +24,8 @@ from hypothesis import strategies as st
 
 from renderlab.raster.samples import sample_offsets
 from renderlab.raster.triangles import triangle_list
-from renderlab.visibility import area_subdivision as asd
+from renderlab.visibility.area_subdivision import STOP_CONDITIONS, area_subdivision
+from renderlab.visibility.area_subdivision import kernel as asd
 from tests.helpers import look_at, mesh, pixel_ortho, raster_square, stack
 
 
@@ -33,8 +35,8 @@ def _edge_in(E, TL, t, k, px, py):
 
 
 def _classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
-    """The course's test as first written: count the area's extreme samples inside each
-    edge (0: separated by that edge, 4 on every edge: surrounding if the box holds it)."""
+    """The relation by counting the area's extreme samples inside each edge (0: separated
+    by that edge; 4 on every edge: surrounding if the sample box holds the area)."""
     bi0, bi1, bj0, bj1 = box[t]
     if bj1 < j0 or bj0 > j1 or bi1 < i0 or bi0 > i1:
         return asd.OUTSIDE
@@ -52,14 +54,12 @@ def _classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1):
 
 
 def _set_up(tris, samples, w=32, h=32):
-    """``asd._setup`` of the triangles on a w x h image: (m, offsets, E, TL, box, valid)."""
-    xy = np.ascontiguousarray(np.array(tris, np.float64).reshape(-1, 3, 2))
+    """The kernel's tables of the triangles on a w x h image: (m, offsets, E, TL, box,
+    valid)."""
+    xy = np.array(tris, np.float64).reshape(-1, 3, 2)
     off = np.ascontiguousarray(sample_offsets(samples), np.float64)
     m = len(xy)
-    E, TL = np.zeros((m, 3, 4)), np.zeros((m, 3), np.bool_)
-    inva, zmin, zerr, plane = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((m, 5))
-    box, valid = np.zeros((m, 4), np.int64), np.zeros(m, np.bool_)
-    asd._setup(xy, np.zeros((m, 3)), off, w, h, E, TL, inva, box, plane, zmin, zerr, valid)
+    E, TL, _, _, box, _, _, _, valid = asd.tables(xy, np.zeros((m, 3)), off, w, h)
     return m, off, E, TL, box, valid
 
 
@@ -74,7 +74,7 @@ def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
     i0, i1 = sorted(area[:2])
     j0, j1 = sorted(area[2:])
     got = np.zeros(m, np.int8)
-    asd._classify_all(E, TL, box, valid, off, i0, i1, j0, j1, got)
+    asd.relations(E, TL, box, valid, off, i0, i1, j0, j1, got)
     cx0, cx1 = j0 + off[:, 0].min(), j1 + off[:, 0].max()
     cy0, cy1 = i0 + off[:, 1].min(), i1 + off[:, 1].max()
     want = [_classify_four_corners(E, TL, box, t, i0, i1, j0, j1, cx0, cx1, cy0, cy1)
@@ -85,27 +85,26 @@ def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
 
 
 def _check_children(E, TL, box, valid, off, i0, i1, j0, j1):
-    """``_children_relations`` (and ``_pixels_in`` where it applies) against
-    ``_classify`` of each child, for every triangle not outside the area."""
+    """``split`` of every triangle not outside the area, by the four children at once (and
+    by their samples where they are one-sample pixels), against ``classify`` of each
+    child."""
     m = E.shape[0]
     parent = np.zeros(m, np.int8)
-    asd._classify_all(E, TL, box, valid, off, i0, i1, j0, j1, parent)
+    asd.relations(E, TL, box, valid, off, i0, i1, j0, j1, parent)
     oxmin, oxmax, oymin, oymax = asd._offset_bounds(off)
     im, jm = (i0 + i1) // 2, (j0 + j1) // 2
     xs = (j0 + oxmin, jm + oxmax, jm + 1 + oxmin, j1 + oxmax)
     ys = (i0 + oymin, im + oymax, im + 1 + oymin, i1 + oymax)
-    rects = [asd._child_rect(c, i0, i1, j0, j1) for c in range(4)]
+    rects = [asd.child_rect(c, i0, i1, j0, j1) for c in range(4)]
     present = [c for c, (a0, a1, b0, b1) in enumerate(rects) if a0 <= a1 and b0 <= b1]
     pixels = len(off) == 1 and i1 - i0 <= 1 and j1 - j0 <= 1    # children: one-sample pixels
     for t in np.flatnonzero(parent != asd.OUTSIDE):
-        want = [int(asd._classify(E, TL, box, t, a0, a1, b0, b1, b0 + oxmin, b1 + oxmax,
+        want = [int(asd.classify(E, TL, box, t, a0, a1, b0, b1, b0 + oxmin, b1 + oxmax,
                                   a0 + oymin, a1 + oymax))
                 for a0, a1, b0, b1 in (rects[c] for c in present)]
-        got = asd._children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys)
-        assert [int(got[c]) for c in present] == want, (t, (i0, i1, j0, j1))
-        if pixels:
-            got = asd._pixels_in(E, TL, box, t, i0, j0, im, jm, xs, ys)
-            assert [int(got[c]) for c in present] == want, (t, (i0, i1, j0, j1))
+        for pix in (False, True) if pixels else (False,):
+            got = asd.split(E, TL, box, t, parent[t], i0, i1, j0, j1, im, jm, xs, ys, pix)
+            assert [int(got[c]) for c in present] == want, (t, (i0, i1, j0, j1), pix)
 
 
 @settings(max_examples=60, deadline=None)
@@ -121,67 +120,73 @@ def test_four_children_at_once_equal_classify_per_child(tris, area, samples):
         _check_children(E, TL, box, valid, off, i0, min(i0 + di, 31), j0, min(j0 + dj, 31))
 
 
+def _root_list(tris):
+    """The kernel's tables and the whole image's candidate list."""
+    tables = asd.prepare(tris)
+    E, TL, _, _, box, _, _, _, valid = tables
+    rel = np.zeros(len(tris), np.int8)
+    asd.relations(E, TL, box, valid, tris.offsets, 0, tris.height - 1, 0, tris.width - 1,
+                  rel)
+    return tables, asd.candidates(rel)
+
+
+def _outputs(tris, record=True):
+    h, w, s = tris.height, tris.width, len(tris.offsets)
+    shape = (h, w) if record else (0, 0)
+    return (np.full((h, w, s), -1, np.int32), np.zeros(6, np.int64),
+            np.full(shape, -1, np.int32), np.full(shape, -1, np.int8))
+
+
 def _plain_walk(tris):
     """ids, counters and record of Warnock's subdivision written plainly: a recursive
     walk from the whole image, every candidate classified against every child by
-    ``_classify`` (none carried down), every area visited by ``_visit`` (its stop
-    conditions as defined, the pixel resolve included)."""
-    E, TL, inva, box, plane, zmin, zerr, valid = asd._prepare(tris)
-    h, w, s = tris.height, tris.width, len(tris.offsets)
+    ``classify`` (none carried down), every area visited by ``visit`` (its stopping tests
+    as defined, the pixel resolve included)."""
+    (E, TL, inva, z, box, plane, zmin, zerr, _), (root_t, root_r) = _root_list(tris)
     off = tris.offsets
-    z = np.ascontiguousarray(tris.z)
     ob = asd._offset_bounds(off)
-    ids = np.full((h, w, s), -1, np.int32)
-    counters = np.zeros(6, np.int64)
-    leaf_at, leaf_cond = np.full((h, w), -1, np.int32), np.full((h, w), -1, np.int8)
-    root_t, root_r = asd._candidates(E, TL, box, valid, off, 0, h - 1, 0, w - 1,
-                                     np.arange(len(tris), dtype=np.int32))
+    ids, counters, leaf_at, leaf_cond = _outputs(tris)
 
     def walk(i0, i1, j0, j1, cand_t, cand_r):
         pool_t = np.ascontiguousarray(cand_t, np.int32)
         pool_r = np.ascontiguousarray(cand_r, np.int8)
-        if asd._visit(E, TL, inva, z, box, plane, zmin, zerr, off, ob, i0, i1, j0, j1,
-                      pool_t, pool_r, 0, len(pool_t), ids, counters, leaf_at, leaf_cond):
+        if asd.visit(E, TL, inva, z, box, plane, zmin, zerr, off, ob, i0, i1, j0, j1,
+                     pool_t, pool_r, 0, len(pool_t), True, ids, counters, leaf_at,
+                     leaf_cond):
             return
         for c in range(4):
-            a0, a1, b0, b1 = asd._child_rect(c, i0, i1, j0, j1)
+            a0, a1, b0, b1 = asd.child_rect(c, i0, i1, j0, j1)
             if a0 > a1 or b0 > b1:
                 continue
-            rel = [asd._classify(E, TL, box, t, a0, a1, b0, b1, b0 + ob[0], b1 + ob[1],
-                                 a0 + ob[2], a1 + ob[3]) for t in pool_t]
+            rel = [asd.classify(E, TL, box, t, a0, a1, b0, b1, b0 + ob[0], b1 + ob[1],
+                                a0 + ob[2], a1 + ob[3]) for t in pool_t]
             keep = [q for q, r in enumerate(rel) if r != asd.OUTSIDE]
             walk(a0, a1, b0, b1, pool_t[keep], np.array(rel, np.int8)[keep])
 
-    walk(0, h - 1, 0, w - 1, root_t, root_r)
+    walk(0, tris.height - 1, 0, tris.width - 1, root_t, root_r)
     return ids, counters, leaf_at, leaf_cond
 
 
 def _plain_descent(tris, record):
     """ids, counters and record of one depth-first descent from the whole image."""
-    E, TL, inva, box, plane, zmin, zerr, valid = asd._prepare(tris)
-    h, w, s = tris.height, tris.width, len(tris.offsets)
-    ids = np.full((h, w, s), -1, np.int32)
-    counters = np.zeros(6, np.int64)
-    shape = (h, w) if record else (0, 0)
-    leaf_at, leaf_cond = np.full(shape, -1, np.int32), np.full(shape, -1, np.int8)
-    root_t, root_r = asd._candidates(E, TL, box, valid, tris.offsets, 0, h - 1, 0, w - 1,
-                                     np.arange(len(tris), dtype=np.int32))
-    asd._dfs(E, TL, inva, np.ascontiguousarray(tris.z), box, plane, zmin, zerr,
-             tris.offsets, 0, h - 1, 0, w - 1, root_t, root_r, ids, counters, leaf_at,
-             leaf_cond)
+    (E, TL, inva, z, box, plane, zmin, zerr, _), (root_t, root_r) = _root_list(tris)
+    ids, counters, leaf_at, leaf_cond = _outputs(tris, record)
+    asd.subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, tris.offsets, 0,
+                       tris.height - 1, 0, tris.width - 1, root_t, root_r, ids, counters,
+                       leaf_at, leaf_cond)
     return ids, counters, leaf_at, leaf_cond
 
 
 def _compare(g, cam, samples, plain=True):
     rec = {}
-    fb = asd.area_subdivision(g, cam, None, samples, rec)
+    fb = area_subdivision(g, cam, None, samples, rec)
     tris = triangle_list(g, cam, None, samples)
     face = np.append(tris.face, -1)          # ids of -1 (background) pick the -1
     by = fb.stats["areas_by_stop_condition"]
     for ids, counters, leaf_at, leaf_cond in ([_plain_descent(tris, True)]
                                               + ([_plain_walk(tris)] if plain else [])):
         assert np.array_equal(fb.prim, face[ids])
-        assert [fb.stats["areas_visited"]] + [by[k] for k in asd.STOP_CONDITIONS] + \
+        assert [fb.stats["areas_visited"]] + [by[k] for k in STOP_CONDITIONS] + \
             [fb.stats["areas_subdivided"]] == counters.tolist()
         assert np.array_equal(rec["leaf_at"], leaf_at)
         assert np.array_equal(rec["leaf_cond"], leaf_cond)

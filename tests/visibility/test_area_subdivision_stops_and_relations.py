@@ -1,4 +1,5 @@
-"""Area subdivision (Warnock): equal to the depth buffer, stop conditions, the classifier."""
+"""Area subdivision (Warnock): equal to the depth buffer, the chapter's stopping tests on
+scenes where their outcome is known, and the four relations of a surface to an area."""
 
 import numpy as np
 import pytest
@@ -6,11 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from renderlab.raster.samples import sample_offsets
-from renderlab.visibility.area_subdivision import (
-    STOP_CONDITIONS,
-    area_subdivision,
-    classify_triangle,
-)
+from renderlab.visibility.area_subdivision import STOP_CONDITIONS, area_subdivision
+from renderlab.visibility.area_subdivision.kernel import classify_triangle
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
 from tests.helpers import (CONFIGS, ROOT, config_view, cube, look_at, mesh, pixel_ortho,
@@ -121,25 +119,84 @@ def test_big_front_quad_stops_early():
     assert b.stats["areas_visited"] > 2 * a.stats["areas_visited"]
 
 
-def test_empty_scene_one_area():
+IMPLEMENTATIONS = ("kernel", "reference")
+
+
+def _stops(g, cam, implementation, samples=1):
+    """The run, its counters by stopping test and its recorded leaves (after checking it
+    against the depth buffer)."""
+    rec = {}
+    a = area_subdivision(g, cam, None, samples, rec, implementation=implementation)
+    np.testing.assert_array_equal(a.prim, zbuffer(g, cam, None, samples).prim)
+    assert a.stats["implementation"] == implementation
+    return a, a.stats["areas_by_stop_condition"], rec
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_empty_scene_one_area(implementation):
     g = mesh(np.zeros((0, 3)), np.zeros((0, 3)))
-    a = area_subdivision(g, pixel_ortho(64, 48))
-    assert a.stats["areas_visited"] == 1
-    assert a.stats["areas_by_stop_condition"]["all_outside"] == 1
+    a, by, rec = _stops(g, pixel_ortho(64, 48), implementation)
+    assert a.stats["areas_visited"] == 1 and by["all_outside"] == 1
     assert np.all(a.prim == -1) and np.all(np.isinf(a.depth))
+    assert np.all(rec["leaf_at"] == 0) and np.all(rec["leaf_cond"] == 0)
     # a triangle entirely off screen is outside the whole viewport too
     v = raster_to_world([[100, 100], [120, 100], [100, 120]], 64, 48, 0.0)
-    a = area_subdivision(mesh(v, [[0, 1, 2]]), pixel_ortho(64, 48))
+    a, by, _ = _stops(mesh(v, [[0, 1, 2]]), pixel_ortho(64, 48), implementation)
     assert a.stats["areas_visited"] == 1 and np.all(a.prim == -1)
 
 
-def test_single_surface_condition():
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_single_surface_condition(implementation):
     w, h = 64, 64
     v, f = raster_square(10.3, 12.7, 33.2, 30.1, -1.0, w, h)
-    a = _check_equal(mesh(v[:3], f[:1]), pixel_ortho(w, h))   # one triangle
-    by = a.stats["areas_by_stop_condition"]
+    a, by, _ = _stops(mesh(v[:3], f[:1]), pixel_ortho(w, h), implementation)  # one triangle
     assert by["single_surface"] == 1 and a.stats["areas_visited"] == 1
     assert (a.prim == 0).sum() > 100
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_a_surrounding_surface_hiding_the_rest_stops_at_the_whole_view(implementation,
+                                                                      samples):
+    """The chapter's third test on the first area: one triangle encloses the viewport and
+    is nearer than the small triangles behind it, so the whole view is one area, never
+    subdivided, and shows that triangle alone."""
+    w, h = 24, 18
+    rng = np.random.default_rng(5)
+    vs = [raster_to_world(rng.uniform([0, 0], [w, h]) + rng.uniform(-3, 3, (3, 2)), w, h,
+                          rng.uniform(-6.0, -2.0)) for _ in range(8)]
+    vs.append(raster_to_world([[-10, -10], [4 * w, -10], [-10, 4 * h]], w, h, 0.0))
+    g = mesh(np.vstack(vs), np.arange(3 * len(vs)).reshape(-1, 3))
+    a, by, rec = _stops(g, pixel_ortho(w, h), implementation, samples)
+    assert np.all(a.prim == 8)
+    assert a.stats["areas_visited"] == 1 and a.stats["areas_subdivided"] == 0
+    assert by == {"all_outside": 0, "single_surface": 0, "surrounding_obscures": 1,
+                  "pixel": 0}
+    assert np.all(rec["leaf_at"] == 0) and np.all(rec["leaf_cond"] == 2)
+    # behind the small ones instead, it obscures nothing: the view is subdivided
+    vs[-1] = raster_to_world([[-10, -10], [4 * w, -10], [-10, 4 * h]], w, h, -9.0)
+    g = mesh(np.vstack(vs), np.arange(3 * len(vs)).reshape(-1, 3))
+    a, by, _ = _stops(g, pixel_ortho(w, h), implementation, samples)
+    assert a.stats["areas_subdivided"] > 0 and (a.prim != 8).any() and (a.prim == 8).any()
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_two_inside_surfaces_split_once(implementation):
+    """Two triangles inside the view, one in its top-left quarter, one in its bottom-right:
+    two surfaces, so the view is divided into four equal parts, and then each part holds
+    one surface or none."""
+    w = h = 16
+    g = mesh(np.vstack([raster_to_world([[1, 1], [7, 1], [1, 7]], w, h, -1.0),
+                        raster_to_world([[9, 9], [15, 9], [9, 15]], w, h, -2.0)]),
+             [[0, 1, 2], [3, 4, 5]])
+    a, by, rec = _stops(g, pixel_ortho(w, h), implementation)
+    assert a.stats["areas_visited"] == 5 and a.stats["areas_subdivided"] == 1
+    assert by == {"all_outside": 2, "single_surface": 2, "surrounding_obscures": 0,
+                  "pixel": 0}
+    quarters = np.array([[0, 8], [8 * w, 8 * w + 8]])
+    np.testing.assert_array_equal(rec["leaf_at"], np.kron(quarters, np.ones((8, 8), int)))
+    np.testing.assert_array_equal(rec["leaf_cond"], np.kron([[1, 0], [0, 1]],
+                                                            np.ones((8, 8), int)))
 
 
 # --- the classifier -------------------------------------------------------------------

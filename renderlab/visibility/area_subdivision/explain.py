@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
+from renderlab.visibility.area_subdivision import STOP_CONDITIONS
 
 __all__ = ["explain_part", "leaves", "describe"]
 
@@ -23,7 +24,8 @@ def leaves(record) -> np.ndarray:
     ----------
     record : dict
         ``leaf_at`` (H, W) int32 and ``leaf_cond`` (H, W) int8 from
-        :func:`renderlab.visibility.area_subdivision.area_subdivision`.
+        :func:`renderlab.visibility.area_subdivision.area_subdivision` (either
+        implementation).
 
     Returns
     -------
@@ -65,8 +67,6 @@ def explain_part(ctx):
     """
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Patch
-
-    from renderlab.visibility.area_subdivision import STOP_CONDITIONS
 
     r = ctx.result
     rec = r.record
