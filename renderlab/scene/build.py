@@ -326,6 +326,11 @@ def _cached_object(obj, index, base_dir, warnings, vertex_normals, sources, cach
         sources.append({"object": name, "faces": len(mesh.faces), "source": source,
                         "disk": False})
         return mesh
+    dropped = geometry_cache.take_rejection(key)
+    if dropped:
+        label = f"objects[{index}] ({obj.name})" if obj.name else f"objects[{index}]"
+        warnings.append(f"{label}: its geometry cache file was unusable ({dropped}); "
+                        f"dropped and rebuilt")
     mine: list[str] = []
     mesh = build_object(obj, index, base_dir, mine, vertex_normals)
     warnings.extend(mine)

@@ -23,10 +23,15 @@ Those are hashed into a key (:func:`object_key`). Two caches answer for it:
   ``$RENDERLAB_CACHE_DIR/geometry``, else ``~/.cache/renderlab/geometry``; written
   atomically (temporary file, then rename), only for mesh files and for primitives of at least
   :data:`DISK_MIN_FACES` faces (smaller ones build faster than they load), at most
-  :data:`DISK_CACHE_BYTES` in all (oldest files removed first). A file that cannot be read,
-  is truncated or corrupt, or holds another key or inconsistent arrays is ignored and
-  rebuilt (and overwritten): the cache never stops a render. Setting the directory
-  variable to ``off`` disables the disk cache.
+  :data:`DISK_CACHE_BYTES` in all (oldest files removed first). The header holds the
+  sha256 of each array's bytes, checked on every load, with the arrays' shapes, index
+  ranges and finite coordinates. A file that cannot be read, is truncated or corrupt, whose
+  bytes differ from their checksum, or holds another key, inconsistent arrays or a NaN is
+  dropped, rebuilt and written again, and the build's warnings say so once
+  (:func:`take_rejection`): the cache never stops a render and never changes an image.
+  Checking reads every byte (sha256, about 0.5-1 GB/s): a 330k-face sphere's 37 MB take
+  about 0.1 s to load, a sixth of its build on a loaded 2-core machine. Setting the
+  directory variable to ``off`` disables the disk cache.
 
 :data:`STATS` counts hits and misses (the tests read it); :func:`clear_memory` empties
 the in-process table.
@@ -44,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["object_key", "lookup", "store", "wait", "clear_memory", "cache_dir", "STATS",
-           "MEMORY_CACHE_BYTES", "DISK_MIN_FACES", "DISK_CACHE_BYTES"]
+           "take_rejection", "MEMORY_CACHE_BYTES", "DISK_MIN_FACES", "DISK_CACHE_BYTES"]
 
 #: Arrays kept in memory at most: eight 1M-triangle smooth meshes (about 120 MB each).
 MEMORY_CACHE_BYTES = 1 << 30
@@ -74,6 +79,7 @@ _ARRAYS = ("vertices", "normals", "faces", "face_normals", "face_polygon", "poly
            "polygon_centroids")
 _MEMORY: OrderedDict = OrderedDict()       # key -> (ObjectMesh, warnings, nbytes)
 _MEMORY_BYTES = [0]
+_REJECTED: dict = {}                      # key -> why its disk file was dropped
 _CODE_VERSION: list = []
 _ENV = ("RENDERLAB_GEOMETRY_CACHE_DIR", "RENDERLAB_CACHE_DIR")
 
@@ -188,22 +194,44 @@ def cache_dir() -> Path | None:
 
 
 #: The disk format: this magic line, the header's length (8 bytes, little-endian), the
-#: header (JSON: key, closed, degenerate, warnings, and each array's name, dtype, shape and
-#: offset), then the arrays' raw bytes at 64-byte aligned offsets, read by mapping the
-#: file copy-on-write (no archive layer, no copy: pages load as they are used).
-_MAGIC = b"renderlab-geometry 2\n"        # 2: faces and face_polygon int32 (1: int64)
+#: header (JSON: key, closed, degenerate, warnings, each array's name, dtype, shape and
+#: offset, and ``sha256``: each array's digest), then the arrays' raw bytes at 64-byte
+#: aligned offsets, read by mapping the file copy-on-write (no archive layer, no copy).
+_MAGIC = b"renderlab-geometry 3\n"        # 3: array checksums; 2: int32 indices
 _ALIGN = 64
 SUFFIX = ".geom"
 
 
+def _digest(a: np.ndarray) -> str:
+    return hashlib.sha256(memoryview(np.ascontiguousarray(a)).cast("B")
+                          if a.nbytes else b"").hexdigest()
+
+
+def _usable(mesh) -> bool:
+    """Every coordinate finite and within the build's world limit (what a build of a valid
+    scene gives; a cached file must hold no less)."""
+    from renderlab.scene.build import _WORLD_LIMIT
+
+    for a in _ARRAYS:
+        x = getattr(mesh, a)
+        if x.dtype.kind == "f" and x.size and not (np.isfinite(x).all()
+                                                   and np.abs(x).max() <= _WORLD_LIMIT):
+            return False
+    return True
+
+
 def _read_disk(path: Path, key: str):
     """(ObjectMesh, warnings) from a cache file, or None when missing, unreadable,
-    truncated, corrupt, of another key or inconsistent."""
+    truncated, corrupt, of another key, inconsistent or not finite (then the reason is
+    kept for :func:`take_rejection`)."""
     from renderlab.scene.build import ObjectMesh
 
     try:
         f = open(path, "rb")
-    except OSError:
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        _reject(path, key, f"cannot be read ({exc.strerror or exc})")
         return None
     try:
         with f:
@@ -214,8 +242,11 @@ def _read_disk(path: Path, key: str):
             if not 0 < n < min(size, 1 << 20):
                 raise ValueError("header length")
             head = json.loads(f.read(n).decode())
-            if head.get("key") != key:
-                raise ValueError("another key")
+            if not isinstance(head, dict) or head.get("key") != key:
+                raise ValueError("holds another key")
+            sums = head.get("sha256")
+            if not isinstance(sums, dict):
+                raise ValueError("no checksums")
             arrays = {}
             # mapped copy-on-write: pages load as the render touches them, no copy made
             # (the file is only ever replaced by a rename, never rewritten in place)
@@ -225,6 +256,8 @@ def _read_disk(path: Path, key: str):
                 nbytes = int(np.prod(shape)) * dtype.itemsize
                 if offset % _ALIGN or offset + nbytes > size:
                     raise ValueError("truncated")
+                if name in _ARRAYS and _digest(mapped[offset:offset + nbytes]) != sums.get(name):
+                    raise ValueError(f"the bytes of {name} differ from their checksum")
                 arrays[name] = (mapped[offset:offset + nbytes].view(np.ndarray).view(dtype)
                                 .reshape(shape))
             arrays = {a: arrays[a] for a in _ARRAYS}
@@ -245,14 +278,32 @@ def _read_disk(path: Path, key: str):
             raise ValueError("indices out of range")
         if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
             raise ValueError("warnings")
-    except Exception:  # noqa: BLE001 - any unreadable file is a miss, never an error
-        STATS["disk_rejected"] += 1
+        mesh = ObjectMesh(**arrays, closed=closed, degenerate=degenerate)
+        if not _usable(mesh):
+            raise ValueError("NaN, infinite or out-of-range coordinates")
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is a miss, never an error
+        _reject(path, key, str(exc) if type(exc) is ValueError else "has a corrupt header")
         return None
     try:
         os.utime(path)                            # last use, for the size cap
     except OSError:
         pass
-    return ObjectMesh(**arrays, closed=closed, degenerate=degenerate), warnings
+    return mesh, warnings
+
+
+def _reject(path: Path, key: str, reason: str) -> None:
+    """Count a dropped file and keep why for :func:`take_rejection` (the rebuild then
+    overwrites it)."""
+    with _LOCK:
+        STATS["disk_rejected"] += 1
+        _REJECTED[key] = f"{path} {reason}"
+
+
+def take_rejection(key: str) -> str | None:
+    """Why the disk file of ``key`` was dropped by the last :func:`lookup` (once: the
+    reason is forgotten as it is returned), or None."""
+    with _LOCK:
+        return _REJECTED.pop(key, None)
 
 
 def _write_disk(folder: Path, key: str, mesh, warnings: list) -> None:
@@ -260,13 +311,16 @@ def _write_disk(folder: Path, key: str, mesh, warnings: list) -> None:
     when complete (``io/atomic.py``'s rule; not imported: ``scene`` sits below ``io``)."""
     import tempfile
 
+    if not _usable(mesh):          # a load would reject it: not worth the disk
+        return
     arrays = [(a, np.ascontiguousarray(getattr(mesh, a))) for a in _ARRAYS]
     specs, offset = [], 0
     for name, a in arrays:
         specs.append([name, a.dtype.str, list(a.shape), offset])
         offset += -(-a.nbytes // _ALIGN) * _ALIGN
     head = {"key": key, "closed": bool(mesh.closed), "degenerate": int(mesh.degenerate),
-            "warnings": list(warnings), "arrays": specs}
+            "warnings": list(warnings), "arrays": specs,
+            "sha256": {name: _digest(a) for name, a in arrays}}
     # the header's size depends on the offsets, which depend on it: grow until it fits
     base = len(_MAGIC) + 8
     relative = [spec[3] for spec in specs]
