@@ -7,6 +7,7 @@ what the command line adds (folder names, the ``expect`` gate, what is printed).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import renderlab
@@ -80,21 +81,34 @@ def check_expectations(scene, metrics: dict) -> list[str]:
     failed = []
     if exp is None:
         return failed
-    rmse = metrics["image"]["rmse"]
-    if exp.max_rmse is not None and not rmse <= exp.max_rmse:
-        failed.append(f"expect.max_rmse: {exp.max_rmse} but RMSE is {rmse:.4g}")
-    mis = metrics["visibility"]["mismatch_fraction"]
-    if exp.max_visibility_mismatch is not None and not mis <= exp.max_visibility_mismatch:
+
+    def number(section, key):
+        """The metric, or None when absent or not a finite number (a gate on it fails)."""
+        part = metrics.get(section) if isinstance(metrics, dict) else None
+        value = part.get(key) if isinstance(part, dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return None
+        return value if math.isfinite(value) else None
+
+    def shown(value):
+        return "missing (n/a)" if value is None else f"{value:.4g}"
+
+    rmse = number("image", "rmse")
+    if exp.max_rmse is not None and (rmse is None or not rmse <= exp.max_rmse):
+        failed.append(f"expect.max_rmse: {exp.max_rmse} but RMSE is {shown(rmse)}")
+    mis = number("visibility", "mismatch_fraction")
+    if exp.max_visibility_mismatch is not None and (
+            mis is None or not mis <= exp.max_visibility_mismatch):
         failed.append(f"expect.max_visibility_mismatch: {exp.max_visibility_mismatch} "
-                      f"but the mismatch is {mis:.4g}")
+                      f"but the mismatch is {shown(mis)}")
     for key in ("p50_abs_error", "p95_abs_error", "p99_abs_error"):
         bound = getattr(exp, key, None)
         if bound is None:
             continue
-        value = metrics["image"].get(key)
+        value = number("image", key)
         if value is None or not value <= bound:
-            shown = "missing" if value is None else f"{value:.4g}"
-            failed.append(f"expect.{key}: {bound} but the {key[:3]} absolute error is {shown}")
+            failed.append(f"expect.{key}: {bound} but the {key[:3]} absolute error is "
+                          f"{shown(value)}")
     return failed
 
 
@@ -193,7 +207,7 @@ def compare_command(scene_path, overrides, out, root) -> int:
                          name=_folder_name(scene, result.geometry, overrides))
     print(_describe(ref))
     out = Path(out) if out else Path("out") / output_folder_name(scene.name) / "compare"
-    metrics = compare_result(result, ref.path, out)
+    metrics = compare_result(result, ref.images or ref.path, out)
     _table(scene, metrics)
     _method_table(metrics)
     print(f"wrote {out}/metrics.json, error.png, side_by_side.png")

@@ -312,7 +312,7 @@ def _finish_point(p, result, timing, entry, folder, digest, sharing, ref_name, c
             made_refs[digest] = make_reference(result.scene, result.geometry, root,
                                                name=ref_name)
         ref = made_refs[digest]
-        metrics = compare_result(result, ref.path, out_dir / "compare")
+        metrics = compare_result(result, ref.images or ref.path, out_dir / "compare")
         entry["metrics"] = {"rmse": metrics["image"].get("rmse"),
                             "psnr": metrics["image"].get("psnr"),
                             "ssim": metrics["image"].get("ssim"),

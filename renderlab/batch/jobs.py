@@ -243,7 +243,7 @@ def run_job(job: Job, root="references", key: str | None = None,
 
             name, _ = _reference_name(job, scene, result.geometry)
             ref = make_reference(scene, result.geometry, root, name=name)
-            metrics = compare_result(result, ref.path, out / "compare")
+            metrics = compare_result(result, ref.images or ref.path, out / "compare")
             files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
             res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
         record = {"key": key, "scene": job.scene, "point_id": job.point_id,

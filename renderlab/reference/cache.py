@@ -15,6 +15,19 @@ A reference folder holds ``reference.exr`` (linear RGBA, composited over the bac
 ``stderr.exr`` (per-pixel standard error of the mean, from independent sample batches) and
 ``meta.json``. Every file is written to a temporary name and moved into place
 (``os.replace``); ``meta.json`` goes last, so a folder whose meta hash matches is complete.
+
+A cached reference cannot lie: ``meta.json``'s ``checksums`` holds the sha256 of each EXR
+file's bytes, and :func:`load_reference` checks them, then every channel's presence and
+size (``width`` x ``height``) and that no value is NaN (and none infinite but the
+background's depth). A reference written before checksums existed (the committed ones)
+has no ``checksums`` and is checked by its arrays alone; it is never rewritten for it.
+A reference that fails is :class:`ReferenceUnusable` (a :class:`RenderlabError`: one line
+saying what is wrong and how to render it again); :func:`make_reference` drops it and
+renders it again, saying so once on stderr, when the folder is writable.
+
+Reading a current reference needs no write access: the lock (``.<name>.lock`` beside the
+folder, which makes concurrent jobs needing one reference render it once) is taken only
+to render.
 """
 
 from __future__ import annotations
@@ -24,20 +37,22 @@ import fcntl
 import hashlib
 import json
 import os
+import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from renderlab.errors import RenderlabError
+
 __all__ = ["CONVENTIONS_VERSION", "ReferenceResult", "ReferenceImages", "reference_hash",
-           "make_reference", "load_reference", "reference_dir", "atomic_write_bytes"]
+           "make_reference", "load_reference", "reference_dir", "atomic_write_bytes",
+           "ReferenceUnusable"]
 
 #: Bump when renderlab's shading conventions or the reference pipeline change what a
 #: reference holds (two-sided flip, spec 0 where N.L <= 0, units, AOV meanings, ...).
 CONVENTIONS_VERSION = "textbook-1"
-
-_FILES = ("reference.exr", "aov.exr", "stderr.exr", "meta.json")
 
 
 @dataclass(frozen=True)
@@ -51,11 +66,35 @@ class ReferenceResult:
         The reference folder.
     meta : dict
         Contents of ``meta.json``.
+    images : ReferenceImages or None
+        The reference as read and checked when it was found cached (callers pass it on
+        rather than reading the files again).
     """
 
     status: str
     path: Path
     meta: dict
+    images: "ReferenceImages | None" = field(default=None, repr=False, compare=False)
+
+
+class ReferenceUnusable(RenderlabError):
+    """A reference folder that is missing, incomplete or corrupt.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The reference folder.
+    problem : str
+        What is wrong, e.g. ``"aov.exr: checksum differs from meta.json's"``.
+    missing : bool
+        Nothing (or no ``meta.json``) is there, rather than something broken.
+    """
+
+    def __init__(self, path, problem: str, missing: bool = False):
+        self.path, self.problem, self.missing = Path(path), problem, missing
+        state = "missing" if missing else "corrupt"
+        super().__init__(f"reference {self.path}/ is {state} ({problem}); render it again "
+                         f"with `renderlab reference SCENE --force --root {self.path.parent}`")
 
 
 @dataclass(frozen=True)
@@ -187,6 +226,21 @@ def _read_exr(path: Path) -> dict:
     return {k: np.array(v.pixels) for k, v in f.channels().items()}
 
 
+def _file_sha256(path: Path) -> str:
+    """sha256 hex digest of a file's bytes (read in 1 MB pieces)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+_EXR_FILES = ("reference.exr", "aov.exr", "stderr.exr")
+#: The channels each file must hold (``reference.exr``: RGBA, or RGB with an optional A).
+_AOV_CHANNELS = ("Z", "id", "terminator") + tuple(f"{p}.{a}" for p in ("P", "N", "Ng")
+                                                  for a in "XYZ")
+
+
 def reference_dir(scene, out_root="references", name: str | None = None) -> Path:
     """``out_root/<name>``; ``name`` defaults to ``scene.name``, made one folder name
     inside ``out_root`` (:func:`renderlab.io.outputs.output_folder_name`)."""
@@ -199,23 +253,40 @@ def reference_dir(scene, out_root="references", name: str | None = None) -> Path
 
 
 def _read_meta(path: Path) -> dict | None:
+    """``meta.json`` as a mapping, or None when missing, unreadable or not a mapping."""
     try:
-        return json.loads((path / "meta.json").read_text())
+        meta = json.loads((path / "meta.json").read_text())
     except (OSError, ValueError):
         return None
+    return meta if isinstance(meta, dict) else None
 
 
 @contextlib.contextmanager
-def _locked(path: Path):
+def _locked(path: Path, problem: "ReferenceUnusable | None" = None):
     """Hold an exclusive lock on ``<parent>/.<name>.lock``: concurrent jobs of one sweep that
-    share a reference render it once; the others wait, then find it cached."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.parent / f".{path.name}.lock", "a") as f:
+    share a reference render it once; the others wait, then find it cached. Taken only to
+    render (a current reference is read without it); ``problem`` is why the cached one
+    could not be used, for the message when the folder is not writable."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        f = open(path.parent / f".{path.name}.lock", "a")
+    except OSError as exc:
+        what = (f"is corrupt ({problem.problem})" if problem is not None
+                else "is missing or out of date")
+        raise RenderlabError(f"reference {path}/ {what} and cannot be rendered there: "
+                             f"{path.parent} is not writable ({exc.strerror or exc}); "
+                             f"render it with `renderlab reference SCENE --force --root DIR` "
+                             f"into a folder you can write") from None
+    with f:
         fcntl.flock(f, fcntl.LOCK_EX)
         try:
             yield
         finally:
             fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _warn(text: str) -> None:
+    print(f"renderlab: warning: {text}", file=sys.stderr, flush=True)
 
 
 def make_reference(scene, geometry, out_root="references", *, name: str | None = None,
@@ -242,17 +313,41 @@ def make_reference(scene, geometry, out_root="references", *, name: str | None =
     path = reference_dir(scene, out_root, name)
     geometry = _with_vertex_normals(scene, geometry)
     digest = reference_hash(scene, geometry)
-    with _locked(path):
+    found = None if force else _cached(scene, path, digest)
+    if isinstance(found, ReferenceResult):
+        return found
+    with _locked(path, found):
         return _make_locked(scene, geometry, path, digest, force, timeout)
+
+
+def _cached(scene, path: Path, digest: str):
+    """The current reference of ``scene`` at ``path`` as a "cached" result; else None
+    (missing or of another hash) or the :class:`ReferenceUnusable` that rejected it."""
+    meta = _read_meta(path)
+    if meta is None or meta.get("hash") != digest:
+        return None
+    try:
+        images = load_reference(path)
+        want = (scene.image.height, scene.image.width)
+        if images.rgb.shape[:2] != want:
+            raise ReferenceUnusable(path, f"its images are {images.rgb.shape[1]}x"
+                                          f"{images.rgb.shape[0]}, the scene's "
+                                          f"{want[1]}x{want[0]}")
+    except ReferenceUnusable as exc:
+        return exc
+    return ReferenceResult("cached", path, images.meta, images)
 
 
 def _make_locked(scene, geometry, path: Path, digest: str, force: bool, timeout):
     from renderlab.reference.render import WORKER_TIMEOUT, render_job
 
-    meta = _read_meta(path)
-    if (not force and meta is not None and meta.get("hash") == digest
-            and all((path / f).exists() for f in _FILES)):
-        return ReferenceResult("cached", path, meta)
+    if not force:      # rendered by another process while this one waited for the lock?
+        found = _cached(scene, path, digest)
+        if isinstance(found, ReferenceResult):
+            return found
+        if found is not None:
+            _warn(f"reference {path}/ is corrupt ({found.problem}); dropped, rendering it "
+                  f"again")
     t0 = time.perf_counter()
     arrays, info = render_job(scene, geometry, timeout=timeout or WORKER_TIMEOUT)
     path.mkdir(parents=True, exist_ok=True)
@@ -278,22 +373,96 @@ def _make_locked(scene, geometry, path: Path, digest: str, force: bool, timeout)
             "conventions": CONVENTIONS_VERSION, "versions": versions(),
             **({"depth_cue": info["depth_cue"]} if "depth_cue" in info else {}),
             "seconds": {**info["seconds"], "make_reference": time.perf_counter() - t0},
-            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "checksums": {f: _file_sha256(path / f) for f in _EXR_FILES}}
     atomic_write_bytes(path / "meta.json", json.dumps(meta, indent=2).encode())
     return ReferenceResult("rendered", path, meta)
 
 
+def _read_checked(path: Path, name: str, checksums) -> dict:
+    """The channels of ``path/name``, its checksum checked first when ``meta.json`` has one
+    (a reference from before checksums has none: its arrays alone are checked)."""
+    file = path / name
+    if not file.is_file():
+        raise ReferenceUnusable(path, f"{name} is missing")
+    if checksums is not None:
+        want = checksums.get(name) if isinstance(checksums, dict) else None
+        try:
+            got = _file_sha256(file)
+        except OSError as exc:
+            raise ReferenceUnusable(path, f"{name}: cannot be read "
+                                          f"({exc.strerror or exc})") from None
+        if got != want:
+            raise ReferenceUnusable(path, f"{name}: its sha256 differs from the one in "
+                                          f"meta.json (changed or truncated since written)")
+    try:
+        channels = _read_exr(file)
+    except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError, ValueError, ...
+        raise ReferenceUnusable(path, f"{name}: not a readable EXR file "
+                                      f"({type(exc).__name__})") from None
+    return channels
+
+
+def _checked_channels(path: Path, meta: dict) -> dict:
+    """Every channel the reference needs, as ``{(file, channel): array}``, each checked for
+    size and NaN; raises :class:`ReferenceUnusable`."""
+    checksums = meta.get("checksums")
+    found = {}
+    for name in _EXR_FILES:
+        channels = _read_checked(path, name, checksums)
+        if name == "reference.exr" and "RGBA" not in channels and "RGB" not in channels:
+            raise ReferenceUnusable(path, f"{name} has no RGBA nor RGB channel")
+        need = {"aov.exr": _AOV_CHANNELS, "stderr.exr": ("RGB",)}.get(name, ())
+        lost = [c for c in need if c not in channels]
+        if lost:
+            raise ReferenceUnusable(path, f"{name} lacks the channel(s) {', '.join(lost)}")
+        found.update({(name, k): v for k, v in channels.items()})
+    width, height = meta.get("width"), meta.get("height")
+    sized = isinstance(width, int) and isinstance(height, int)
+    first = next(iter(found.values())).shape[:2]
+    want = (height, width) if sized else first
+    for (name, channel), a in found.items():
+        if a.shape[:2] != want:
+            raise ReferenceUnusable(path, f"{name} {channel} is {a.shape[1]}x{a.shape[0]}, "
+                                          f"not the {want[1]}x{want[0]} of meta.json")
+        if not np.issubdtype(a.dtype, np.number):
+            raise ReferenceUnusable(path, f"{name} {channel}: {a.dtype} values")
+        bad = np.isnan(a) if channel == "Z" else ~np.isfinite(a)   # background depth: inf
+        if bad.any():
+            raise ReferenceUnusable(path, f"{name} {channel}: {int(bad.sum())} value(s) NaN "
+                                          f"or infinite")
+    return found
+
+
 def load_reference(path) -> ReferenceImages:
-    """Read a reference folder written by :func:`make_reference`."""
+    """Read a reference folder written by :func:`make_reference`, checked.
+
+    Raises
+    ------
+    ReferenceUnusable
+        ``meta.json`` missing or not a mapping; a file missing, unreadable, not EXR, or
+        not matching its checksum; a channel missing, of another size than
+        ``width`` x ``height``, or holding NaN (or infinity, but in the depth).
+    """
     path = Path(path)
-    meta = json.loads((path / "meta.json").read_text())
-    ref = _read_exr(path / "reference.exr")
-    if "RGBA" in ref:
+    if not (path / "meta.json").is_file():
+        raise ReferenceUnusable(path, "no meta.json", missing=True)
+    meta = _read_meta(path)
+    if meta is None:
+        raise ReferenceUnusable(path, "meta.json is not a JSON mapping")
+    found = _checked_channels(path, meta)
+    ref = {c: a for (f, c), a in found.items() if f == "reference.exr"}
+    aov = {c: a for (f, c), a in found.items() if f == "aov.exr"}
+    if "RGBA" in ref and ref["RGBA"].ndim == 3 and ref["RGBA"].shape[2] == 4:
         rgb, alpha = ref["RGBA"][..., :3], ref["RGBA"][..., 3]
-    else:
+    elif "RGB" in ref and ref["RGB"].ndim == 3 and ref["RGB"].shape[2] == 3:
         rgb, alpha = ref["RGB"], ref.get("A", np.ones(ref["RGB"].shape[:2], np.float32))
-    err = _read_exr(path / "stderr.exr")["RGB"]
-    aov = _read_exr(path / "aov.exr")
+    else:
+        raise ReferenceUnusable(path, "reference.exr: its colour channel is not RGB(A)")
+    err = found[("stderr.exr", "RGB")]
+    if err.shape != rgb.shape:
+        raise ReferenceUnusable(path, f"stderr.exr RGB has shape {err.shape}, the image "
+                                      f"{rgb.shape}")
 
     def vec(prefix):
         return np.stack([aov[f"{prefix}.{a}"] for a in "XYZ"], -1)
