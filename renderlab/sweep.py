@@ -22,6 +22,7 @@ Output: ``OUT/<point-id>/`` (the image files and ``run.json``) per point and
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from dataclasses import replace
@@ -151,10 +152,20 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
     ------
     RenderlabError
         The scene file as written is invalid, or the sweep itself is (bad choices, too
-        many points). Problems of single points are reported in their entries instead.
+        many points), or another batch or sweep holds ``out``
+        (:class:`renderlab.io.folder_lock.FolderInUse`). Problems of single points are
+        reported in their entries instead.
     """
+    with contextlib.ExitStack() as held:
+        return _run_sweep(held, path, choices, out, compare, root, dry_run, progress, repeat)
+
+
+def _run_sweep(held, path, choices, out, compare, root, dry_run, progress, repeat) -> dict:
+    """:func:`run_sweep`'s work; the sweep's folder is held (``io/folder_lock.py``) in
+    ``held`` once it is known, unless nothing is written (``dry_run``)."""
     from renderlab.commands import reference_folder_name
     from renderlab.io.atomic import write_text_atomic
+    from renderlab.io.folder_lock import hold_folder
     from renderlab.reference import reference_hash
     from renderlab.scene.build import build_geometry, geometry_key
 
@@ -162,6 +173,8 @@ def run_sweep(path, choices: Iterable = (), out=None, *, compare: bool = False,
     progress = progress or (lambda event, entry: None)
     base, points = _points(path, choices)
     folder = Path(out) if out is not None else Path("out") / output_folder_name(base.name)
+    if not dry_run:
+        held.enter_context(hold_folder(folder))
     entries, scenes = [], {}
     for p in points:
         entry = {"index": p.index, "id": p.point_id,

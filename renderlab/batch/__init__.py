@@ -59,12 +59,29 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
         ``jobs`` (each: label, out, status ``ok`` / ``skipped`` / ``failed``, error,
         seconds), ``done``, ``skipped``, ``failed`` (labels), ``seconds``, ``check_seconds``
         (the time to decide what to skip).
+
+    Raises
+    ------
+    RenderlabError
+        A bad executor or scheduler choice; ``out`` held by another batch or sweep
+        (:class:`renderlab.io.folder_lock.FolderInUse`: one line naming the folder and its
+        holder's pid).
     """
     if executor not in EXECUTORS:
         raise RenderlabError(f"--executor {executor}: expected one of {', '.join(EXECUTORS)}")
     if scheduler and executor != "dask":
         raise RenderlabError("--scheduler is the Dask scheduler's address: use it with "
                              "--executor dask")
+    from renderlab.io.folder_lock import hold_folder
+
+    with hold_folder(out):
+        return _run(paths, choices, out, jobs, executor, scheduler, root, compare, progress,
+                    repeat)
+
+
+def _run(paths, choices, out, jobs, executor, scheduler, root, compare, progress,
+         repeat) -> dict:
+    """:func:`run_batch`'s work, with ``out`` held."""
     t0 = time.perf_counter()
     all_jobs = expand_jobs(paths, choices, out)
     seen: dict = {}
@@ -76,7 +93,7 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
     results: dict = {}
     tasks = []
     for j in all_jobs:
-        state, key = job_state(j, repeat)
+        state, key = job_state(j, repeat, compare)
         if state == "skip":
             results[j] = {"label": j.label, "out": j.out, "status": "skipped",
                           "error": None, "seconds": 0.0}

@@ -12,8 +12,9 @@ reference when missing (the shared cache, locked per folder, so two jobs needing
 reference render it once), compares, and writes ``job.json`` last, atomically. ``job.json``
 holds the job's input key (:func:`job_key`: sha256 of the scene file, of every mesh file
 it reads, of the overrides and of ``renderlab.__version__``) and the files it made;
-:func:`job_state` says a job is done when its ``job.json`` has the same key and every file
-it lists exists. A job killed part way has no ``job.json`` and is redone.
+:func:`job_state` says a job is done when its ``job.json`` has the same key and lists every
+file the job makes, each there with the size and sha256 it records; a ``job.json`` of any
+other shape is "not done". A job killed part way has no ``job.json`` and is redone.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ import time
 from pathlib import Path
 
 from renderlab.errors import RenderlabError, SceneError
-from renderlab.io.job import JOB_FILE, Job, override_text
+from renderlab.io.job import (JOB_FILE, Job, file_entry, files_intact, override_text,
+                              read_job_record)
 
 __all__ = ["Job", "expand_jobs", "job_key", "job_state", "run_job", "JOB_FILE"]
 
@@ -95,27 +97,38 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _mesh_files(scene) -> list[Path]:
-    """Every mesh file the scene reads (``objects[i].shape.path``), resolved."""
+def _mesh_files(scene) -> dict:
+    """``{path: sha256}`` of every file the scene's meshes read: each
+    ``objects[i].shape.path`` and the files it refers to (an OBJ's .mtl, a glTF's
+    buffers), by content, as the loader read them (``meshfile.files_read``)."""
+    from renderlab.scene.shapes.meshfile import files_read
+
     base = Path(scene.base_dir) if scene.base_dir else Path(".")
-    found = []
+    found = {}
     for obj in scene.objects:
         p = getattr(obj.shape, "path", None)
-        if p:
-            found.append(Path(p) if Path(p).is_absolute() else base / p)
+        if not p:
+            continue
+        read = files_read(p, base)
+        if not read:                    # not parsed in this process: the file itself
+            path = Path(p).expanduser()
+            path = path if path.is_absolute() else base / path
+            read = [{"path": str(path), "sha256": _sha(path.read_bytes())}]
+        found.update({str(e["path"]): e["sha256"] for e in read})
     return found
 
 
 def job_key(job: Job, scene=None) -> str:
-    """sha256 of the job's inputs: the scene file's bytes, every mesh file it reads, the
-    overrides, the point id and ``renderlab.__version__``."""
+    """sha256 of the job's inputs: the scene file's bytes, the content of every mesh file
+    it reads (and of the files those refer to), the overrides, the point id and
+    ``renderlab.__version__``."""
     import renderlab
     from renderlab.config.loader import load_scene
 
     if scene is None:
         scene = load_scene(job.scene, job.overrides)
     parts = {"scene": _sha(Path(job.scene).read_bytes()),
-             "meshes": {str(m): _sha(m.read_bytes()) for m in _mesh_files(scene)},
+             "meshes": _mesh_files(scene),
              "overrides": override_text(job.overrides), "point": job.point_id,
              "version": renderlab.__version__}
     return _sha(json.dumps(parts, sort_keys=True).encode())
@@ -127,25 +140,29 @@ def _repeat(repeat: int | None) -> int:
     return DEFAULT_REPEAT if repeat is None else max(0, int(repeat))
 
 
-def job_state(job: Job, repeat: int | None = None) -> tuple[str, str | None]:
+#: What every finished job lists in ``job.json``, and what a compared one adds.
+_REQUIRED = ("run.json",)
+_COMPARE_FILES = ("compare/metrics.json", "compare/error.png", "compare/side_by_side.png")
+
+
+def job_state(job: Job, repeat: int | None = None,
+              compare: bool = True) -> tuple[str, str | None]:
     """``("skip", key)`` when the job's ``job.json`` holds its current key, was timed with
-    the same ``repeat`` and every file it lists exists; ``("run", key)`` otherwise;
-    ``("failed", None)`` when the scene does not load (:func:`run_job` reports the
-    error)."""
+    the same ``repeat``, lists ``run.json`` (and with ``compare`` the comparison's files)
+    and every file it lists is there with the size and sha256 it records
+    (:func:`renderlab.io.job.files_intact`); ``("run", key)`` otherwise, whatever the
+    record's shape; ``("failed", None)`` when the scene does not load (:func:`run_job`
+    reports the error)."""
     if job.error:
         return "failed", None
     try:
         key = job_key(job)
     except (RenderlabError, OSError):
         return "run", None
-    try:
-        done = json.loads((Path(job.out) / JOB_FILE).read_text())
-    except (OSError, ValueError):
-        return "run", key
-    files = done.get("files") if isinstance(done, dict) else None
-    if (isinstance(files, list) and files and all(isinstance(f, str) for f in files)
-            and done.get("key") == key and done.get("repeat") == _repeat(repeat)
-            and all((Path(job.out) / f).is_file() for f in files)):
+    done = read_job_record(job.out)
+    if (done is not None and done.get("key") == key and done.get("repeat") == _repeat(repeat)
+            and files_intact(job.out, done.get("files"),
+                             _REQUIRED + (_COMPARE_FILES if compare else ()))):
         return "skip", key
     return "run", key
 
@@ -247,7 +264,8 @@ def run_job(job: Job, root="references", key: str | None = None,
             files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
             res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
         record = {"key": key, "scene": job.scene, "point_id": job.point_id,
-                  "overrides": override_text(job.overrides), "files": files,
+                  "overrides": override_text(job.overrides),
+                  "files": [file_entry(out, f) for f in files], "compare": compare,
                   "version": renderlab.__version__, "rmse": res["rmse"],
                   "repeat": _repeat(repeat),
                   "seconds": round(time.perf_counter() - t0, 6)}

@@ -5,14 +5,23 @@ A :class:`Job` is (scene file, overrides, point id, output folder). ``renderlab 
 runs jobs (:mod:`renderlab.batch.jobs`) and leaves ``job.json`` in each job's folder; the
 report reads those folders back into jobs without running anything, so the job's shape
 lives here, below both.
+
+``job.json``'s ``files`` lists each file the job made as ``{"path", "bytes", "sha256"}``
+(:func:`file_entry`, the path relative to the job's folder); a job is done only when
+every file it must make is listed and each listed file is there with its size and hash
+(:func:`files_intact`). A record of any other shape (not JSON, not a mapping, ``files``
+not a list of such entries, empty) means "not done", never an error.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
-__all__ = ["Job", "JOB_FILE", "override_text", "override_from_text"]
+__all__ = ["Job", "JOB_FILE", "override_text", "override_from_text", "file_entry",
+           "read_job_record", "files_intact"]
 
 #: The record a finished job leaves in its folder, written last.
 JOB_FILE = "job.json"
@@ -63,3 +72,65 @@ def override_from_text(text: str):
         except ValueError:
             pass
     return text
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def file_entry(folder, name: str) -> dict:
+    """``{"path": name, "bytes", "sha256"}`` of the file ``folder/name`` as it is now."""
+    path = Path(folder) / name
+    return {"path": name, "bytes": path.stat().st_size, "sha256": _sha256(path)}
+
+
+def read_job_record(folder) -> dict | None:
+    """``folder/job.json`` as a mapping; None when missing, unreadable, not JSON or not a
+    mapping."""
+    try:
+        record = json.loads((Path(folder) / JOB_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def files_intact(folder, files, required=()) -> bool:
+    """True when ``files`` (a record's ``files``) is a non-empty list of
+    :func:`file_entry` mappings naming every path of ``required``, each a file inside
+    ``folder`` with the size and sha256 recorded.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The job's folder.
+    files : object
+        What the record holds (any shape: anything but such a list is False).
+    required : iterable of str
+        Paths the job always makes (``run.json``, the comparison's files).
+    """
+    if not isinstance(files, list) or not files:
+        return False
+    folder = Path(folder)
+    listed = set()
+    for entry in files:
+        if not (isinstance(entry, dict) and isinstance(entry.get("path"), str)
+                and isinstance(entry.get("sha256"), str)
+                and type(entry.get("bytes")) is int):
+            return False
+        rel = Path(entry["path"])
+        if rel.is_absolute() or ".." in rel.parts or not rel.parts:
+            return False
+        path = folder / rel
+        try:
+            if not path.is_file() or path.stat().st_size != entry["bytes"]:
+                return False
+            if _sha256(path) != entry["sha256"]:
+                return False
+        except OSError:
+            return False
+        listed.add(rel.as_posix())
+    return set(required) <= listed
