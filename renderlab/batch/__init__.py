@@ -72,6 +72,10 @@ def run_batch(paths, choices=(), out="out", *, jobs: int = 1, executor: str = "l
     if scheduler and executor != "dask":
         raise RenderlabError("--scheduler is the Dask scheduler's address: use it with "
                              "--executor dask")
+    if scheduler:
+        from renderlab.batch.dask import check_address
+
+        check_address(scheduler)               # its form, before anything is written
     from renderlab.io.folder_lock import hold_folder
 
     with hold_folder(out):
