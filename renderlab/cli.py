@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from renderlab._environment import check_environment
 from renderlab.errors import RenderlabError
 
 __all__ = ["main"]
@@ -725,6 +726,7 @@ def _parse(argv):
 
 
 def main(argv=None) -> int:
+    check_environment()         # NUMBA_NUM_THREADS, NUMBA_THREADING_LAYER: exit 2 if bad
     args, code = _parse(argv)
     if args is None:
         return code
