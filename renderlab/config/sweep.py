@@ -216,9 +216,10 @@ def point_id(labels: Iterable[str], choices) -> str:
     brackets, when two axes end in the same key: ``objects.0.shading``); a value is
     written as YAML flow (strings bare, ``true``, ``4``, ``0.5``; a list's items joined
     by ``_``). Every character but letters, digits and ``. _ , = + -`` becomes ``-`` and
-    runs of dots become one (no ``/``, no ``..``); when that changed anything, or the id
-    is longer than :data:`MAX_ID_LENGTH`, it is cut to 70 characters and ends in ``-``
-    and 8 hex digits of a sha256 of the choices, so distinct points keep distinct ids.
+    runs of dots become one (no ``/``, no ``..``); when that changed anything, a value
+    holds ``,`` or ``=`` (it would read as another axis), or the id is longer than
+    :data:`MAX_ID_LENGTH`, it is cut to 70 characters and ends in ``-`` and 8 hex digits
+    of a sha256 of the choices, so distinct points keep distinct ids.
     With no axes the id is ``default``.
 
     Parameters
@@ -232,12 +233,15 @@ def point_id(labels: Iterable[str], choices) -> str:
     -------
     str
     """
-    parts = [f"{label}={_id_value(v)}" for label, (_, v) in zip(labels, choices)]
+    values = [_id_value(v) for _, v in choices]
+    parts = [f"{label}={v}" for label, v in zip(labels, values)]
     if not parts:
         return "default"
     natural = ",".join(parts)
     safe = re.sub(r"\.{2,}", ".", _SAFE.sub("-", natural))
-    if safe == natural and len(safe) <= MAX_ID_LENGTH:
+    # a value holding the separators would read as other axes' values: hashed too
+    plain = not any("," in v or "=" in v for v in values)
+    if safe == natural and plain and len(safe) <= MAX_ID_LENGTH:
         return safe
     return f"{safe[:70].rstrip('.-')}-{_digest(choices)}"
 
