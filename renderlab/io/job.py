@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["Job", "JOB_FILE", "override_text", "override_from_text", "file_entry",
-           "read_job_record", "files_intact"]
+           "read_job_record", "files_intact", "file_sha256"]
 
 #: The record a finished job leaves in its folder, written last.
 JOB_FILE = "job.json"
@@ -74,7 +74,8 @@ def override_from_text(text: str):
     return text
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path) -> str:
+    """sha256 hex digest of a file's bytes, read in 1 MB pieces."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -85,7 +86,7 @@ def _sha256(path: Path) -> str:
 def file_entry(folder, name: str) -> dict:
     """``{"path": name, "bytes", "sha256"}`` of the file ``folder/name`` as it is now."""
     path = Path(folder) / name
-    return {"path": name, "bytes": path.stat().st_size, "sha256": _sha256(path)}
+    return {"path": name, "bytes": path.stat().st_size, "sha256": file_sha256(path)}
 
 
 def read_job_record(folder) -> dict | None:
@@ -128,7 +129,7 @@ def files_intact(folder, files, required=()) -> bool:
         try:
             if not path.is_file() or path.stat().st_size != entry["bytes"]:
                 return False
-            if _sha256(path) != entry["sha256"]:
+            if file_sha256(path) != entry["sha256"]:
                 return False
         except OSError:
             return False

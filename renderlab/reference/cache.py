@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from renderlab.errors import RenderlabError
+from renderlab.io.job import file_sha256
 
 __all__ = ["CONVENTIONS_VERSION", "ReferenceResult", "ReferenceImages", "reference_hash",
            "make_reference", "load_reference", "reference_dir", "atomic_write_bytes",
@@ -226,15 +227,6 @@ def _read_exr(path: Path) -> dict:
     return {k: np.array(v.pixels) for k, v in f.channels().items()}
 
 
-def _file_sha256(path: Path) -> str:
-    """sha256 hex digest of a file's bytes (read in 1 MB pieces)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 _EXR_FILES = ("reference.exr", "aov.exr", "stderr.exr")
 #: The channels each file must hold (``reference.exr``: RGBA, or RGB with an optional A).
 _AOV_CHANNELS = ("Z", "id", "terminator") + tuple(f"{p}.{a}" for p in ("P", "N", "Ng")
@@ -374,7 +366,7 @@ def _make_locked(scene, geometry, path: Path, digest: str, force: bool, timeout)
             **({"depth_cue": info["depth_cue"]} if "depth_cue" in info else {}),
             "seconds": {**info["seconds"], "make_reference": time.perf_counter() - t0},
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-            "checksums": {f: _file_sha256(path / f) for f in _EXR_FILES}}
+            "checksums": {f: file_sha256(path / f) for f in _EXR_FILES}}
     atomic_write_bytes(path / "meta.json", json.dumps(meta, indent=2).encode())
     return ReferenceResult("rendered", path, meta)
 
@@ -388,7 +380,7 @@ def _read_checked(path: Path, name: str, checksums) -> dict:
     if checksums is not None:
         want = checksums.get(name) if isinstance(checksums, dict) else None
         try:
-            got = _file_sha256(file)
+            got = file_sha256(file)
         except OSError as exc:
             raise ReferenceUnusable(path, f"{name}: cannot be read "
                                           f"({exc.strerror or exc})") from None

@@ -15,8 +15,9 @@ import pytest
 import yaml
 
 import renderlab.reference.render as render_mod
-from renderlab.reference.cache import (ReferenceUnusable, _file_sha256, _read_exr,
-                                       _write_exr, load_reference, make_reference)
+from renderlab.io.job import file_sha256
+from renderlab.reference.cache import (ReferenceUnusable, _read_exr, _write_exr,
+                                       load_reference, make_reference)
 from tests.helpers import ROOT, make_geometry, make_scene, polygon_object, quad
 
 LIGHT = {"type": "point", "position": [0.3, 2.0, 0.5], "intensity": [2, 2, 2]}
@@ -64,7 +65,7 @@ def _rewrite(path, name, change):
     channels = change(_read_exr(path / name))
     _write_exr(path / name, channels)
     meta = _meta(path)
-    meta["checksums"][name] = _file_sha256(path / name)
+    meta["checksums"][name] = file_sha256(path / name)
     _set_meta(path, meta)
 
 
