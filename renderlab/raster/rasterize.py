@@ -38,16 +38,19 @@ the same sample.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numba
 import numpy as np
 from numba import njit, prange
 
 from renderlab._threads import threads_for
+from renderlab.raster.core import edge_inside, edge_setup, plane_depth, triangle_setup
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, canonical_area2, sample_bbox
+from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, prepare, sample_bbox
 from renderlab.tolerances import TOL
 
-__all__ = ["rasterize", "coverage_counts", "fill_bins", "raster_bands", "edge_setup",
+__all__ = ["rasterize", "draw_faces", "coverage_counts", "fill_bins", "raster_bands", "edge_setup",
            "MODE_DEPTH", "MODE_OVERWRITE", "MODE_COUNT"]
 
 #: Rasterizer modes: depth buffer, overwrite in submission order, coverage count.
@@ -97,36 +100,6 @@ def fill_bins(status, bands, sub_face, sub_status, sub_bands, sub_chunk_start, s
                         cur += 1
 
 
-@njit(cache=True, inline="always")
-def edge_setup(xa, ya, xb, yb, sign):
-    """Canonical edge a -> b: ``E(p) = A (py - oy) - B (px - ox)``, inside positive.
-
-    Parameters
-    ----------
-    xa, ya, xb, yb : float
-        Raster endpoints in the triangle's order.
-    sign : float
-        +1 or -1: the triangle's orientation (sign of its canonical doubled area).
-
-    Returns
-    -------
-    A, B, ox, oy : float
-        Coefficients and canonical origin (the lexicographically smaller endpoint).
-    topleft : bool
-        Whether samples with E == 0 belong to this triangle.
-    """
-    # selects, not branches: the endpoint order is a coin flip per edge
-    sw = (xa > xb) | ((xa == xb) & (ya > yb))
-    ox = xb if sw else xa
-    oy = yb if sw else ya
-    dx = (xa - xb) if sw else (xb - xa)
-    dy = (ya - yb) if sw else (yb - ya)
-    s = -sign if sw else sign
-    a = s * dx
-    b = s * dy
-    return a, b, ox, oy, (b < 0.0) | ((b == 0.0) & (a > 0.0))
-
-
 #: Spans are only computed for triangles at least this many pixels wide (narrower ones
 #: test every sample of their bounding box).
 _SPAN_MIN_WIDTH = 6
@@ -151,6 +124,17 @@ def _span(er, a, b, ox, dxs, jl, jr):
         if xl > jl:
             jl = int(np.ceil(xl)) if xl < jr + 1.0 else jr + 1
     return jl, jr
+
+
+@njit(cache=True, inline="always")
+def _inside_at(px, e0r, b0, ox0, t0, e1r, b1, ox1, t1, e2r, b2, ox2, t2):
+    """The raster core's inside test at column ``px`` of a sample row whose edge terms
+    ``A (py - oy)`` are ``e0r, e1r, e2r`` (:func:`renderlab.raster.core.covers` with the
+    row's part computed once): ``inside, e0, e1, e2``."""
+    e0 = e0r - b0 * (px - ox0)
+    e1 = e1r - b1 * (px - ox1)
+    e2 = e2r - b2 * (px - ox2)
+    return edge_inside(e0, t0) & edge_inside(e1, t1) & edge_inside(e2, t2), e0, e1, e2
 
 
 @njit(cache=True, parallel=True)
@@ -224,14 +208,10 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                     x0, y0, z0 = sub_scr[q, 0, 0], sub_scr[q, 0, 1], sub_scr[q, 0, 2]
                     x1, y1, z1 = sub_scr[q, 1, 0], sub_scr[q, 1, 1], sub_scr[q, 1, 2]
                     x2, y2, z2 = sub_scr[q, 2, 0], sub_scr[q, 2, 1], sub_scr[q, 2, 2]
-                area = canonical_area2(x0, y0, x1, y1, x2, y2)
-                if area == 0.0:
+                (ok, inva, a0, b0, ox0, oy0, t0, a1, b1, ox1, oy1, t1, a2, b2, ox2, oy2,
+                 t2) = triangle_setup(x0, y0, x1, y1, x2, y2)
+                if not ok:
                     continue
-                sign = 1.0 if area > 0.0 else -1.0
-                inva = 1.0 / (sign * area)
-                a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
-                a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
-                a2, b2, ox2, oy2, t2 = edge_setup(x0, y0, x1, y1, sign)
                 i0, i1, j0, j1 = sample_bbox(
                     min(x0, min(x1, x2)), max(x0, max(x1, x2)),
                     min(y0, min(y1, y2)), max(y0, max(y1, y2)),
@@ -256,14 +236,9 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                         lbase = (i - r0) * WS + s * width
                         if mode == MODE_DEPTH:
                             for j in range(jl, jr + 1):
-                                px = j + dxs
-                                e0 = e0r - b0 * (px - ox0)
-                                e1 = e1r - b1 * (px - ox1)
-                                e2 = e2r - b2 * (px - ox2)
-                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
-                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
-                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
-                                z = (e0 * z0 + e1 * z1 + e2 * z2) * inva
+                                ins, e0, e1, e2 = _inside_at(j + dxs, e0r, b0, ox0, t0, e1r,
+                                                             b1, ox1, t1, e2r, b2, ox2, t2)
+                                z = plane_depth(e0, e1, e2, z0, z1, z2, inva)
                                 k = np.uint64(lbase + j)
                                 old = zb[k]
                                 take = ins & (z < old)
@@ -273,13 +248,8 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                                 written += take
                         else:
                             for j in range(jl, jr + 1):
-                                px = j + dxs
-                                e0 = e0r - b0 * (px - ox0)
-                                e1 = e1r - b1 * (px - ox1)
-                                e2 = e2r - b2 * (px - ox2)
-                                ins = (((e0 > 0.0) | ((e0 == 0.0) & t0))
-                                       & ((e1 > 0.0) | ((e1 == 0.0) & t1))
-                                       & ((e2 > 0.0) | ((e2 == 0.0) & t2)))
+                                ins = _inside_at(j + dxs, e0r, b0, ox0, t0, e1r, b1, ox1, t1,
+                                                 e2r, b2, ox2, t2)[0]
                                 k = np.uint64(lbase + j)
                                 if mode == MODE_OVERWRITE:
                                     rb[k] = ref if ins else rb[k]
@@ -446,6 +416,19 @@ def rasterize(tris: ScreenTriangles, depth_test: bool = True) -> FragmentBuffer:
     return FragmentBuffer(prim=prim, depth=depth, bary=bary, offsets=tris.offsets,
                           stats=stats)
 
+
+
+def draw_faces(geometry, camera, front_mask, samples: int, *, depth_test: bool,
+               method: str) -> FragmentBuffer:
+    """Set up and rasterize a scene: :func:`renderlab.raster.setup.prepare`, then
+    :func:`rasterize`, with ``stats["method"] = method``.
+
+    The run of the depth buffer (``depth_test=True``) and of back-face detection alone
+    (``depth_test=False``); the arguments are a visible-surface method's
+    (:mod:`renderlab.visibility`).
+    """
+    frags = rasterize(prepare(geometry, camera, front_mask, samples), depth_test=depth_test)
+    return dataclasses.replace(frags, stats={**frags.stats, "method": method})
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
 

@@ -9,11 +9,8 @@ course says culling alone fails: a farther front face drawn later covers a neare
 
 from __future__ import annotations
 
-import dataclasses
-
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.rasterize import rasterize
-from renderlab.raster.setup import prepare
+from renderlab.raster.rasterize import draw_faces
 from renderlab.registry import Method
 
 __all__ = ["backface_only", "METHOD"]
@@ -22,15 +19,8 @@ __all__ = ["backface_only", "METHOD"]
 def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
     """Draw the faces kept by ``front_mask`` in order, without a depth test.
 
-    Parameters
-    ----------
-    geometry : Geometry
-        World-space mesh: ``vertices`` (nv, 3), ``faces`` (nf, 3).
-    camera : CameraModel
-    front_mask : (nf,) bool or None
-        Faces to draw; None draws every face.
-    samples : int
-        Samples per pixel.
+    ``geometry, camera, front_mask, samples``: as every visible-surface method
+    (:mod:`renderlab.visibility`); here None draws every face.
 
     Returns
     -------
@@ -38,9 +28,8 @@ def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> Fragme
         ``prim`` (H, W, S) the last face drawn at each sample, its view ``depth`` (H, W, S)
         and perspective-correct ``bary`` (H, W, S, 2).
     """
-    tris = prepare(geometry, camera, front_mask, samples)
-    frags = rasterize(tris, depth_test=False)
-    return dataclasses.replace(frags, stats={**frags.stats, "method": "backface_only"})
+    return draw_faces(geometry, camera, front_mask, samples, depth_test=False,
+                      method="backface_only")
 
 
 METHOD = Method("backface_only", "visibility", backface_only,
