@@ -1,6 +1,11 @@
 """Compiled rasterization: band binning, edge functions with a top-left fill rule, the
 depth buffer, and the resolve into a :class:`~renderlab.raster.fragments.FragmentBuffer`.
 
+The inside test, the edge setup and the depth are the raster core's
+(:mod:`renderlab.raster.core`), which every visible-surface method shares; this module
+evaluates them band by band, with each sample row's part of the edge functions computed
+once.
+
 Edge functions
 --------------
 For a directed edge a -> b and a sample p the edge function is
@@ -47,11 +52,11 @@ from numba import njit, prange
 from renderlab._threads import threads_for
 from renderlab.raster.core import edge_inside, edge_setup, plane_depth, triangle_setup
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, prepare, sample_bbox
+from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, prepare, triangle_bbox
 from renderlab.tolerances import TOL
 
-__all__ = ["rasterize", "draw_faces", "coverage_counts", "fill_bins", "raster_bands", "edge_setup",
-           "MODE_DEPTH", "MODE_OVERWRITE", "MODE_COUNT"]
+__all__ = ["rasterize", "draw_faces", "coverage_counts", "fill_bins", "raster_bands",
+           "row_terms", "edge_setup", "MODE_DEPTH", "MODE_OVERWRITE", "MODE_COUNT"]
 
 #: Rasterizer modes: depth buffer, overwrite in submission order, coverage count.
 MODE_DEPTH, MODE_OVERWRITE, MODE_COUNT = 0, 1, 2
@@ -124,6 +129,38 @@ def _span(er, a, b, ox, dxs, jl, jr):
         if xl > jl:
             jl = int(np.ceil(xl)) if xl < jr + 1.0 else jr + 1
     return jl, jr
+
+
+@njit(cache=True, inline="always")
+def row_terms(py, dxs, a0, b0, ox0, oy0, a1, b1, ox1, oy1, a2, b2, ox2, oy2, j0, j1, wide):
+    """One sample row of a triangle: the row's part ``A (py - oy)`` of its three edge
+    functions, and the columns ``[jl, jr]`` of ``[j0, j1]`` that may be inside (narrowed
+    by :func:`_span` when ``wide``, else all of them).
+
+    Parameters
+    ----------
+    py, dxs : float
+        The row's y and the sample's column offset.
+    a0, b0, ox0, oy0, ..., oy2 : float
+        The three edges (:func:`renderlab.raster.core.edge_setup`).
+    j0, j1 : int
+        The triangle's sample bounding box columns.
+    wide : bool
+
+    Returns
+    -------
+    e0r, e1r, e2r : float
+    jl, jr : int
+    """
+    e0r = a0 * (py - oy0)
+    e1r = a1 * (py - oy1)
+    e2r = a2 * (py - oy2)
+    jl, jr = j0, j1
+    if wide:
+        jl, jr = _span(e0r, a0, b0, ox0, dxs, jl, jr)
+        jl, jr = _span(e1r, a1, b1, ox1, dxs, jl, jr)
+        jl, jr = _span(e2r, a2, b2, ox2, dxs, jl, jr)
+    return e0r, e1r, e2r, jl, jr
 
 
 @njit(cache=True, inline="always")
@@ -212,25 +249,17 @@ def raster_bands(width, height, offsets, band_h, nthreads, band_ptr, items, face
                  t2) = triangle_setup(x0, y0, x1, y1, x2, y2)
                 if not ok:
                     continue
-                i0, i1, j0, j1 = sample_bbox(
-                    min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-                    min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-                    oxmin, oxmax, oymin, oymax, width, height)
+                i0, i1, j0, j1 = triangle_bbox(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin,
+                                               oymax, width, height)
                 i0 = max(i0, r0)
                 i1 = min(i1, r1)
                 wide = j1 - j0 + 1 >= _SPAN_MIN_WIDTH
                 for i in range(i0, i1 + 1):
                     for s in range(S):
-                        py = i + offsets[s, 1]
                         dxs = offsets[s, 0]
-                        e0r = a0 * (py - oy0)
-                        e1r = a1 * (py - oy1)
-                        e2r = a2 * (py - oy2)
-                        jl, jr = j0, j1
-                        if wide:
-                            jl, jr = _span(e0r, a0, b0, ox0, dxs, jl, jr)
-                            jl, jr = _span(e1r, a1, b1, ox1, dxs, jl, jr)
-                            jl, jr = _span(e2r, a2, b2, ox2, dxs, jl, jr)
+                        e0r, e1r, e2r, jl, jr = row_terms(
+                            i + offsets[s, 1], dxs, a0, b0, ox0, oy0, a1, b1, ox1, oy1, a2,
+                            b2, ox2, oy2, j0, j1, wide)
                         # local layout (row, sample, column): this loop is contiguous;
                         # unsigned indices and branch-free selects let LLVM vectorize it
                         lbase = (i - r0) * WS + s * width

@@ -157,6 +157,36 @@ def _setup_rows(xy, invw, depth, bary, rows):
             rows[t, 16 + c] = bary[t, c, 2]
 
 
+@njit(cache=True, inline="always")
+def _perspective_weights(px, py, x0, y0, ux, uy, vx, vy, area, w0, w1, w2):
+    """Perspective-correct barycentrics at ``(px, py)`` of the triangle with corner
+    ``(x0, y0)``, edges ``u = p1 - p0`` and ``v = p2 - p0``, doubled area ``area`` and
+    corner weights ``1/w``: the screen barycentrics weighted by ``1/w``, renormalized."""
+    l1 = ((px - x0) * vy - (py - y0) * vx) / area
+    l2 = (ux * (py - y0) - uy * (px - x0)) / area
+    l0 = 1.0 - l1 - l2
+    m0, m1, m2 = l0 * w0, l1 * w1, l2 * w2
+    norm = m0 + m1 + m2
+    return m0 / norm, m1 / norm, m2 / norm
+
+
+@njit(cache=True, inline="always")
+def _write_sample(prim, zout, bout, i, j, k, f, m, d0, d1, d2, u0, u1, u2, v0, v1, v2):
+    """Store face ``f``, its depth and original-face barycentrics at sample (i, j, k),
+    interpolated with the weights ``m`` from the corners' depths ``d`` and barycentrics
+    ``u`` (column 1) and ``v`` (column 2); ``f < 0``: no surface."""
+    if f < 0:
+        prim[i, j, k] = -1
+        zout[i, j, k] = np.inf
+        bout[i, j, k, 0] = 0.0
+        bout[i, j, k, 1] = 0.0
+        return
+    prim[i, j, k] = f
+    zout[i, j, k] = m[0] * d0 + m[1] * d1 + m[2] * d2
+    bout[i, j, k, 0] = m[0] * u0 + m[1] * u1 + m[2] * u2
+    bout[i, j, k, 1] = m[0] * v0 + m[1] * v1 + m[2] * v2
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _resolve_rows(ids, rows, face, offsets, prim, zout, bout):
     """:func:`_resolve_ids` from the set-up rows of :func:`_setup_rows` (one contiguous
@@ -169,58 +199,37 @@ def _resolve_rows(ids, rows, face, offsets, prim, zout, bout):
             for k in range(s):
                 t = ids[i, j, k]
                 if t < 0:
-                    prim[i, j, k] = -1
-                    zout[i, j, k] = np.inf
-                    bout[i, j, k, 0] = 0.0
-                    bout[i, j, k, 1] = 0.0
+                    _write_sample(prim, zout, bout, i, j, k, -1, (0.0, 0.0, 0.0), 0.0, 0.0,
+                                  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
                     continue
-                px = j + offsets[k, 0]
-                py = i + offsets[k, 1]
                 r = rows[t]
-                x0, y0 = r[0], r[1]
-                area = r[6]
-                l1 = ((px - x0) * r[5] - (py - y0) * r[4]) / area
-                l2 = (r[2] * (py - y0) - r[3] * (px - x0)) / area
-                l0 = 1.0 - l1 - l2
-                m0, m1, m2 = l0 * r[7], l1 * r[8], l2 * r[9]
-                norm = m0 + m1 + m2
-                m0, m1, m2 = m0 / norm, m1 / norm, m2 / norm
-                prim[i, j, k] = face[t]
-                zout[i, j, k] = m0 * r[10] + m1 * r[11] + m2 * r[12]
-                bout[i, j, k, 0] = m0 * r[13] + m1 * r[14] + m2 * r[15]
-                bout[i, j, k, 1] = m0 * r[16] + m1 * r[17] + m2 * r[18]
+                m = _perspective_weights(j + offsets[k, 0], i + offsets[k, 1], r[0], r[1],
+                                         r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9])
+                _write_sample(prim, zout, bout, i, j, k, face[t], m, r[10], r[11], r[12],
+                              r[13], r[14], r[15], r[16], r[17], r[18])
 
 
 @njit(cache=True, parallel=True)
 def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
+    """Depth and barycentrics of each sample's triangle, set up per sample."""
     h, w, s = ids.shape
     for i in prange(h):
         for j in range(w):
             for k in range(s):
                 t = ids[i, j, k]
-                if t < 0:
-                    prim[i, j, k] = -1
-                    zout[i, j, k] = np.inf
-                    bout[i, j, k, 0] = 0.0
-                    bout[i, j, k, 1] = 0.0
-                    continue
-                px = j + offsets[k, 0]
-                py = i + offsets[k, 1]
-                x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
-                x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
-                x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
-                area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
-                l1 = ((px - x0) * (y2 - y0) - (py - y0) * (x2 - x0)) / area
-                l2 = ((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) / area
-                l0 = 1.0 - l1 - l2
-                m0, m1, m2 = l0 * invw[t, 0], l1 * invw[t, 1], l2 * invw[t, 2]
-                norm = m0 + m1 + m2
-                m0, m1, m2 = m0 / norm, m1 / norm, m2 / norm
-                prim[i, j, k] = face[t]
-                zout[i, j, k] = m0 * depth[t, 0] + m1 * depth[t, 1] + m2 * depth[t, 2]
-                for c in range(2):
-                    bout[i, j, k, c] = (m0 * bary[t, 0, c + 1] + m1 * bary[t, 1, c + 1]
-                                        + m2 * bary[t, 2, c + 1])
+                f = face[t] if t >= 0 else -1
+                q = max(t, 0)       # any row: nothing is read from it when t < 0
+                x0, y0 = xy[q, 0, 0], xy[q, 0, 1]
+                ux, uy = xy[q, 1, 0] - x0, xy[q, 1, 1] - y0
+                vx, vy = xy[q, 2, 0] - x0, xy[q, 2, 1] - y0
+                m = (0.0, 0.0, 0.0)
+                if t >= 0:
+                    m = _perspective_weights(j + offsets[k, 0], i + offsets[k, 1], x0, y0,
+                                             ux, uy, vx, vy, ux * vy - uy * vx, invw[t, 0],
+                                             invw[t, 1], invw[t, 2])
+                _write_sample(prim, zout, bout, i, j, k, f, m, depth[q, 0], depth[q, 1],
+                              depth[q, 2], bary[q, 0, 1], bary[q, 1, 1], bary[q, 2, 1],
+                              bary[q, 0, 2], bary[q, 1, 2], bary[q, 2, 2])
 
 
 def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,

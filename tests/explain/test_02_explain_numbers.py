@@ -7,7 +7,7 @@ import pytest
 import renderlab
 from renderlab.explain import explain
 from renderlab.explain.area_subdivision import leaves
-from renderlab.explain.scanline import coherence_maps
+from renderlab.visibility.scanline.explain import coherence_maps
 from renderlab.raster.rasterize import coverage_counts
 from renderlab.raster.setup import prepare
 from renderlab.visibility.area_subdivision import STOP_CONDITIONS

@@ -46,7 +46,7 @@ def test_the_method_without_record_does_no_recording(method, monkeypatch):
     """Off, the kernels get zero-size record arrays (nothing is written or allocated per
     pixel); on, per-pixel ones."""
     import renderlab.visibility.area_subdivision as asd
-    import renderlab.visibility.scanline as sl
+    import renderlab.visibility.scanline.kernel as sl
 
     mod, kernel, args = ((sl, "scan_convert", (-2, -1)) if method == "scanline"
                          else (asd, "_warnock", (-2, -1)))

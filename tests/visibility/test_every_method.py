@@ -143,7 +143,7 @@ def toy_method():
 
     method = Method("toy_visibility", "visibility", toy, "toy: the depth buffer renamed",
                     options=ToyOptions, figures=("toy_figure",),
-                    explain="renderlab.explain.zbuffer")
+                    explain="renderlab.visibility.zbuffer.explain")
     VISIBILITY.register(method)
     try:
         yield calls

@@ -1,45 +1,30 @@
-"""The scan-line method (course section 5.1.4, "4. Scan Line Method"), an image-space method.
+"""The fast path of the scan-line method: the course's steps (:mod:`.reference`) compiled,
+parallel over bands of scan lines, with the depth buffer's exactness.
 
-The course's algorithm, with each screen-space triangle of
-:func:`renderlab.raster.triangles.triangle_list` as one polygon ("surface"):
+Each step of the chapter is one function here:
 
-Edge table
-    Every edge of every triangle: an end point ``(xa, ya)``, the inverse slope ``dx/dy``
-    and a pointer to its polygon (the edge's row of the polygon's ``edge_*`` arrays). The
-    polygons are bucketed by their first scan line (sorted by it), so each scan line adds
-    the polygons (with their edges) that start on it.
-Polygon table
-    The plane coefficients ``A, B, C, D`` of ``z = -(A x + B y + D) / C`` in raster x, y
-    with NDC z (screen-affine, smaller is nearer), the face id (which gives the material),
-    and the exact edge-function coefficients of its three edges (for coverage, below).
-Active edge list
-    For each scan line (one per distinct sample row ``y = i + dy``: with ``samples > 1``
-    every distinct ``dy`` of :func:`renderlab.raster.samples.sample_offsets` is its own scan
-    line), the edges of the polygons crossing it, with their x updated incrementally from
-    the previous scan line (``x += dx/dy * step``). The left crossings and the right
-    crossings are kept in two lists sorted by x; the order persists from one scan line to
-    the next and is repaired by insertion sort (coherence: almost no work when nothing
-    swaps).
-Spans and flags
-    Walking the two sorted lists together from left to right, each crossing turns its
-    polygon's in/out flag on (left) or off (right). Between two consecutive crossings the
-    set of flags is constant: where exactly one flag is on the surface is known and no
-    depth is computed; where several are on, each candidate's depth is computed
-    incrementally along the span (``z' = z - A/C`` per pixel, ``-B/C`` per scan line) and
-    the nearest wins. Gaps with no flag on are background.
+- :func:`polygon_table` and :func:`edge_table`: the per-polygon plane, its incremental
+  depth gradients and a rounding bound, over the raster core's edge table
+  (:func:`renderlab.raster.core.table_of`); each edge's end point and inverse slope;
+- :func:`_advance_active_list`: per scan line, drop the finished polygons, step the
+  crossings of the rest (``x += dx/dy``, coherence), add the new ones from the edge table;
+- :func:`_span_on_row`: a polygon's covered columns on one sample row;
+- :func:`_walk_flags` with :func:`_flag_on` / :func:`_flag_off`: the in/out flags from
+  left to right, the surface taken as known where one flag is on;
+- :func:`_nearest_in_span`: depth, only where more than one flag is on.
 
 Exactness (what renderlab adds to the course)
 ---------------------------------------------
 *Coverage.* A crossing's x only seeds the search: the sample column where a polygon's
-span starts (ends) is decided with the depth buffer's own edge-function inside test
-(:func:`renderlab.raster.rasterize.edge_setup`, the canonical-edge top-left rule, the
-same float64 expressions). Along a sample row each edge's test is monotone in the column
-(``E = er - b (px - ox)`` is a monotone function of ``px`` in IEEE arithmetic, ``px`` a
-monotone function of the column), so for every edge the first column where its test
-flips is found exactly by stepping from the seed, and a polygon's covered columns are the
-intersection of its three edges' half-lines, clipped to the depth buffer's
-:func:`renderlab.raster.setup.sample_bbox`. Hence every polygon covers exactly the samples
-the depth buffer covers (``samples_covered`` equals the depth buffer's).
+span starts (ends) is decided with the raster core's inside test
+(:func:`renderlab.raster.core.edge_inside`, the canonical-edge top-left rule, the same
+float64 expressions as the depth buffer). Along a sample row each edge's test is monotone
+in the column (``E = er - b (px - ox)`` is a monotone function of ``px`` in IEEE
+arithmetic, ``px`` a monotone function of the column), so for every edge the first column
+where its test flips is found exactly by stepping from the seed, and a polygon's covered
+columns are the intersection of its three edges' half-lines, clipped to the depth
+buffer's :func:`renderlab.raster.setup.sample_bbox`. Hence every polygon covers exactly
+the samples the depth buffer covers (``samples_covered`` equals the depth buffer's).
 
 *Depth.* The incremental depths drift (about one ulp per step) and differ in rounding
 from the depth buffer's NDC z, which is evaluated directly from the edge functions. Each
@@ -48,13 +33,14 @@ over the whole image plus the rounding of the depth buffer's expression, times 8
 the nearest candidate is nearer than every other by more than the sum of their guards,
 it is the depth buffer's winner too. Otherwise (near an intersection line, or coplanar
 faces) the close candidates are re-evaluated exactly with the depth buffer's expression
-and the smallest wins, ties to the earlier triangle in submission order: the depth
-buffer's "first drawn wins" (its test is strict ``<``). So the result equals the depth
-buffer's ``prim`` on every sample, even for exact ties (coincident coplanar faces), as
-long as the guard holds; ``depth_rechecks`` counts those exact evaluations.
+(:func:`renderlab.raster.core.depth_at`) and the smallest wins, ties to the earlier
+triangle in submission order: the depth buffer's "first drawn wins" (its test is strict
+``<``). So the result equals the depth buffer's ``prim`` on every sample, even for exact
+ties (coincident coplanar faces), as long as the guard holds; ``depth_rechecks`` counts
+those exact evaluations.
 
-Counters (``FragmentBuffer.stats``)
------------------------------------
+Counters
+--------
 ``depth_evaluations``: incremental depth evaluations in overlap spans (one per candidate
 per sample). ``depth_evaluations_saved``: what a depth buffer would do (one per covered
 sample per covering surface, ``samples_covered``) minus ``depth_evaluations``.
@@ -69,88 +55,63 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.rasterize import edge_setup
-from renderlab.raster.setup import canonical_area2, sample_bbox
-from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
-from renderlab.registry import Method
+from renderlab.raster.core import covers, depth_at, edge_inside, nearer, table_of
+from renderlab.raster.setup import triangle_bbox
+from renderlab.raster.triangles import TriangleList
 from renderlab.tolerances import TOL
 
-__all__ = ["scanline", "polygon_table", "scan_convert"]
+__all__ = ["polygon_table", "edge_table", "scan_convert", "scan"]
 
-#: Columns of the polygon table's float block ``P`` (m, _NP).
-_A0, _B0, _OX0, _OY0 = 0, 1, 2, 3      # edge 0 (v1 -> v2), then 1 (v2 -> v0), 2 (v0 -> v1)
-_Z0 = 12                                # z0, z1, z2
-_INVA = 15
-_ZX, _ZY, _ZR0 = 16, 17, 18             # -A/C, -B/C, z at (x=0, y=0)
-_GUARD = 19
-_NP = 20
+#: Columns of the polygon table ``P`` (m, _NP): the plane's depth gradients ``-A/C`` and
+#: ``-B/C``, its depth at raster (0, 0), and the rounding bound.
+_ZX, _ZY, _ZR0, _GUARD = 0, 1, 2, 3
+_NP = 4
 _EPS = np.finfo(np.float64).eps
 #: Safety factor on the rounding bounds of the depth comparison (``TOL.depth_guard_factor``).
 _GUARD_FACTOR = TOL.depth_guard_factor
 
 
 @njit(cache=True)
-def polygon_table(xy, z, offsets, width, height):
-    """Build the polygon table and the edge table from screen-space triangles.
+def polygon_table(xy, z, E, inva, valid, offsets, width, height):
+    """The polygon table: each polygon's plane, incremental depth and bounds.
 
     Parameters
     ----------
-    xy : (m, 3, 2) float64
-        Raster corners.
-    z : (m, 3) float64
-        NDC z of the corners.
+    xy, z : (m, 3, 2) and (m, 3) float64
+        The polygons' raster corners and the corners' NDC z.
+    E, inva, valid
+        The raster core's table (:func:`renderlab.raster.core.table_of`): its edge
+        functions, ``1 / (2 |area|)`` and whether it covers anything.
     offsets : (S, 2) float64
         Sample offsets.
     width, height : int
 
     Returns
     -------
-    P : (m, 20) float64
-        Per polygon: edge coefficients ``a, b, ox, oy`` of its three edges (the depth
-        buffer's :func:`edge_setup`), ``z0, z1, z2``, ``1 / area``, the plane's depth
-        gradients ``-A/C`` and ``-B/C``, its depth at raster (0, 0), and ``guard`` (bound on
-        |incremental depth - depth buffer's depth|).
-    topleft : (m, 3) bool
-        Top-left flag of each edge.
+    P : (m, 4) float64
+        Per polygon: the plane's depth gradients ``-A/C`` and ``-B/C``, its depth at
+        raster (0, 0), and ``guard`` (bound on |incremental depth - depth buffer's depth|).
     plane : (m, 4) float64
         ``A, B, C, D`` of ``A x + B y + C z + D = 0`` (raster x, y; NDC z).
-    edge_x : (m, 3, 3) float64
-        Edge table: for each edge an end point ``xa, ya`` and ``dx/dy`` (inf for a
-        horizontal edge).
     box : (m, 4) int64
         Sample bounding box ``i0, i1, j0, j1`` (the depth buffer's ``sample_bbox``); empty
         (``i0 > i1``) for degenerate triangles.
     """
     m = xy.shape[0]
     P = np.zeros((m, _NP))
-    topleft = np.zeros((m, 3), np.bool_)
     plane = np.zeros((m, 4))
-    edge_x = np.zeros((m, 3, 3))
     box = np.zeros((m, 4), np.int64)
     oxmin = offsets[:, 0].min()
     oxmax = offsets[:, 0].max()
     oymin = offsets[:, 1].min()
     oymax = offsets[:, 1].max()
     for t in range(m):
+        if not valid[t]:
+            box[t, 0], box[t, 1], box[t, 2], box[t, 3] = 0, -1, 0, -1
+            continue
         x0, y0, x1, y1, x2, y2 = (xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0], xy[t, 1, 1],
                                   xy[t, 2, 0], xy[t, 2, 1])
         z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
-        area = canonical_area2(x0, y0, x1, y1, x2, y2)
-        if area == 0.0 or not np.isfinite(area):
-            box[t, 0], box[t, 1], box[t, 2], box[t, 3] = 0, -1, 0, -1
-            continue
-        sign = 1.0 if area > 0.0 else -1.0
-        inva = 1.0 / (sign * area)
-        a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
-        a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
-        a2, b2, ox2, oy2, t2 = edge_setup(x0, y0, x1, y1, sign)
-        P[t, 0], P[t, 1], P[t, 2], P[t, 3] = a0, b0, ox0, oy0
-        P[t, 4], P[t, 5], P[t, 6], P[t, 7] = a1, b1, ox1, oy1
-        P[t, 8], P[t, 9], P[t, 10], P[t, 11] = a2, b2, ox2, oy2
-        topleft[t, 0], topleft[t, 1], topleft[t, 2] = t0, t1, t2
-        P[t, _Z0], P[t, _Z0 + 1], P[t, _Z0 + 2] = z0, z1, z2
-        P[t, _INVA] = inva
         # plane through the three (x, y, z) corners: (A, B, C) = (p1 - p0) x (p2 - p0)
         ux, uy, uz = x1 - x0, y1 - y0, z1 - z0
         vx, vy, vz = x2 - x0, y2 - y0, z2 - z0
@@ -173,28 +134,94 @@ def polygon_table(xy, z, offsets, width, height):
         g_inc = 4.0 * _EPS * mag * (width + ny + 4.0)
         xa = max(abs(x0), max(abs(x1), abs(x2))) + width + 2.0
         ya = max(abs(y0), max(abs(y1), abs(y2))) + height + 2.0
-        sa = abs(a0) + abs(a1) + abs(a2)
-        sb = abs(b0) + abs(b1) + abs(b2)
-        g_exact = 8.0 * _EPS * (sa * ya + sb * xa) * (abs(z0) + abs(z1) + abs(z2)) * inva
+        sa = abs(E[t, 0, 0]) + abs(E[t, 1, 0]) + abs(E[t, 2, 0])
+        sb = abs(E[t, 0, 1]) + abs(E[t, 1, 1]) + abs(E[t, 2, 1])
+        g_exact = 8.0 * _EPS * (sa * ya + sb * xa) * (abs(z0) + abs(z1) + abs(z2)) * inva[t]
         # the plane gradients themselves: cancellation in A, B relative to C
         g_plane = 8.0 * _EPS * ((abs(uy * vz) + abs(uz * vy)) * xa
                                 + (abs(uz * vx) + abs(ux * vz)) * ya) / abs(pc)
         P[t, _GUARD] = _GUARD_FACTOR * (g_inc + g_exact + g_plane)
-        # edge table
-        cx = (x0, x1, x2)
-        cy = (y0, y1, y2)
-        for k in range(3):
-            xa_, ya_ = cx[(k + 1) % 3], cy[(k + 1) % 3]
-            xb_, yb_ = cx[(k + 2) % 3], cy[(k + 2) % 3]
-            edge_x[t, k, 0] = xa_
-            edge_x[t, k, 1] = ya_
-            edge_x[t, k, 2] = (xb_ - xa_) / (yb_ - ya_) if yb_ != ya_ else np.inf
-        i0, i1, j0, j1 = sample_bbox(
-            min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-            min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-            oxmin, oxmax, oymin, oymax, width, height)
+        i0, i1, j0, j1 = triangle_bbox(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax,
+                                       width, height)
         box[t, 0], box[t, 1], box[t, 2], box[t, 3] = i0, i1, j0, j1
-    return P, topleft, plane, edge_x, box
+    return P, plane, box
+
+
+@njit(cache=True)
+def edge_table(xy, valid):
+    """The edge table: for each edge of each polygon an end point and the inverse slope.
+
+    Parameters
+    ----------
+    xy : (m, 3, 2) float64
+    valid : (m,) bool
+
+    Returns
+    -------
+    edge_x : (m, 3, 3) float64
+        Edge k (opposite corner k): ``xa, ya`` and ``dx/dy`` (inf for a horizontal edge);
+        the pointer to its polygon is the row.
+    """
+    m = xy.shape[0]
+    edge_x = np.zeros((m, 3, 3))
+    for t in range(m):
+        if not valid[t]:
+            continue
+        for k in range(3):
+            xa, ya = xy[t, (k + 1) % 3, 0], xy[t, (k + 1) % 3, 1]
+            xb, yb = xy[t, (k + 2) % 3, 0], xy[t, (k + 2) % 3, 1]
+            edge_x[t, k, 0] = xa
+            edge_x[t, k, 1] = ya
+            edge_x[t, k, 2] = (xb - xa) / (yb - ya) if yb != ya else np.inf
+    return edge_x
+
+
+# ----------------------------------------------------------------------- active edge list
+@njit(cache=True, inline="always")
+def _drop_finished(order, n, box, ny, g):
+    """Keep in ``order[:n]``, in order, the polygons whose last scan line is ``g`` or
+    later; their count."""
+    w = 0
+    for u in range(n):
+        p = order[u]
+        if box[p, 1] * ny + ny - 1 >= g:
+            order[w] = p
+            w += 1
+    return w
+
+
+@njit(cache=True, inline="always")
+def _advance_active_list(g, gs, py, prev_py, ny, nact, ptr, ordl, ordr, box, gmin, gmax,
+                         et_order, edge_x, P, ex, zrow):
+    """The active edge list at scan line ``g`` (``y = py``) from the one at the scan line
+    before (``prev_py``; ``gs``: the band's first): finished polygons dropped, the
+    survivors' crossings stepped (``x += dx/dy``, plane depth ``+= -B/C``), new polygons
+    added from the edge table. Returns the list's length and the edge table's pointer."""
+    n = _drop_finished(ordl, nact, box, ny, g)
+    _drop_finished(ordr, nact, box, ny, g)
+    nact = n
+    newfrom = 0
+    if g > gs:
+        step = py - prev_py
+        for u in range(nact):
+            p = ordl[u]
+            for k in range(3):
+                ex[p, k] += edge_x[p, k, 2] * step
+            zrow[p] += P[p, _ZY] * step
+        newfrom = nact
+    while ptr < gmin.shape[0] and gmin[ptr] <= g:
+        p = et_order[ptr]
+        if gmax[ptr] >= g:
+            ordl[nact] = p
+            ordr[nact] = p
+            nact += 1
+        ptr += 1
+    for u in range(newfrom, nact):
+        p = ordl[u]
+        for k in range(3):
+            ex[p, k] = edge_x[p, k, 0] + (py - edge_x[p, k, 1]) * edge_x[p, k, 2]
+        zrow[p] = P[p, _ZR0] + P[p, _ZY] * py
+    return nact, ptr
 
 
 @njit(cache=True, inline="always")
@@ -215,32 +242,50 @@ def _edge_bound(x, dxs, a, b, ox, er, tl, j0, j1):
     want = b < 0.0
     fc = False
     if c <= j1:
-        e = er - b * ((c + dxs) - ox)
-        fc = (((e > 0.0) | ((e == 0.0) & tl)) == want)
+        fc = edge_inside(er - b * ((c + dxs) - ox), tl) == want
     if c > j1 or fc:
         while c > j0:
-            e = er - b * ((c - 1 + dxs) - ox)
-            if (((e > 0.0) | ((e == 0.0) & tl)) == want):
+            if edge_inside(er - b * ((c - 1 + dxs) - ox), tl) == want:
                 c -= 1
             else:
                 break
     else:
         c += 1
         while c <= j1:
-            e = er - b * ((c + dxs) - ox)
-            if (((e > 0.0) | ((e == 0.0) & tl)) == want):
+            if edge_inside(er - b * ((c + dxs) - ox), tl) == want:
                 break
             c += 1
     return c
 
 
 @njit(cache=True, inline="always")
-def _exact_z(P, p, px, py):
-    """The depth buffer's NDC z of polygon ``p`` at (px, py), bit for bit."""
-    e0 = P[p, 0] * (py - P[p, 3]) - P[p, 1] * (px - P[p, 2])
-    e1 = P[p, 4] * (py - P[p, 7]) - P[p, 5] * (px - P[p, 6])
-    e2 = P[p, 8] * (py - P[p, 11]) - P[p, 9] * (px - P[p, 10])
-    return (e0 * P[p, _Z0] + e1 * P[p, _Z0 + 1] + e2 * P[p, _Z0 + 2]) * P[p, _INVA]
+def _span_on_row(p, i, py, dxs, E, TL, box, ex):
+    """Polygon ``p``'s covered columns ``[lo, hi)`` on the sample row ``y = py`` of pixel
+    row ``i`` (sample column offset ``dxs``), seeded by its crossings ``ex``; (-1, -1)
+    when it covers nothing there."""
+    j0 = box[p, 2]
+    j1 = box[p, 3]
+    lo = j0
+    hi = j1 + 1
+    if box[p, 0] > i or box[p, 1] < i:
+        hi = lo
+    for k in range(3):
+        if hi <= lo:
+            break
+        b = E[p, k, 1]
+        ox = E[p, k, 2]
+        er = E[p, k, 0] * (py - E[p, k, 3])
+        tl = TL[p, k]
+        if b == 0.0:
+            if not edge_inside(er - b * ((j0 + dxs) - ox), tl):
+                hi = lo
+        elif b < 0.0:
+            lo = max(lo, _edge_bound(ex[p, k], dxs, E[p, k, 0], b, ox, er, tl, j0, j1))
+        else:
+            hi = min(hi, _edge_bound(ex[p, k], dxs, E[p, k, 0], b, ox, er, tl, j0, j1))
+    if hi <= lo:
+        return -1, -1
+    return lo, hi
 
 
 @njit(cache=True, inline="always")
@@ -256,15 +301,146 @@ def _insertion_sort(order, n, key):
         order[w + 1] = v
 
 
+# ------------------------------------------------------------------------- in/out flags
+@njit(cache=True, inline="always")
+def _flag_on(p, onl, onpos, non):
+    """Turn polygon ``p``'s flag on: append it to the on-list ``onl[:non]``."""
+    onl[non] = p
+    onpos[p] = non
+    return non + 1
+
+
+@njit(cache=True, inline="always")
+def _flag_off(p, onl, onpos, non):
+    """Turn polygon ``p``'s flag off: the on-list's last entry takes its place."""
+    v = onpos[p]
+    non -= 1
+    last = onl[non]
+    onl[v] = last
+    onpos[last] = v
+    return non
+
+
+@njit(cache=True, inline="always")
+def _next_crossing(a_, b_, nact, ordl, ordr, lcol, rcol, big):
+    """Skip the polygons empty on the row; the next crossing column (``big``: none)."""
+    while a_ < nact and lcol[ordl[a_]] < 0:
+        a_ += 1
+    while b_ < nact and rcol[ordr[b_]] < 0:
+        b_ += 1
+    cl = lcol[ordl[a_]] if a_ < nact else big
+    cr = rcol[ordr[b_]] if b_ < nact else big
+    return a_, b_, min(cl, cr)
+
+
+@njit(cache=True, inline="always")
+def _nearest_in_span(c, nc, non, onl, zc, zrow, P, E, TL, inva, z, dxs, py, base, S, ids):
+    """Depth where more than one flag is on: columns ``[c, nc)`` of the on-list's
+    polygons, incrementally (``z' = z - A/C``); near a tie the depth buffer's own values
+    decide. Returns (incremental evaluations, exact rechecks)."""
+    evals = 0
+    rechecks = 0
+    for v in range(non):
+        p = onl[v]
+        zc[v] = zrow[p] + P[p, _ZX] * (c + dxs)
+    for j in range(c, nc):
+        best = 0
+        zb = zc[0]
+        for v in range(1, non):
+            if zc[v] < zb:
+                zb = zc[v]
+                best = v
+        evals += non
+        gb = P[onl[best], _GUARD]
+        close = False
+        for v in range(non):
+            if v != best and zc[v] - zb <= gb + P[onl[v], _GUARD]:
+                close = True
+                break
+        win = onl[best]
+        if close:
+            px = j + dxs
+            win = -1
+            zw = np.inf
+            for v in range(non):
+                p = onl[v]
+                if zc[v] - zb <= gb + P[p, _GUARD]:
+                    e = covers(E, TL, p, px, py)
+                    zz = depth_at(z, inva, p, e[1], e[2], e[3])
+                    rechecks += 1
+                    if win < 0 or nearer(zz, p, zw, win):
+                        zw = zz
+                        win = p
+        ids[base + j * S] = win
+        for v in range(non):
+            zc[v] += P[onl[v], _ZX]
+    return evals, rechecks
+
+
+@njit(cache=True, inline="always")
+def _walk_flags(nact, ordl, ordr, lcol, rcol, onl, onpos, zc, zrow, P, E, TL, inva, z, dxs,
+                py, base, S, width, ids, rec_flags):
+    """Walk one sample row's crossings left to right, turning flags on and off; between
+    two crossings one flag on names the surface, several call :func:`_nearest_in_span`.
+
+    Returns
+    -------
+    spans, single, overlap, evals, rechecks : int
+    """
+    a_ = 0
+    b_ = 0
+    non = 0
+    big = width + 2
+    spans = single = overlap = evals = rechecks = 0
+    while True:
+        a_, b_, c = _next_crossing(a_, b_, nact, ordl, ordr, lcol, rcol, big)
+        if c >= big:
+            break
+        while b_ < nact and (rcol[ordr[b_]] < 0 or rcol[ordr[b_]] == c):
+            if rcol[ordr[b_]] >= 0:
+                non = _flag_off(ordr[b_], onl, onpos, non)
+            b_ += 1
+        while a_ < nact and (lcol[ordl[a_]] < 0 or lcol[ordl[a_]] == c):
+            if lcol[ordl[a_]] >= 0:
+                non = _flag_on(ordl[a_], onl, onpos, non)
+            a_ += 1
+        if non == 0:
+            continue
+        a_, b_, nc = _next_crossing(a_, b_, nact, ordl, ordr, lcol, rcol, big)
+        spans += 1
+        if rec_flags.shape[0] > 0:
+            for j in range(c, nc):
+                rec_flags[base + j * S] = non
+        if non == 1:
+            # one flag on: the surface is known, no depth
+            p = onl[0]
+            for j in range(c, nc):
+                ids[base + j * S] = p
+            single += nc - c
+            continue
+        overlap += nc - c
+        ev, rc = _nearest_in_span(c, nc, non, onl, zc, zrow, P, E, TL, inva, z, dxs, py,
+                                  base, S, ids)
+        evals += ev
+        rechecks += rc
+    return spans, single, overlap, evals, rechecks
+
+
+# ------------------------------------------------------------------------------ the scan
 @njit(cache=True, parallel=True)
-def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples, offsets,
-                 width, height, band_h, nthreads, ids, counters, rec_g, rec_flags, rec_ael):
+def scan_convert(P, E, TL, inva, z, edge_x, box, et_order, gmin, gmax, dys, row_samples,
+                 offsets, width, height, band_h, nthreads, ids, counters, rec_g, rec_flags,
+                 rec_ael):
     """Scan-line visibility: the active edge list, spans, flags, incremental depth.
 
     Parameters
     ----------
-    P, topleft, edge_x, box
+    P, box
         From :func:`polygon_table`.
+    E, TL, inva, z
+        The raster core's table and the corners' NDC z.
+    edge_x
+        From :func:`edge_table`.
     et_order : (m,) int64
         Polygons sorted by first scan line (the edge table's buckets).
     gmin, gmax : (m,) int64
@@ -314,112 +490,36 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
             r0 = band * band_h
             r1 = min(height, r0 + band_h)
             gs = r0 * ny
-            ge = r1 * ny
-            covered = 0
-            evals = 0
-            rechecks = 0
-            spans = 0
-            single = 0
-            overlap = 0
-            nlines = 0
-            ael_max = 0
+            covered = evals = rechecks = spans = single = overlap = nlines = ael_max = 0
             # polygons already active at the band's first scan line, then the bucket pointer
             nact = 0
             ptr = np.searchsorted(gmin, gs)
             for u in range(ptr):
                 if gmax[u] >= gs:
-                    p = et_order[u]
-                    ordl[nact] = p
-                    ordr[nact] = p
+                    ordl[nact] = et_order[u]
+                    ordr[nact] = et_order[u]
                     nact += 1
-            newfrom = 0
             prev_py = 0.0
-            for g in range(gs, ge):
+            for g in range(gs, r1 * ny):
                 i = g // ny
                 r = g - i * ny
                 py = i + dys[r]
-                # drop finished polygons, keeping the order of the rest
-                w = 0
-                for u in range(nact):
-                    p = ordl[u]
-                    if box[p, 1] * ny + ny - 1 >= g:
-                        ordl[w] = p
-                        w += 1
-                w2 = 0
-                for u in range(nact):
-                    p = ordr[u]
-                    if box[p, 1] * ny + ny - 1 >= g:
-                        ordr[w2] = p
-                        w2 += 1
-                nact = w
-                # incremental update of the surviving edges (x += dx/dy, z row += -B/C)
-                if g > gs:
-                    step = py - prev_py
-                    for u in range(nact):
-                        p = ordl[u]
-                        for k in range(3):
-                            ex[p, k] += edge_x[p, k, 2] * step
-                        zrow[p] += P[p, _ZY] * step
-                newfrom = nact
-                if g == gs:
-                    newfrom = 0
-                # new polygons from the edge table
-                while ptr < m and gmin[ptr] <= g:
-                    p = et_order[ptr]
-                    if gmax[ptr] >= g:
-                        ordl[nact] = p
-                        ordr[nact] = p
-                        nact += 1
-                    ptr += 1
-                for u in range(newfrom, nact):
-                    p = ordl[u]
-                    for k in range(3):
-                        ex[p, k] = edge_x[p, k, 0] + (py - edge_x[p, k, 1]) * edge_x[p, k, 2]
-                    zrow[p] = P[p, _ZR0] + P[p, _ZY] * py
+                nact, ptr = _advance_active_list(g, gs, py, prev_py, ny, nact, ptr, ordl,
+                                                 ordr, box, gmin, gmax, et_order, edge_x, P,
+                                                 ex, zrow)
                 prev_py = py
                 nlines += 1
-                if nact > ael_max:
-                    ael_max = nact
+                ael_max = max(ael_max, nact)
                 if nact == 0:
                     continue
                 for q in range(nx):
                     s = row_samples[r, q]
                     dxs = offsets[s, 0]
                     base = i * width * S + s
-                    # exact crossings of every active polygon on this sample row
                     for u in range(nact):
                         p = ordl[u]
-                        j0 = box[p, 2]
-                        j1 = box[p, 3]
-                        lo = j0
-                        hi = j1 + 1
-                        if box[p, 0] > i or box[p, 1] < i:
-                            hi = lo
-                        for k in range(3):
-                            if hi <= lo:
-                                break
-                            a = P[p, 4 * k]
-                            b = P[p, 4 * k + 1]
-                            ox = P[p, 4 * k + 2]
-                            er = a * (py - P[p, 4 * k + 3])
-                            tl = topleft[p, k]
-                            if b == 0.0:
-                                e = er - b * ((j0 + dxs) - ox)
-                                if not ((e > 0.0) | ((e == 0.0) & tl)):
-                                    hi = lo
-                            elif b < 0.0:
-                                c = _edge_bound(ex[p, k], dxs, a, b, ox, er, tl, j0, j1)
-                                if c > lo:
-                                    lo = c
-                            else:
-                                c = _edge_bound(ex[p, k], dxs, a, b, ox, er, tl, j0, j1)
-                                if c < hi:
-                                    hi = c
-                        if hi <= lo:
-                            hi = lo = -1      # empty on this row
-                        lcol[p] = lo
-                        rcol[p] = hi
-                        covered += hi - lo
+                        lcol[p], rcol[p] = _span_on_row(p, i, py, dxs, E, TL, box, ex)
+                        covered += rcol[p] - lcol[p]
                     _insertion_sort(ordl, nact, lcol)
                     _insertion_sort(ordr, nact, rcol)
                     if g == rec_g and q == 0 and rec_ael.shape[0] > 0:
@@ -429,94 +529,14 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
                             rec_ael[u + 1, 0] = p
                             rec_ael[u + 1, 1] = lcol[p]
                             rec_ael[u + 1, 2] = rcol[p]
-                    # walk the crossings left to right; flags on between them
-                    a_ = 0
-                    b_ = 0
-                    non = 0
-                    while True:
-                        while a_ < nact and lcol[ordl[a_]] < 0:
-                            a_ += 1
-                        while b_ < nact and rcol[ordr[b_]] < 0:
-                            b_ += 1
-                        big = width + 2
-                        cl = lcol[ordl[a_]] if a_ < nact else big
-                        cr = rcol[ordr[b_]] if b_ < nact else big
-                        c = min(cl, cr)
-                        if c >= big:
-                            break
-                        while b_ < nact and (rcol[ordr[b_]] < 0 or rcol[ordr[b_]] == c):
-                            p = ordr[b_]
-                            if rcol[p] >= 0:
-                                # flag off
-                                v = onpos[p]
-                                non -= 1
-                                last = onl[non]
-                                onl[v] = last
-                                onpos[last] = v
-                            b_ += 1
-                        while a_ < nact and (lcol[ordl[a_]] < 0 or lcol[ordl[a_]] == c):
-                            p = ordl[a_]
-                            if lcol[p] >= 0:
-                                # flag on
-                                onl[non] = p
-                                onpos[p] = non
-                                non += 1
-                            a_ += 1
-                        if non == 0:
-                            continue
-                        while a_ < nact and lcol[ordl[a_]] < 0:
-                            a_ += 1
-                        while b_ < nact and rcol[ordr[b_]] < 0:
-                            b_ += 1
-                        cl = lcol[ordl[a_]] if a_ < nact else big
-                        cr = rcol[ordr[b_]] if b_ < nact else big
-                        nc = min(cl, cr)
-                        spans += 1
-                        if rec_flags.shape[0] > 0:
-                            for j in range(c, nc):
-                                rec_flags[base + j * S] = non
-                        if non == 1:
-                            # one flag on: the surface is known, no depth
-                            p = onl[0]
-                            for j in range(c, nc):
-                                ids[base + j * S] = p
-                            single += nc - c
-                            continue
-                        overlap += nc - c
-                        for v in range(non):
-                            p = onl[v]
-                            zc[v] = zrow[p] + P[p, _ZX] * (c + dxs)
-                        for j in range(c, nc):
-                            best = 0
-                            zb = zc[0]
-                            for v in range(1, non):
-                                if zc[v] < zb:
-                                    zb = zc[v]
-                                    best = v
-                            evals += non
-                            gb = P[onl[best], _GUARD]
-                            close = False
-                            for v in range(non):
-                                if v != best and zc[v] - zb <= gb + P[onl[v], _GUARD]:
-                                    close = True
-                                    break
-                            win = onl[best]
-                            if close:
-                                # near a tie: the depth buffer's own values decide
-                                px = j + dxs
-                                win = -1
-                                zw = np.inf
-                                for v in range(non):
-                                    p = onl[v]
-                                    if zc[v] - zb <= gb + P[p, _GUARD]:
-                                        zz = _exact_z(P, p, px, py)
-                                        rechecks += 1
-                                        if zz < zw or (zz == zw and p < win) or win < 0:
-                                            zw = zz
-                                            win = p
-                            ids[base + j * S] = win
-                            for v in range(non):
-                                zc[v] += P[onl[v], _ZX]
+                    sp, si, ov, ev, rc = _walk_flags(nact, ordl, ordr, lcol, rcol, onl,
+                                                     onpos, zc, zrow, P, E, TL, inva, z, dxs,
+                                                     py, base, S, width, ids, rec_flags)
+                    spans += sp
+                    single += si
+                    overlap += ov
+                    evals += ev
+                    rechecks += rc
             counters[band, 0] = covered
             counters[band, 1] = evals
             counters[band, 2] = rechecks
@@ -527,10 +547,26 @@ def scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys, row_samples
             counters[band, 7] = ael_max
 
 
-def _scan(tris: TriangleList, record: dict | None = None, row: int = -1):
-    """Run the scan-line kernel on a TriangleList: ids (H, W, S) int32 and counters.
+def scan(tris: TriangleList, row: int | None = None):
+    """Run the scan-line kernel on a TriangleList.
 
-    With ``record`` a dict, also fills it (see :func:`scanline`) for pixel row ``row``.
+    Parameters
+    ----------
+    tris : TriangleList
+    row : int, optional
+        Record (``renderlab explain``) the flags and the active list at this pixel row;
+        None records nothing.
+
+    Returns
+    -------
+    ids : (H, W, S) int32
+        The visible polygon (index into ``tris``) per sample, -1 for none.
+    counters : (8,) int64
+        See :func:`scan_convert` (summed over bands; the largest active list is the
+        bands' largest).
+    recorded : tuple or None
+        With ``row``: ``flags_on`` (H, W, S) int32, ``ael_tri`` (n,) int64 and
+        ``ael_cols`` (n, 2) int64 (see :func:`renderlab.visibility.scanline.scanline`).
     """
     h, w = tris.height, tris.width
     offsets = np.ascontiguousarray(tris.offsets, np.float64)
@@ -544,16 +580,16 @@ def _scan(tris: TriangleList, record: dict | None = None, row: int = -1):
     if m == 0 or h * w == 0 or not np.all(per_row == per_row[0]):
         if m and h * w:
             raise ValueError("sample pattern must have the same count on every row")
-        if record is not None:
-            record.update(flags_on=np.zeros((h, w, s), np.int32), row=int(row),
-                          ael_tri=np.zeros(0, np.int64), ael_cols=np.zeros((0, 2), np.int64),
-                          tri_face=tris.face.copy(), tri_xy=tris.xy.copy())
-        return ids, counters.sum(axis=0)
+        recorded = None
+        if row is not None:
+            recorded = (np.zeros((h, w, s), np.int32), np.zeros(0, np.int64),
+                        np.zeros((0, 2), np.int64))
+        return ids, counters.sum(axis=0), recorded
     row_samples = np.stack([np.flatnonzero(inv.ravel() == r) for r in range(ny)]).astype(np.int64)
-    P, topleft, _plane, edge_x, box = polygon_table(
-        np.ascontiguousarray(tris.xy, np.float64), np.ascontiguousarray(tris.z, np.float64),
-        offsets, w, h)
-    valid = box[:, 0] <= box[:, 1]
+    xy = np.ascontiguousarray(tris.xy, np.float64)
+    E, TL, inva, valid, z = table_of(tris)
+    P, _plane, box = polygon_table(xy, z, E, inva, valid, offsets, w, h)
+    edge_x = edge_table(xy, valid)
     g0 = np.where(valid, box[:, 0] * ny, np.iinfo(np.int64).max // 4)
     g1 = np.where(valid, box[:, 1] * ny + ny - 1, -1)
     et_order = np.argsort(g0, kind="stable").astype(np.int64)
@@ -563,80 +599,21 @@ def _scan(tris: TriangleList, record: dict | None = None, row: int = -1):
     band_h = max(1, min(32, -(-h // (4 * nthreads))))
     nbands = -(-h // band_h)
     counters = np.zeros((nbands, 8), np.int64)
-    on = record is not None
+    on = row is not None
     rec_flags = np.zeros(h * w * s if on else 0, np.int32)
     rec_ael = np.zeros((m + 1 if on else 0, 3), np.int64)
     rec_g = int(row) * ny if on and 0 <= row < h else -1
-    scan_convert(P, topleft, edge_x, box, et_order, gmin, gmax, dys.astype(np.float64),
+    scan_convert(P, E, TL, inva, z, edge_x, box, et_order, gmin, gmax, dys.astype(np.float64),
                  row_samples, offsets, w, h, band_h, nthreads, ids.reshape(-1), counters,
                  rec_g, rec_flags, rec_ael)
+    recorded = None
     if on:
         n = int(rec_ael[0, 0]) if rec_g >= 0 else 0
-        record.update(flags_on=rec_flags.reshape(h, w, s), row=int(row),
-                      ael_tri=rec_ael[1:n + 1, 0].copy(), ael_cols=rec_ael[1:n + 1, 1:].copy(),
-                      tri_face=tris.face.copy(), tri_xy=tris.xy.copy())
+        recorded = (rec_flags.reshape(h, w, s), rec_ael[1:n + 1, 0].copy(),
+                    rec_ael[1:n + 1, 1:].copy())
     c = counters.sum(axis=0)
     c[7] = counters[:, 7].max()
-    return ids, c
-
-
-def scanline(geometry, camera, front_mask=None, samples: int = 1,
-             record: dict | None = None) -> FragmentBuffer:
-    """Render visibility with the scan-line method.
-
-    Parameters
-    ----------
-    geometry : Geometry
-        World-space mesh: ``vertices`` (nv, 3), ``faces`` (nf, 3).
-    camera : CameraModel
-    front_mask : (nf,) bool or None
-        Faces to keep (back-face culling done by the caller); None keeps every face.
-    samples : int
-        Samples per pixel (``raster.samples.SUPPORTED_SAMPLES``).
-    record : dict, optional
-        ``renderlab explain`` (``render(record=True)``): read ``record["row"]`` (pixel row,
-        default the middle) and fill ``flags_on`` (H, W, S) int32 (flags on per sample:
-        depth was evaluated where > 1, saved elsewhere), ``ael_tri`` (n,) int64 (the active
-        list at that row's first scan line, screen-triangle indices), ``ael_cols`` (n, 2)
-        int64 (first covered column, one past the last; -1 when none), ``tri_face`` (m,)
-        and ``tri_xy`` (m, 3, 2) (the screen triangles). None: nothing recorded.
-
-    Returns
-    -------
-    FragmentBuffer
-        ``prim`` (H, W, S) int32, ``depth`` (H, W, S) float32, ``bary`` (H, W, S, 2)
-        float32, equal to the depth buffer's where the same triangle wins; ``stats``: the
-        setup counters plus ``method`` ('scanline'), ``samples_covered``,
-        ``depth_evaluations``, ``depth_evaluations_saved``, ``depth_rechecks``, ``spans``,
-        ``single_surface_samples``, ``overlap_samples``, ``scan_lines``, ``ael_max``.
-    """
-    tris = triangle_list(geometry, camera, front_mask, samples)
-    row = -1
-    if record is not None:
-        row = record.get("row")
-        row = tris.height // 2 if row is None else int(row)
-    ids, c = _scan(tris, record, row)
-    covered = int(c[0])
-    stats = {
-        "method": "scanline",
-        "samples_covered": covered,
-        "depth_evaluations": int(c[1]),
-        "depth_evaluations_saved": covered - int(c[1]),
-        "depth_rechecks": int(c[2]),
-        "spans": int(c[3]),
-        "single_surface_samples": int(c[4]),
-        "overlap_samples": int(c[5]),
-        "scan_lines": int(c[6]),
-        "ael_max": int(c[7]),
-    }
-    return fragments_from_ids(tris, ids, stats)
-
-
-METHOD = Method("scanline", "visibility", scanline,
-                "scan-line: edge table, active edge list, in/out flags; depth only where "
-                "spans overlap (section 5.1.4)", produces=frozenset({"record"}),
-                figures=("scanline_row", "scanline_coherence"),
-                explain="renderlab.explain.scanline")
+    return ids, c, recorded
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

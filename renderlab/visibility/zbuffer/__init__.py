@@ -21,8 +21,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
-
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.registry import Method, MethodOptions
 
@@ -32,9 +30,10 @@ __all__ = ["zbuffer", "ZbufferOptions", "METHOD"]
 class ZbufferOptions(MethodOptions):
     """``render.zbuffer``."""
 
-    implementation: Literal["kernel", "reference"] = Field(
-        "kernel", description="kernel: compiled, parallel; reference: the readable plain "
-                              "Python version of the same algorithm (slow: small images)")
+    #: kernel: the compiled rasterizer, parallel over bands of rows; reference: the
+    #: chapter's depth-buffer algorithm in plain Python, the same buffers bit for bit
+    #: (slow: small images).
+    implementation: Literal["kernel", "reference"] = "kernel"
 
 
 def zbuffer(geometry, camera, front_mask=None, samples: int = 1, *,

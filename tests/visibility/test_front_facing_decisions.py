@@ -1,4 +1,4 @@
-"""front_facing's fused kernel decides every face exactly as the two-step test it replaced.
+"""front_facing (one compiled pass) decides every face exactly as the two-step test.
 
 The two-step test is ``V.N`` and ``|V| |N|`` from :func:`view_dot_normal`, then
 ``not (V.N > TOL.edge_on * |V| |N|)``; the mesh mixes front, back, degenerate (zero
@@ -30,7 +30,7 @@ def _soup(seed=3):
 
 @pytest.mark.parametrize("parallel", [False, True], ids=["one thread", "all threads"])
 @pytest.mark.parametrize("kind", ["perspective", "orthographic"])
-def test_fused_front_facing_equals_the_two_step_test(kind, parallel, monkeypatch):
+def test_front_facing_equals_the_two_step_test(kind, parallel, monkeypatch):
     monkeypatch.setattr(_threads, "PARALLEL_MIN", 0 if parallel else 10**12)
     g = _soup()
     cam = look_at((0, 0, 6), (0.1, 0.2, 0), kind=kind)

@@ -1,6 +1,6 @@
 """The pipeline's output guard counts non-finite pixels in one compiled pass; the counts
-equal the numpy expressions they replaced, for NaN, +-Inf in colour, alpha and depth, and
-+inf depth on background (allowed) versus on a covered pixel (counted)."""
+equal plain numpy expressions of the same checks, for NaN, +-Inf in colour, alpha and
+depth, and +inf depth on background (allowed) versus on a covered pixel (counted)."""
 
 import numpy as np
 import pytest
