@@ -217,8 +217,8 @@ def test_each_closure_holds_the_kernels_and_modules_the_module_refers_to():
         "renderlab.shading.fast_phong": {"shading.illumination", "tolerances"},
         "renderlab.shading.composite": {"raster.fragment_lists"},
         "renderlab.raster.rasterize": {"raster.setup", "tolerances"},
-        "renderlab.visibility.abuffer": {"raster.rasterize", "raster.setup",
-                                         "raster.fragment_lists", "tolerances"},
+        "renderlab.visibility.abuffer.kernel": {"raster.rasterize", "raster.setup",
+                                                "raster.core", "tolerances"},
         "renderlab.visibility.depth_sort": {"raster.rasterize", "raster.setup", "tolerances"},
     }
     for name, deps in expected.items():

@@ -1,4 +1,5 @@
-"""The A-buffer (course section 3): fragment lists with coverage masks, and compositing.
+"""The A-buffer (course section 5.1, method 3): fragment lists with coverage masks, and
+compositing.
 
 * opaque scenes: per sample the nearest fragment is the depth buffer's answer, bitwise
   (prim, depth, bary), on every config scene and on random scenes, for 1 and 4 samples;

@@ -1,5 +1,9 @@
 """A-buffer figures (section 5.1, method 3): fragments per pixel, and a zoom on an edge pixel
-showing each fragment's coverage-mask bits and the composited result."""
+showing each fragment's coverage-mask bits and the composited result.
+
+The zoomed pixel is the most informative one (:func:`edge_pixel`): several fragments and
+partial coverage where there are any. At one sample per pixel with opaque surfaces every
+list holds one fully covering fragment; the figures say so and zoom on a silhouette."""
 
 from __future__ import annotations
 
@@ -8,6 +12,10 @@ import numpy as np
 from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 
 __all__ = ["explain_part", "fragment_lists", "edge_pixel", "describe"]
+
+#: What the figures say when every list holds one fully covering fragment.
+TRIVIAL = ("{s} sample per pixel, opaque: every list holds the one surface seen at the "
+           "pixel centre; render.samples=4 (or more) shows partial coverage masks")
 
 
 def fragment_lists(ctx):
@@ -32,27 +40,55 @@ def fragment_lists(ctx):
 
 
 def edge_pixel(lists) -> tuple[int, int] | None:
-    """An edge pixel: among pixels with the most fragments, one where a fragment covers only
-    some of the samples (nearest the image centre); None when there is none."""
+    """The most informative pixel to zoom on; None when no list has a fragment.
+
+    In order of preference: several fragments, one of them covering only some of the
+    samples; several fragments; a partial coverage mask; then, where every list holds one
+    fully covering fragment (one sample per pixel, opaque surfaces), a silhouette pixel:
+    its fragment's face differs from a neighbour's (or a neighbour sees nothing). Among
+    the preferred ones: the most fragments, then the nearest the image centre.
+    """
+    h, w, s = lists.height, lists.width, lists.samples
+    lengths = np.diff(lists.pixel_start)
+    if not len(lists.frag_mask):
+        return None
+    full = np.uint64((1 << s) - 1) if s < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+    pix = np.repeat(np.arange(w * h), lengths)
+    partial = np.zeros(w * h, bool)
+    partial[pix[lists.frag_mask != full]] = True
+    several = lengths >= 2
+    for cand in (several & partial, several, partial, _silhouette(lists, lengths),
+                 lengths > 0):
+        if cand.any():
+            break
+    cand = np.flatnonzero(cand)
+    best = cand[lengths[cand] == lengths[cand].max()]
+    i, j = np.divmod(best, w)
+    k = np.argmin((i - h / 2) ** 2 + (j - w / 2) ** 2)
+    return int(i[k]), int(j[k])
+
+
+def _silhouette(lists, lengths) -> np.ndarray:
+    """(H*W,) bool: covered pixels whose first fragment's face differs from a 4-neighbour's
+    (-1 where a neighbour's list is empty)."""
+    h, w = lists.height, lists.width
+    face = np.full(h * w, -1, np.int64)
+    covered = lengths > 0
+    face[covered] = lists.frag_face[lists.pixel_start[:-1][covered]]
+    face = np.pad(face.reshape(h, w), 1, constant_values=-2)   # the border: not a neighbour
+    mid = face[1:-1, 1:-1]
+    edge = np.zeros((h, w), bool)
+    for nb in (face[:-2, 1:-1], face[2:, 1:-1], face[1:-1, :-2], face[1:-1, 2:]):
+        edge |= (nb != -2) & (nb != mid)
+    return (edge & (mid >= 0)).reshape(-1)
+
+
+def _trivial(lists) -> bool:
+    """Whether every list holds at most one fragment covering every sample."""
     s = lists.samples
     full = np.uint64((1 << s) - 1) if s < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
-    partial = lists.frag_mask != full
-    n = len(lists.frag_mask)
-    if not n:
-        return None
-    pix = np.repeat(np.arange(lists.width * lists.height), np.diff(lists.pixel_start))
-    has_partial = np.zeros(lists.width * lists.height, bool)
-    has_partial[pix[partial]] = True
-    lengths = np.diff(lists.pixel_start)
-    cand = np.flatnonzero(has_partial & (lengths >= 2))
-    if not len(cand):
-        cand = np.flatnonzero(has_partial)
-    if not len(cand):
-        cand = np.flatnonzero(lengths > 0)
-    best = cand[lengths[cand] == lengths[cand].max()]
-    i, j = np.divmod(best, lists.width)
-    k = np.argmin((i - lists.height / 2) ** 2 + (j - lists.width / 2) ** 2)
-    return int(i[k]), int(j[k])
+    return bool(np.diff(lists.pixel_start).max(initial=0) <= 1
+                and (lists.frag_mask == full).all())
 
 
 def explain_part(ctx):
@@ -65,7 +101,9 @@ def explain_part(ctx):
     numbers : dict
         ``fragments`` (summed list lengths), ``run_fragments`` / ``fragments_built`` (the
         method's counters), ``max_list_length``, ``zoom`` (pixel, its fragments front to
-        back: face, NDC z, mask bits, and the composited RGB), ``note``.
+        back: face, NDC z, mask bits, and the composited RGB), ``note``, ``trivial``
+        (what the figures say when every list holds one fully covering fragment, else
+        None; the zoom then shows a silhouette pixel).
     """
     from matplotlib.patches import Rectangle
 
@@ -79,6 +117,10 @@ def explain_part(ctx):
     im = show_image(ax, lengths, f"A-buffer: {lists.n_fragments} fragments in the lists",
                     cmap="magma", vmin=0, vmax=max(1, int(lengths.max(initial=0))))
     fig.colorbar(im, ax=ax, shrink=0.8, label="fragments per pixel")
+    trivial = TRIVIAL.format(s=lists.samples) if _trivial(lists) else None
+    if trivial:
+        ax.set_xlabel(f"{stats.get('fragments_built')} fragments built, the hidden ones "
+                      f"dropped.\n{trivial}", fontsize=7)
     px = edge_pixel(lists)
     if px is not None:
         ax.add_patch(Rectangle((px[1], px[0]), 1, 1, fill=False, ec="cyan", lw=1.5))
@@ -102,7 +144,8 @@ def explain_part(ctx):
                 "mask_bit_order": "bit s = sample s (row-major over the sample grid)",
                 "fragments_front_to_back": frags, "composited_rgb": rgb}
         r0, r1, c0, c1 = max(0, i - 4), min(h, i + 5), max(0, j - 4), min(w, j + 5)
-        show_image(a, srgb_image(r.image)[r0:r1, c0:c1], f"pixel ({i}, {j}) and around")
+        show_image(a, srgb_image(r.image)[r0:r1, c0:c1],
+                   f"{'silhouette ' if trivial else ''}pixel ({i}, {j}) and around")
         a.add_patch(Rectangle((j - c0, i - r0), 1, 1, fill=False, ec="cyan", lw=2))
         colours = [f"C{k % 10}" for k in range(len(frags))]
         b.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec="k"))
@@ -126,10 +169,13 @@ def explain_part(ctx):
         c.text(0, 1, "\n".join(lines), va="top", family="monospace", fontsize=7)
         c.add_patch(Rectangle((0.75, 0.02), 0.2, 0.2, transform=c.transAxes,
                               color=srgb_image(r.image[i:i + 1, j:j + 1])[0, 0] / 255.0))
+    if trivial:
+        fig.suptitle(trivial, fontsize=8)
     zoom_png = png_bytes(fig)
     numbers = {"fragments": int(lengths.sum()), "run_fragments": stats.get("fragments"),
                "fragments_built": stats.get("fragments_built"),
-               "max_list_length": int(lengths.max(initial=0)), "zoom": zoom, "note": note}
+               "max_list_length": int(lengths.max(initial=0)), "zoom": zoom, "note": note,
+               "trivial": trivial}
     return {"abuffer_fragments": ("abuffer_fragments.png", frag_png),
             "abuffer_zoom": ("abuffer_zoom.png", zoom_png)}, numbers
 
