@@ -219,7 +219,7 @@ def test_each_closure_holds_the_kernels_and_modules_the_module_refers_to():
         "renderlab.raster.rasterize": {"raster.setup", "tolerances"},
         "renderlab.visibility.abuffer": {"raster.rasterize", "raster.setup",
                                          "raster.fragment_lists", "tolerances"},
-        "renderlab.visibility.depth_sort": {"raster.rasterize", "raster.setup", "tolerances"},
+        "renderlab.visibility.depth_sort.kernel": {"raster.rasterize", "raster.setup", "tolerances"},
     }
     for name, deps in expected.items():
         assert {f"renderlab.{d}" for d in deps} <= set(_jit.import_closure(name)), name

@@ -30,6 +30,11 @@ class Context:
     row: int
     reference: object = None
 
+    def reshade(self, fragments) -> np.ndarray:
+        """:func:`reshade` with this context: for the figure modules of method packages,
+        which may not import :mod:`renderlab.explain`."""
+        return reshade(self, fragments)
+
 
 def reshade(ctx: Context, fragments) -> np.ndarray:
     """Shade and resolve ``fragments`` exactly as the pipeline does for ``ctx``'s render.

@@ -34,7 +34,8 @@ from renderlab.raster.samples import sample_offsets
 from renderlab.tolerances import TOL
 
 __all__ = ["ScreenTriangles", "prepare", "project_vertices", "classify_faces", "clip_faces",
-           "canonical_area2", "sample_bbox", "CULLED", "OUTSIDE", "CLIP", "EMPTY", "DRAW"]
+           "canonical_area2", "sample_bbox", "triangle_sample_box",
+           "CULLED", "OUTSIDE", "CLIP", "EMPTY", "DRAW"]
 
 #: Face status codes written by :func:`classify_faces`.
 CULLED, OUTSIDE, CLIP, EMPTY, DRAW = 0, 1, 2, 3, 4
@@ -100,6 +101,18 @@ def sample_bbox(xmin, xmax, ymin, ymax, oxmin, oxmax, oymin, oymax, width, heigh
     if j0 > j1 or i0 > i1:
         return 0, -1, 0, -1
     return int(i0), int(i1), int(j0), int(j1)
+
+
+@njit(cache=True, inline="always")
+def triangle_sample_box(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax, width, height):
+    """The pixel rows/columns whose samples the triangle with raster corners (x0, y0),
+    (x1, y1), (x2, y2) may cover: :func:`sample_bbox` of its corners, and empty
+    (``i0 > i1``) when its canonical area is zero (it covers no sample)."""
+    if canonical_area2(x0, y0, x1, y1, x2, y2) == 0.0:
+        return 0, -1, 0, -1
+    return sample_bbox(min(x0, min(x1, x2)), max(x0, max(x1, x2)),
+                       min(y0, min(y1, y2)), max(y0, max(y1, y2)),
+                       oxmin, oxmax, oymin, oymax, width, height)
 
 
 @njit(cache=True, parallel=True)
@@ -312,11 +325,9 @@ def clip_faces(clip_list, vertices, faces, m, drow, scr, attr, width, height, gu
             x0, y0 = sub_scr[ns, 0, 0], sub_scr[ns, 0, 1]
             x1, y1 = sub_scr[ns, 1, 0], sub_scr[ns, 1, 1]
             x2, y2 = sub_scr[ns, 2, 0], sub_scr[ns, 2, 1]
-            i0, i1, j0, j1 = sample_bbox(
-                min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-                min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-                oxmin, oxmax, oymin, oymax, width, height)
-            if i0 > i1 or j0 > j1 or canonical_area2(x0, y0, x1, y1, x2, y2) == 0.0:
+            i0, i1, j0, j1 = triangle_sample_box(x0, y0, x1, y1, x2, y2,
+                                                 oxmin, oxmax, oymin, oymax, width, height)
+            if i0 > i1 or j0 > j1:
                 sub_status[ns] = EMPTY
             else:
                 sub_status[ns] = DRAW

@@ -149,7 +149,7 @@ def face_on_pair():
 @pytest.mark.parametrize("scene", ["tilted", "face_on"])
 @pytest.mark.parametrize("samples", [1, 4])
 def test_depth_sort_settles_tie_groups_with_the_depth_buffers_depths(scene, samples):
-    from renderlab.visibility.depth_sort import _depth_sort, _paint
+    from renderlab.visibility.depth_sort.kernel import paint as _paint, run as _depth_sort
     from renderlab.visibility.zbuffer import zbuffer
 
     if scene == "tilted":
@@ -190,7 +190,7 @@ def test_depth_sort_equals_depth_buffer_on_coplanar_stacks(seed, crossing):
     """2 to 5 coplanar squares, with triangles crossing their plane (splits of tie group
     members, whose pieces take their place in the group): every sample as the depth
     buffer, binned or not."""
-    from renderlab.visibility.depth_sort import _depth_sort
+    from renderlab.visibility.depth_sort.kernel import run as _depth_sort
     from renderlab.visibility.zbuffer import zbuffer
 
     rng = np.random.default_rng(seed)

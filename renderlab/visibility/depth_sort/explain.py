@@ -4,10 +4,11 @@ outlined, each reorder and split labelled with the test that decided it.
 
 Every frame is the real partial painting: the recorded pieces (``record["pieces"]``) are
 painted in the recorded order with the method's own ``_paint`` kernel, and the samples are
-shaded and resolved as the pipeline does (:func:`renderlab.explain._context.reshade`).
-A frame has two panels side by side, each the image upscaled by an integer factor: on
-the left the painting alone, on the right the same with the annotations. The left panel of
-the last frame is the depth-sort render itself, pixel for pixel (``image.png``).
+shaded and resolved as the pipeline does (``ctx.reshade``). A frame has two titled
+panels side by side, each the image upscaled by an integer factor: on the left the painting
+alone, on the right the same with the outlines of the pieces, each outline clipped to its
+panel; the caption below names the step. The left panel of the last frame is the
+depth-sort render itself, pixel for pixel (``image.png``).
 """
 
 from __future__ import annotations
@@ -18,13 +19,21 @@ import numpy as np
 
 from renderlab.draw import scale_for, srgb_image
 
-__all__ = ["explain_part", "MAX_FRAMES", "replay_ids", "FILE", "describe"]
+__all__ = ["explain_part", "MAX_FRAMES", "replay_ids", "FILE", "describe", "TITLES",
+           "JUST_PAINTED", "SPLIT_PIECE"]
 
 FILE = "depth_sort_animation.png"
 #: At most this many painting frames; above it each frame paints a batch of surfaces.
 MAX_FRAMES = 60
 _EVENTS_LISTED = 200
 _LABEL_H = 52
+#: Height of the panels' title strip, and the gap between the panels (pixels).
+_TITLE_H = 16
+_GAP = 8
+#: Outline colours: the pieces just painted, and the pieces made by splits.
+JUST_PAINTED = (0, 230, 255)
+SPLIT_PIECE = (255, 220, 0)
+TITLES = ("the painting so far", "pieces: just painted (cyan), split (yellow)")
 
 
 def replay_ids(record, upto: int, ids=None, start: int = 0) -> np.ndarray:
@@ -44,7 +53,7 @@ def replay_ids(record, upto: int, ids=None, start: int = 0) -> np.ndarray:
     (H, W, S) int32
         Position in ``order`` of the last piece painted over each sample; -1 for none.
     """
-    from renderlab.visibility.depth_sort import _paint
+    from renderlab.visibility.depth_sort.kernel import paint
 
     off = np.ascontiguousarray(record["offsets"], np.float64)
     if ids is None:
@@ -53,7 +62,7 @@ def replay_ids(record, upto: int, ids=None, start: int = 0) -> np.ndarray:
     if len(sel) and ids.size:
         # over the earlier painting, with the tie groups (coplanar overlaps settled per
         # sample by depth, as the method does)
-        _paint(np.ascontiguousarray(record["pieces"][sel]), off, int(record["band_h"]), ids,
+        paint(np.ascontiguousarray(record["pieces"][sel]), off, int(record["band_h"]), ids,
                record.get("ties"), start)
     return ids
 
@@ -108,7 +117,6 @@ def explain_part(ctx):
     """
     from PIL import Image, ImageDraw, ImageFont
 
-    from renderlab.explain._context import reshade
     from renderlab.raster.triangles import triangle_list
 
     r = ctx.result
@@ -137,19 +145,24 @@ def explain_part(ctx):
     frames = []
     for n, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
         replay_ids(rec, b, ids, a)
-        img = srgb_image(reshade(ctx, _frame_fragments(ctx, rec, tris, face_row, ids, final)))
+        img = srgb_image(ctx.reshade(_frame_fragments(ctx, rec, tris, face_row, ids, final)))
         big = np.repeat(np.repeat(img, f, axis=0), f, axis=1)
-        canvas = Image.new("RGB", (2 * w * f + 8, h * f + _LABEL_H), (255, 255, 255))
-        canvas.paste(Image.fromarray(big), (0, 0))
-        canvas.paste(Image.fromarray(big), (w * f + 8, 0))
-        d = ImageDraw.Draw(canvas)
-        x0 = w * f + 8
+        canvas = Image.new("RGB", (2 * w * f + _GAP, _TITLE_H + h * f + _LABEL_H),
+                           (255, 255, 255))
+        canvas.paste(Image.fromarray(big), (0, _TITLE_H))
+        # the outlines are drawn on the right panel alone, so PIL clips them to it
+        right = Image.fromarray(big)
+        d = ImageDraw.Draw(right)
         done = set(order[:b].tolist())
         for t in split_rows:
             if int(t) in done:
-                d.polygon([(x0 + x * f, y * f) for x, y in rec["pieces"][t]], outline=(255, 220, 0))
+                d.polygon([(x * f, y * f) for x, y in rec["pieces"][t]], outline=SPLIT_PIECE)
         for t in order[a:b]:
-            d.polygon([(x0 + x * f, y * f) for x, y in rec["pieces"][t]], outline=(0, 230, 255))
+            d.polygon([(x * f, y * f) for x, y in rec["pieces"][t]], outline=JUST_PAINTED)
+        canvas.paste(right, (w * f + _GAP, _TITLE_H))
+        d = ImageDraw.Draw(canvas)
+        for x, title in ((0, TITLES[0]), (w * f + _GAP, TITLES[1])):
+            d.text((x + 2, 2), title, fill=(0, 0, 0), font=font)
         here = [e for e in events if a <= e["step"] < b] if b < k or not events else \
             [e for e in events if e["step"] >= a]
         text = (f"step {n + 1}/{len(bounds) - 1}: painted {b} of {k} pieces "
@@ -158,7 +171,7 @@ def explain_part(ctx):
             text += f"\nbefore painting: {_label(e, rec)}"
         if len(here) > 2:
             text += f"  (+{len(here) - 2} more events)"
-        d.multiline_text((4, h * f + 3), text, fill=(0, 0, 0), font=font)
+        d.multiline_text((4, _TITLE_H + h * f + 3), text, fill=(0, 0, 0), font=font)
         frames.append(canvas)
     buf = io.BytesIO()
     frames[0].save(buf, format="PNG", save_all=True, append_images=frames[1:],
@@ -167,8 +180,9 @@ def explain_part(ctx):
     numbers = {"pieces_painted": int(k),
                "pieces_split": int(np.count_nonzero(rec["piece_split"][order])),
                "frames": len(frames), "pieces_per_frame": int(batch),
-               "frame_layout": {"scale": int(f), "render_box": [0, 0, w * f, h * f],
-                                "annotated_box": [w * f + 8, 0, w * f, h * f]},
+               "frame_layout": {"scale": int(f), "render_box": [0, _TITLE_H, w * f, h * f],
+                                "annotated_box": [w * f + _GAP, _TITLE_H, w * f, h * f],
+                                "titles": list(TITLES)},
                "reorders": int(reorders), "splits": int(len(events) - reorders),
                "events": events[:_EVENTS_LISTED],
                "replay_matches_render": replay_ok,

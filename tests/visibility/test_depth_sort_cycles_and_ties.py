@@ -1,5 +1,7 @@
-"""Depth sorting: regressions found against the depth buffer (random interpenetrating
-triangles, the camera of ``test_11``'s ``test_random_interpenetrating_triangles_...``)."""
+"""Depth sorting equals the depth buffer on hard cases of cycles and ties: no false cycle
+after a split, coincident triangles (the first submitted wins), a cycle broken at another
+link of its chain, pieces that touch at a corner (the camera of
+``test_depth_sort.test_random_interpenetrating_triangles_split_equals_zbuffer``)."""
 
 import numpy as np
 import pytest
@@ -20,7 +22,7 @@ def _render(tris, samples):
 
 
 def _near_ties_only(a, b, rel=tol.f32, max_count=3):
-    """The rule of ``test_11``'s helper: the methods may disagree only at a few samples
+    """The rule of ``test_depth_sort``'s helper: the methods may disagree only at a few samples
     where the two winners' depths tie (round-off at an intersection line)."""
     bad = a.prim != b.prim
     assert bad.sum() <= max_count, bad.sum()

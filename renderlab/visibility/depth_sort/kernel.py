@@ -1,11 +1,16 @@
-"""The depth-sorting method, the painter's algorithm (course section 5.1.5).
+"""The depth-sorting method's compiled path (course section 5.1.5): the order of
+:mod:`.reference`, found faster.
 
 The course: sort the surfaces by decreasing depth, then scan-convert them in that order,
 farthest first, each covering what was painted before; a surface ``S`` whose depth extent
 overlaps another ``S'`` needs further comparisons before it may be painted, and surfaces that
 intersect (or overlap cyclically) defeat a plain sort.
 
-What renderlab does (Newell, Newell and Sancha's version of it):
+What the kernel does (Newell, Newell and Sancha's version of it), the steps of
+:func:`_paint_order` (sort: ``_sorted_rows``; the front surface ``S`` and the first ``S'``
+that blocks it: ``_blocker_on_stack``, ``_blocker_in_tiles`` / ``_blocker_in_list``, each
+comparison through ``_compare_and_tie``; the swap; the split: ``_split_cycle``) and
+:func:`paint`:
 
 1. Work on the culled and clipped screen-space triangles
    (:func:`renderlab.raster.triangles.triangle_list`): raster x, y and NDC z. NDC z is affine
@@ -59,13 +64,13 @@ What renderlab does (Newell, Newell and Sancha's version of it):
    The pieces are put back at the front of the list, ahead of the chain, which no longer
    holds: every triangle counts as unmoved again, so only fresh moves detect a cycle.
 4. Paint: every triangle, in the final order, writes its index into every sample it covers
-   with the depth buffer's own coverage rule (canonical edges, top-left ties, the helpers of
-   :mod:`renderlab.raster.rasterize`), later ones overwriting earlier ones, except on a
+   with the depth buffer's own coverage rule (the raster core's table and inside test,
+   :mod:`renderlab.raster.core`), later ones overwriting earlier ones, except on a
    sample already painted by a member of its own tie group: there it wins only if its
-   source triangle's NDC z at the sample, computed with the depth buffer's own float64
-   expression, is smaller, or equal and submitted first (the depth buffer's strict ``<``
-   in submission order). So coplanar overlaps give the depth buffer's z-fighting pattern
-   bit for bit, deterministically (``tests/stress/test_05_coplanar.py``). Then
+   source triangle's NDC z at the sample (:func:`renderlab.raster.core.depth_at`) is
+   smaller, or equal and submitted first (:func:`renderlab.raster.core.nearer`). So
+   coplanar overlaps give the depth buffer's z-fighting pattern bit for bit,
+   deterministically (``tests/stress/test_05_coplanar.py``). Then
    :func:`~renderlab.raster.triangles.fragments_from_ids` gives the exact depth and
    perspective-correct barycentrics of the winner at each sample.
 
@@ -96,17 +101,19 @@ overlap by ~1e-14 pixel, a cycle that no split can break.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
+from renderlab.raster.core import covers, depth_at, nearer, table_of
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.rasterize import edge_setup
-from renderlab.raster.setup import canonical_area2, sample_bbox
+from renderlab.raster.setup import canonical_area2, triangle_sample_box
 from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
-from renderlab.registry import Method, MethodOptions
+from renderlab.scene.normals import _find
 from renderlab.tolerances import TOL
 
-__all__ = ["depth_sort"]
+__all__ = ["run", "paint", "paint_ties", "fill_record", "TEST_NAMES"]
 
 #: Record layout of one triangle (float64 row): x0 y0 x1 y1 x2 y2 | z0 z1 z2 | invw0..2 |
 #: depth0..2 | bary (corner-major, 3 x 3). The walk keeps the first ``_W`` columns (what
@@ -152,9 +159,8 @@ def _derive_corners(x0, y0, x1, y1, x2, y2, z0, z1, z2, D, B, t, oxmin, oxmax, o
         return False
     D[t, 2] = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area
     D[t, 3] = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area
-    i0, i1, j0, j1 = sample_bbox(min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-                                 min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-                                 oxmin, oxmax, oymin, oymax, width, height)
+    i0, i1, j0, j1 = triangle_sample_box(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax,
+                                         width, height)
     B[t, 0], B[t, 1], B[t, 2], B[t, 3] = i0, i1, j0, j1
     return i0 <= i1 and j0 <= j1
 
@@ -218,7 +224,7 @@ def _compare(T, D, B, face, p, q):
     later (or is the same face: pieces of one face never overlap), so that the first
     submitted is painted last; otherwise only test 6 can pass. When such a pass (test 4)
     finds the two in one plane both ways and overlapping on screen, it returns ``_TIE``:
-    the painter's order is undefined there, and ``_paint`` settles their common samples
+    the painter's order is undefined there, and :func:`paint` settles their common samples
     with the depth buffer's own depths (a *tie group*).
     """
     if D[q, 1] < D[p, 0] or (D[q, 1] == D[p, 0] and D[q, 0] < D[p, 1]):
@@ -687,11 +693,9 @@ def _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width, height):
         x0, y0, x1, y1 = xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0], xy[t, 1, 1]
         x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
         zmax[t] = max(z[t, 0], max(z[t, 1], z[t, 2]))
-        if canonical_area2(x0, y0, x1, y1, x2, y2) != 0.0:
-            i0, i1, j0, j1 = sample_bbox(min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-                                         min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-                                         oxmin, oxmax, oymin, oymax, width, height)
-            valid[t] = i0 <= i1 and j0 <= j1
+        i0, i1, j0, j1 = triangle_sample_box(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin,
+                                             oymax, width, height)
+        valid[t] = i0 <= i1 and j0 <= j1
     R = np.nonzero(valid)[0]
     R = R[_stable_argsort_desc(zmax[R])]
     nR = R.shape[0]
@@ -714,6 +718,207 @@ def _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width, height):
         src[r] = t
         _derive(G, D, B, r, oxmin, oxmax, oymin, oymax, width, height)
     return T, G, face, D, B, src
+
+
+@njit(cache=True)
+def _compare_and_tie(G, D, B, face, p, c, ties, tied, counters):
+    """Compare ``p`` with ``c`` (:func:`_compare`), count it, and note a coplanar tie.
+
+    A tie (``_TIE``) is entered in ``ties`` and both rows marked in ``tied``; for the
+    order it counts as test 4 passed. Returns the test that passed (1..6), 0 for none.
+    """
+    res = _compare(G, D, B, face, p, c)
+    if res == _TIE:
+        ties.append((p, c))
+        tied[p] = True
+        tied[c] = True
+        res = 4
+    counters[_C_CMP] += 1
+    counters[_C_PASS + res - 1] += res > 0
+    return res
+
+
+@njit(cache=True)
+def _paint_clean_run(pos, nR, clean, ccnt, order, no, gone, counters, it, max_iter):
+    """Paint at once the clean triangles from position ``pos`` on (``_clean_scan``), with
+    the counts found there; only while nothing is moved and nothing ahead is gone (the
+    sorted rows are then the list itself). Returns (pos, no, it)."""
+    while pos < nR and clean[pos] and it < max_iter:
+        it += 1
+        counters[_C_CMP] += ccnt[pos, 0]
+        for c in range(6):
+            counters[_C_PASS + c] += ccnt[pos, c + 1]
+        order[no] = pos
+        no += 1
+        gone[pos] = True
+        pos += 1
+    return pos, no, it
+
+
+@njit(cache=True)
+def _blocker_on_stack(G, D, B, face, p, stack, top, ties, tied, counters):
+    """The first moved triangle ``stack[0 .. top - 1]`` that ``p`` may not precede, as a
+    stack index; -1 for none."""
+    for k in range(top):
+        if _compare_and_tie(G, D, B, face, p, stack[k], ties, tied, counters) == 0:
+            return k
+    return -1
+
+
+@njit(cache=True)
+def _blocker_in_list(G, D, B, face, p, first, nR, gone, ties, tied, counters):
+    """The first triangle of the sorted list from position ``first`` on that ``p`` may not
+    precede; -1 for none. The walk stops where the list is entirely nearer than ``p``."""
+    for c in range(first, nR):
+        if gone[c]:
+            continue
+        if D[c, 1] < D[p, 0] or (D[c, 1] == D[p, 0] and D[p, 0] < D[p, 1]):
+            # sorted by greatest depth: the rest are all entirely nearer (test 1)
+            counters[_C_CMP] += 1
+            counters[_C_PASS] += 1
+            return -1
+        if _compare_and_tie(G, D, B, face, p, c, ties, tied, counters) == 0:
+            return c
+    return -1
+
+
+@njit(cache=True)
+def _blocker_in_tiles(G, D, B, face, p, pos, nR, ts, ntx, tstart, tranks, tzmax, tbox, tcur,
+                      gone, seen, stamp, ties, tied, counters):
+    """:func:`_blocker_in_list` through the screen tiles of ``p``: the earliest of the first
+    triangles of each of its tiles (from position ``pos`` on) that ``p`` may not precede.
+
+    ``tcur`` (per tile, the first entry at or after ``pos``) is advanced on the way;
+    ``seen[c] == stamp`` marks the triangles already compared for this ``p``.
+    """
+    best = nR
+    zmin = D[p, 0]
+    pflat = D[p, 0] == D[p, 1]
+    pi0, pi1, pj0, pj1 = B[p, 0], B[p, 1], B[p, 2], B[p, 3]
+    for ty in range(B[p, 0] // ts, B[p, 1] // ts + 1):
+        for tx in range(B[p, 2] // ts, B[p, 3] // ts + 1):
+            tj = ty * ntx + tx
+            k = tcur[tj]
+            end = tstart[tj + 1]
+            while k < end and tranks[k] < pos:
+                k += 1
+            tcur[tj] = k
+            while k < end:
+                c = tranks[k]
+                if c >= best:
+                    break
+                if tzmax[k] < zmin or (tzmax[k] == zmin and not pflat):
+                    # sorted by greatest depth: the rest of the tile is nearer
+                    counters[_C_CMP] += 1
+                    counters[_C_PASS] += 1
+                    break
+                if tbox[k, 3] < pj0 or pj1 < tbox[k, 2]:
+                    counters[_C_CMP] += 1
+                    counters[_C_PASS + 1] += 1
+                    k += 1
+                    continue
+                if tbox[k, 1] < pi0 or pi1 < tbox[k, 0]:
+                    counters[_C_CMP] += 1
+                    counters[_C_PASS + 2] += 1
+                    k += 1
+                    continue
+                k += 1
+                if c == p or gone[c] or seen[c] == stamp:
+                    continue
+                seen[c] = stamp
+                if _compare_and_tie(G, D, B, face, p, c, ties, tied, counters) == 0:
+                    best = c
+                    break
+    return best if best < nR else -1
+
+
+@njit(cache=True)
+def _take_out(stack, ns, k, gone, t, ahead):
+    """Take triangle ``t`` out of the list: from the stack of moved ones at index ``k``, or
+    (``k < 0``) from the sorted list, counted in ``ahead``. Returns (ns, ahead)."""
+    if k >= 0:
+        for j in range(k, ns - 1):
+            stack[j] = stack[j + 1]
+        return ns - 1, ahead
+    gone[t] = True
+    return ns, ahead + 1
+
+
+@njit(cache=True)
+def _grown(a, cap2, nc):
+    """``a`` (first axis ``cap``) in a new zeroed array of first axis ``cap2``, its rows
+    ``:nc`` kept."""
+    out = np.zeros((cap2,) + a.shape[1:], a.dtype)
+    out[:nc] = a[:nc]
+    return out
+
+
+@njit(cache=True)
+def _grow(cap, n, ns, no, T, G, face, src, tied, D, B, moved, gone, stack, order):
+    """Room for three more pieces: every per-row array at least doubled (rows
+    ``nR .. n0 - 1``, input triangles that cover no sample, are never filled: ``n`` may
+    exceed ``cap``)."""
+    cap2 = max(2 * cap, n + 3)
+    nc = min(n, cap)
+    return (cap2, _grown(T, cap2, nc), _grown(G, cap2, nc), _grown(face, cap2, nc),
+            _grown(src, cap2, nc), _grown(tied, cap2, nc), _grown(D, cap2, nc),
+            _grown(B, cap2, nc), _grown(moved, cap2, nc), _grown(gone, cap2, nc),
+            _grown(stack, cap2, ns), _grown(order, cap2, no))
+
+
+@njit(cache=True)
+def _split_cycle(T, G, D, face, p, q, qk, p_in_stack, stack, ns, n, nR, src, invw, depth,
+                 bary, s, eps):
+    """Break the cycle closed by ``q`` (moved before) blocking ``p`` again: split one of
+    the pair (:func:`_split_pair`) into rows ``n, ...``.
+
+    When neither of ``p``, ``q`` can be split (neither plane crosses the other and no edge
+    line cuts either: the same corners on screen, such as pieces of two faces cut along
+    their intersection line), their order is settled, ``q`` first, and the cycle is broken
+    at another link of the chain ``q <- ... <- p`` of moved triangles (``stack[k]`` may not
+    be painted before ``stack[k + 1]``).
+
+    Returns
+    -------
+    m : int
+        Pieces made (0: nothing could be split).
+    target, cut : int
+        The row split and how (``_CUT_*``).
+    sp, sq : int
+        The pair whose comparison failed.
+    tk : int
+        Stack index of ``target``; -1 when it is in the sorted list.
+    """
+    _attributes(T, G, p, nR, src, invw, depth, bary)
+    _attributes(T, G, q, nR, src, invw, depth, bary)
+    m, target, cut = _split_pair(T, D, face, p, q, n, s, eps)
+    sp, sq, tk = p, q, -1
+    if m > 0:
+        tk = qk if target == q else (ns - 1 if p_in_stack else -1)
+    k = qk
+    while m == 0 and k < ns - 1:
+        sp, sq = stack[k], stack[k + 1]
+        _attributes(T, G, sp, nR, src, invw, depth, bary)
+        _attributes(T, G, sq, nR, src, invw, depth, bary)
+        m, target, cut = _split_pair(T, D, face, sp, sq, n, s, eps)
+        if m > 0:
+            tk = k if target == stack[k] else k + 1
+        k += 1
+    return m, target, cut, sp, sq, tk
+
+
+@njit(cache=True)
+def _paint_rest(order, no, stack, ns, pos, nR, gone):
+    """The loop guard: paint the moved triangles, then the rest of the list, as they
+    stand. Returns no."""
+    for k in range(ns - 1, -1, -1):
+        order[no] = stack[k]
+        no += 1
+    for r in range(pos, nR):
+        if not gone[r]:
+            order[no] = r
+            no += 1
+    return no
 
 
 @njit(cache=True)
@@ -763,17 +968,23 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     src : (n,) int64
         Input row (``xy``, ...; submission order) each row of ``T`` comes from (a piece:
         the triangle it was cut from).
+
+    Notes
+    -----
+    The list is the stack of moved triangles (``stack[ns - 1]`` at the front), then the
+    sorted rows from ``pos`` on that are not ``gone``; the sorted row ``r`` is position
+    ``r`` of the sorted list.
     """
     n0 = face0.shape[0]
     oxmin, oxmax = offsets[:, 0].min(), offsets[:, 0].max()
     oymin, oymax = offsets[:, 1].min(), offsets[:, 1].max()
+    # 1. sort by decreasing (greatest) depth
     T, G, face, D, B, src = _sorted_rows(xy, z, invw, depth, bary, face0, offsets, width,
                                          height)
     nR = G.shape[0] - 64
     cap = G.shape[0]
-    R = np.arange(nR)
-    tied = np.zeros(cap, np.bool_)
     counters[_C_SORTED] = nR
+    tied = np.zeros(cap, np.bool_)
     moved = np.zeros(cap, np.bool_)
     gone = np.zeros(cap, np.bool_)
     stack = np.empty(cap, np.int64)
@@ -782,7 +993,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     ne = 0
     # coplanar pairs (a list: growing an array here, in the loop, slows the whole walk)
     ties = [(np.int64(0), np.int64(0)) for _ in range(0)]
-    # screen tiles of the sorted list (pieces of splits live on the stack, never in R)
+    # screen tiles of the sorted list (pieces of splits live on the stack, never in it)
     binned = tile >= 0
     ts = (tile if tile > 0 else _tile_size(B, nR)) if binned else 1
     counters[_C_TILE] = ts if binned else 0
@@ -809,217 +1020,59 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     it = 0
     while True:
         if binned and ns == 0 and ahead == 0:
-            # R[r] == r here: the sorted rows are the sorted list until a triangle moves
-            while pos < nR and clean[pos] and it < max_iter:
-                it += 1
-                counters[_C_CMP] += ccnt[pos, 0]
-                for c in range(6):
-                    counters[_C_PASS + c] += ccnt[pos, c + 1]
-                order[no] = pos
-                no += 1
-                gone[pos] = True
-                pos += 1
+            pos, no, it = _paint_clean_run(pos, nR, clean, ccnt, order, no, gone, counters,
+                                           it, max_iter)
         it += 1
-        if ns > 0:
+        # 2. the surface S at the front of the list
+        p_in_stack = ns > 0
+        if p_in_stack:
             p = stack[ns - 1]
-            p_in_stack = True
         else:
-            while pos < nR and gone[R[pos]]:
+            while pos < nR and gone[pos]:
                 pos += 1
                 ahead -= 1
             if pos >= nR:
                 break
-            p = R[pos]
-            p_in_stack = False
+            p = pos
         if it > max_iter:
             # cannot happen (every step paints, marks or splits, and splits are capped);
             # kept so that the loop provably ends: paint the rest as it stands
             counters[_C_GUARD] = 1
-            for k in range(ns - 1, -1, -1):
-                order[no] = stack[k]
-                no += 1
-            for r in range(pos, nR):
-                if not gone[R[r]]:
-                    order[no] = R[r]
-                    no += 1
+            no = _paint_rest(order, no, stack, ns, pos, nR, gone)
             break
-        q = -1
-        qk = -1
-        top = ns - 1 if p_in_stack else ns
-        for k in range(top):
-            c = stack[k]
-            res = _compare(G, D, B, face, p, c)
-            if res == _TIE:
-                ties.append((p, c))
-                tied[p] = True
-                tied[c] = True
-                res = 4
-            counters[_C_CMP] += 1
-            counters[_C_PASS + res - 1] += res > 0
-            if res == 0:
-                q = c
-                qk = k
-                break
+        # 3. the first S' overlapping S in depth for which every test fails
+        qk = _blocker_on_stack(G, D, B, face, p, stack, ns - 1 if p_in_stack else ns, ties,
+                               tied, counters)
+        q = stack[qk] if qk >= 0 else -1
         if q < 0 and binned:
-            # the first surface of the sorted list (from pos on) that p may not precede:
-            # the earliest of the first such surfaces of p's tiles
             stamp += 1
-            best = nR
-            zmin = D[p, 0]
-            pflat = D[p, 0] == D[p, 1]
-            pi0, pi1, pj0, pj1 = B[p, 0], B[p, 1], B[p, 2], B[p, 3]
-            for ty in range(B[p, 0] // ts, B[p, 1] // ts + 1):
-                for tx in range(B[p, 2] // ts, B[p, 3] // ts + 1):
-                    tj = ty * ntx + tx
-                    k = tcur[tj]
-                    end = tstart[tj + 1]
-                    while k < end and tranks[k] < pos:
-                        k += 1
-                    tcur[tj] = k
-                    while k < end:
-                        r = tranks[k]
-                        if r >= best:
-                            break
-                        if tzmax[k] < zmin or (tzmax[k] == zmin and not pflat):
-                            # sorted by greatest depth: the rest of the tile is nearer
-                            counters[_C_CMP] += 1
-                            counters[_C_PASS] += 1
-                            break
-                        if tbox[k, 3] < pj0 or pj1 < tbox[k, 2]:
-                            counters[_C_CMP] += 1
-                            counters[_C_PASS + 1] += 1
-                            k += 1
-                            continue
-                        if tbox[k, 1] < pi0 or pi1 < tbox[k, 0]:
-                            counters[_C_CMP] += 1
-                            counters[_C_PASS + 2] += 1
-                            k += 1
-                            continue
-                        k += 1
-                        c = R[r]
-                        if c == p or gone[c] or seen[c] == stamp:
-                            continue
-                        seen[c] = stamp
-                        counters[_C_CMP] += 1
-                        res = _compare(G, D, B, face, p, c)
-                        if res == _TIE:
-                            ties.append((p, c))
-                            tied[p] = True
-                            tied[c] = True
-                            res = 4
-                        counters[_C_PASS + res - 1] += res > 0
-                        if res == 0:
-                            best = r
-                            break
-            if best < nR:
-                q = R[best]
+            q = _blocker_in_tiles(G, D, B, face, p, pos, nR, ts, ntx, tstart, tranks, tzmax,
+                                  tbox, tcur, gone, seen, stamp, ties, tied, counters)
         elif q < 0:
-            for r in range(pos if p_in_stack else pos + 1, nR):
-                c = R[r]
-                if gone[c]:
-                    continue
-                counters[_C_CMP] += 1
-                if D[c, 1] < D[p, 0] or (D[c, 1] == D[p, 0] and D[p, 0] < D[p, 1]):
-                    # sorted by greatest depth: the rest are all entirely nearer (test 1)
-                    counters[_C_PASS] += 1
-                    break
-                res = _compare(G, D, B, face, p, c)
-                if res == _TIE:
-                    ties.append((p, c))
-                    tied[p] = True
-                    tied[c] = True
-                    res = 4
-                counters[_C_PASS + res - 1] += res > 0
-                if res == 0:
-                    q = c
-                    break
-        paint = q < 0
-        if not paint and not moved[q]:
-            # reorder: q goes to the front of the list
+            q = _blocker_in_list(G, D, B, face, p, pos if p_in_stack else pos + 1, nR, gone,
+                                 ties, tied, counters)
+        if q >= 0 and not moved[q]:
+            # 4a. reorder: S' goes to the front of the list
             moved[q] = True
             counters[_C_REORD] += 1
             if record:
                 ev, ne = _event(ev, ne, no, _EV_REORDER, 0, p, q, -1, -1, 0)
-            if qk >= 0:
-                for k in range(qk, ns - 1):
-                    stack[k] = stack[k + 1]
-                ns -= 1
-            else:
-                gone[q] = True
-                ahead += 1
+            ns, ahead = _take_out(stack, ns, qk, gone, q, ahead)
             stack[ns] = q
             ns += 1
             continue
-        if not paint:
-            # q was moved before (since the last split): a cycle q <- ... <- p
+        if q >= 0:
+            # 4b. S' was moved before (since the last split): a cycle q <- ... <- p
             m = 0
-            target = -1
-            cut = -1
-            sp, sq = p, q
-            tk = -1
             if split and counters[_C_SPLIT] < max_splits:
                 if n + 3 > cap:
-                    # rows nR .. n0 - 1 (input triangles that cover no sample) are never
-                    # filled: n may exceed cap
-                    cap2 = max(2 * cap, n + 3)
-                    nc = min(n, cap)
-                    T2 = np.empty((cap2, _NC))
-                    T2[:nc] = T[:nc]
-                    T = T2
-                    G2 = np.empty((cap2, _W))
-                    G2[:nc] = G[:nc]
-                    G = G2
-                    f2 = np.empty(cap2, np.int32)
-                    f2[:nc] = face[:nc]
-                    face = f2
-                    r2 = np.empty(cap2, np.int64)
-                    r2[:nc] = src[:nc]
-                    src = r2
-                    t2 = np.zeros(cap2, np.bool_)
-                    t2[:nc] = tied[:nc]
-                    tied = t2
-                    D2 = np.zeros((cap2, 4))
-                    D2[:nc] = D[:nc]
-                    D = D2
-                    B2 = np.zeros((cap2, 4), np.int64)
-                    B2[:nc] = B[:nc]
-                    B = B2
-                    m2 = np.zeros(cap2, np.bool_)
-                    m2[:nc] = moved[:nc]
-                    moved = m2
-                    g2 = np.zeros(cap2, np.bool_)
-                    g2[:nc] = gone[:nc]
-                    gone = g2
-                    s2 = np.empty(cap2, np.int64)
-                    s2[:ns] = stack[:ns]
-                    stack = s2
-                    o2 = np.empty(cap2, np.int64)
-                    o2[:no] = order[:no]
-                    order = o2
-                    cap = cap2
-                _attributes(T, G, p, nR, src, invw, depth, bary)
-                _attributes(T, G, q, nR, src, invw, depth, bary)
-                m, target, cut = _split_pair(T, D, face, p, q, n, s, eps)
-                if m > 0:
-                    tk = qk if target == q else (ns - 1 if p_in_stack else -1)
-                # Neither of p, q can be split (neither plane crosses the other and no edge
-                # line cuts either: the same corners on screen, such as pieces of two faces
-                # cut along their intersection line): their order is settled, q first, and
-                # the cycle is broken at another link of the chain q <- ... <- p of moved
-                # triangles (stack[k] may not be painted before stack[k + 1]).
-                k = qk
-                while m == 0 and k < ns - 1:
-                    sp, sq = stack[k], stack[k + 1]
-                    _attributes(T, G, sp, nR, src, invw, depth, bary)
-                    _attributes(T, G, sq, nR, src, invw, depth, bary)
-                    m, target, cut = _split_pair(T, D, face, sp, sq, n, s, eps)
-                    if m > 0:
-                        tk = k if target == stack[k] else k + 1
-                    k += 1
-            if m == 0:
-                counters[_C_UNRES] += 1
-                paint = True
-            else:
+                    (cap, T, G, face, src, tied, D, B, moved, gone, stack,
+                     order) = _grow(cap, n, ns, no, T, G, face, src, tied, D, B, moved, gone,
+                                    stack, order)
+                m, target, cut, sp, sq, tk = _split_cycle(T, G, D, face, p, q, qk, p_in_stack,
+                                                          stack, ns, n, nR, src, invw, depth,
+                                                          bary, s, eps)
+            if m > 0:
                 counters[_C_SPLIT] += 1
                 for k in range(m):
                     src[n + k] = src[target]
@@ -1029,13 +1082,7 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                         tied[n + k] = True
                 if record:
                     ev, ne = _event(ev, ne, no, _EV_SPLIT, cut, sp, sq, target, n, m)
-                if tk >= 0:
-                    for k in range(tk, ns - 1):
-                        stack[k] = stack[k + 1]
-                    ns -= 1
-                else:
-                    gone[target] = True
-                    ahead += 1
+                ns, ahead = _take_out(stack, ns, tk, gone, target, ahead)
                 # The moved triangles left in the list were moved to precede one another
                 # up to the triangle just split; the pieces go on top of them untested, so
                 # those moves no longer form a chain of failed comparisons ending at the
@@ -1053,14 +1100,15 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
                         ns += 1
                 n += m
                 continue
-        if paint:
-            order[no] = p
-            no += 1
-            if p_in_stack:
-                ns -= 1
-            else:
-                gone[p] = True
-                pos += 1
+            counters[_C_UNRES] += 1
+        # 5. paint S
+        order[no] = p
+        no += 1
+        if p_in_stack:
+            ns -= 1
+        else:
+            gone[p] = True
+            pos += 1
     counters[_C_PIECES] = no
     tie_arr = np.empty((len(ties), 2), np.int64)
     for k in range(len(ties)):
@@ -1068,49 +1116,9 @@ def _paint_order(xy, z, invw, depth, bary, face0, offsets, width, height, split,
     return T[:n], G[:n], face[:n], order[:no], ev[:ne], tie_arr, src[:n]
 
 
-@njit(cache=True, inline="always")
-def _ndc_z(coef, m, px, py):
-    """The depth buffer's NDC z of tie member ``m`` at sample (px, py), bit for bit: the
-    expression of :func:`renderlab.raster.rasterize.raster_bands` (canonical edge functions
-    from ``edge_setup``, ``(e0 z0 + e1 z1 + e2 z2) / (2 area)``) on its source triangle."""
-    e0 = coef[m, 0] * (py - coef[m, 3]) - coef[m, 1] * (px - coef[m, 2])
-    e1 = coef[m, 4] * (py - coef[m, 7]) - coef[m, 5] * (px - coef[m, 6])
-    e2 = coef[m, 8] * (py - coef[m, 11]) - coef[m, 9] * (px - coef[m, 10])
-    return (e0 * coef[m, 12] + e1 * coef[m, 13] + e2 * coef[m, 14]) * coef[m, 15]
-
-
-@njit(cache=True)
-def _depth_planes(corners):
-    """(nm, 16) float64: per tie member, the depth buffer's depth setup of its source
-    triangle (edges 0, 1, 2 as A, B, ox, oy; z0, z1, z2; 1 / (2 |area|)) from its raster
-    x, y, NDC z corners ``corners`` (nm, 3, 3), as ``raster_bands`` computes it."""
-    nm = corners.shape[0]
-    coef = np.empty((nm, 16))
-    for m in range(nm):
-        x0, y0, z0 = corners[m, 0, 0], corners[m, 0, 1], corners[m, 0, 2]
-        x1, y1, z1 = corners[m, 1, 0], corners[m, 1, 1], corners[m, 1, 2]
-        x2, y2, z2 = corners[m, 2, 0], corners[m, 2, 1], corners[m, 2, 2]
-        area = canonical_area2(x0, y0, x1, y1, x2, y2)
-        sign = 1.0 if area > 0.0 else -1.0
-        coef[m, 0], coef[m, 1], coef[m, 2], coef[m, 3], _ = edge_setup(x1, y1, x2, y2, sign)
-        coef[m, 4], coef[m, 5], coef[m, 6], coef[m, 7], _ = edge_setup(x2, y2, x0, y0, sign)
-        coef[m, 8], coef[m, 9], coef[m, 10], coef[m, 11], _ = edge_setup(x0, y0, x1, y1, sign)
-        coef[m, 12], coef[m, 13], coef[m, 14] = z0, z1, z2
-        coef[m, 15] = 1.0 / (sign * area)
-    return coef
-
-
-@njit(cache=True)
-def _find(parent, a):
-    while parent[a] != a:
-        parent[a] = parent[parent[a]]
-        a = parent[a]
-    return a
-
-
 @njit(cache=True)
 def _tie_tables(order, ties, src, xy, z):
-    """Tie groups (connected components of the coplanar pairs ``ties``), as ``_paint``
+    """Tie groups (connected components of the coplanar pairs ``ties``), as :func:`paint`
     reads them.
 
     Parameters
@@ -1180,9 +1188,47 @@ def _tie_tables(order, ties, src, xy, z):
     return row_group, member, group, source, corners
 
 
+@njit(cache=True)
+def _paint_tie_member(E, TL, t, at, mt, gt, i0, i1, j0, j1, offsets, ids, member, group,
+                      source, SE, STL, sinva, sz):
+    """Paint triangle ``t`` (painting position ``at``), tie member ``mt`` of group ``gt``,
+    over rows ``i0 .. i1``, columns ``j0 .. j1``: on a sample painted by a member of its
+    own group it wins only with the depth buffer's test on their source triangles (the
+    nearer NDC z, the first submitted on exact ties). Returns (samples written, samples
+    compared)."""
+    cnt = 0
+    cmp_ = 0
+    for i in range(i0, i1 + 1):
+        for s in range(offsets.shape[0]):
+            py = i + offsets[s, 1]
+            for j in range(j0, j1 + 1):
+                px = j + offsets[s, 0]
+                inside, _, _, _ = covers(E, TL, t, px, py)
+                if not inside:
+                    continue
+                u = ids[i, j, s]
+                mu = member[u] if u >= 0 else -1
+                if mu >= 0 and group[mu] == gt:
+                    cmp_ += 1
+                    _, f0, f1, f2 = covers(SE, STL, mt, px, py)
+                    zt = depth_at(sz, sinva, mt, f0, f1, f2)
+                    _, f0, f1, f2 = covers(SE, STL, mu, px, py)
+                    zu = depth_at(sz, sinva, mu, f0, f1, f2)
+                    if not nearer(zt, source[mt], zu, source[mu]):
+                        continue
+                ids[i, j, s] = at
+                cnt += 1
+    return cnt, cmp_
+
+
 @njit(cache=True, parallel=True)
-def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
-    """Paint triangles in index order (see :func:`_paint`), settling tie groups per sample.
+def _paint_kernel(xy, E, TL, offsets, band_h, ids, member, group, source, SE, STL, sinva,
+                  sz, first):
+    """Paint triangles in index order (see :func:`paint`), settling tie groups per sample.
+
+    ``E, TL`` are the raster core's edge table of the triangles ``xy``
+    (:func:`renderlab.raster.core.triangle_table`); ``SE, STL, sinva, sz`` the table and
+    corner NDC z of the tie members' source triangles (the depth buffer's depth there).
 
     Returns (samples written, samples where two members of a tie group were compared).
     """
@@ -1195,16 +1241,13 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
     box = np.empty((m, 4), np.int64)
     start = np.zeros(nb + 1, np.int64)
     for t in prange(m):
-        x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
-        x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
-        x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
-        i0, i1, j0, j1 = sample_bbox(
-            min(x0, min(x1, x2)), max(x0, max(x1, x2)),
-            min(y0, min(y1, y2)), max(y0, max(y1, y2)),
-            oxmin, oxmax, oymin, oymax, w, h)
-        if i0 > i1 or j0 > j1 or canonical_area2(x0, y0, x1, y1, x2, y2) == 0.0:
+        i0, i1, j0, j1 = triangle_sample_box(xy[t, 0, 0], xy[t, 0, 1], xy[t, 1, 0],
+                                             xy[t, 1, 1], xy[t, 2, 0], xy[t, 2, 1],
+                                             oxmin, oxmax, oymin, oymax, w, h)
+        if i0 > i1 or j0 > j1:
             i0, i1 = 0, -1
         box[t, 0], box[t, 1], box[t, 2], box[t, 3] = i0, i1, j0, j1
+    # bucket the triangles by the bands of rows they reach
     for t in range(m):
         if box[t, 0] <= box[t, 1]:
             for b in range(box[t, 0] // band_h, box[t, 1] // band_h + 1):
@@ -1230,17 +1273,20 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
             at = first + t
             mt = member[at] if has_ties else -1
             gt = group[mt] if mt >= 0 else -1
-            x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
-            x1, y1 = xy[t, 1, 0], xy[t, 1, 1]
-            x2, y2 = xy[t, 2, 0], xy[t, 2, 1]
             i0 = max(box[t, 0], r0)
             i1 = min(box[t, 1], r1)
             j0, j1 = box[t, 2], box[t, 3]
-            area = canonical_area2(x0, y0, x1, y1, x2, y2)
-            sign = 1.0 if area > 0.0 else -1.0
-            a0, b0, ox0, oy0, t0 = edge_setup(x1, y1, x2, y2, sign)
-            a1, b1, ox1, oy1, t1 = edge_setup(x2, y2, x0, y0, sign)
-            a2, b2, ox2, oy2, t2 = edge_setup(x0, y0, x1, y1, sign)
+            if mt >= 0:
+                c_w, c_cmp = _paint_tie_member(E, TL, t, at, mt, gt, i0, i1, j0, j1, offsets,
+                                               ids, member, group, source, SE, STL, sinva, sz)
+                cnt += c_w
+                cmp_ += c_cmp
+                continue
+            # the raster core's inside test (:func:`~renderlab.raster.core.covers`, the
+            # same arithmetic), its row part hoisted out of the loop over a row's samples
+            a0, b0, ox0, oy0, t0 = E[t, 0, 0], E[t, 0, 1], E[t, 0, 2], E[t, 0, 3], TL[t, 0]
+            a1, b1, ox1, oy1, t1 = E[t, 1, 0], E[t, 1, 1], E[t, 1, 2], E[t, 1, 3], TL[t, 1]
+            a2, b2, ox2, oy2, t2 = E[t, 2, 0], E[t, 2, 1], E[t, 2, 2], E[t, 2, 3], TL[t, 2]
             for i in range(i0, i1 + 1):
                 for s in range(S):
                     py = i + offsets[s, 1]
@@ -1248,18 +1294,6 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
                     e0r = a0 * (py - oy0)
                     e1r = a1 * (py - oy1)
                     e2r = a2 * (py - oy2)
-                    if mt < 0:
-                        for j in range(j0, j1 + 1):
-                            px = j + dxs
-                            e0 = e0r - b0 * (px - ox0)
-                            e1 = e1r - b1 * (px - ox1)
-                            e2 = e2r - b2 * (px - ox2)
-                            if (((e0 > 0.0) or ((e0 == 0.0) and t0))
-                                    and ((e1 > 0.0) or ((e1 == 0.0) and t1))
-                                    and ((e2 > 0.0) or ((e2 == 0.0) and t2))):
-                                ids[i, j, s] = at
-                                cnt += 1
-                        continue
                     for j in range(j0, j1 + 1):
                         px = j + dxs
                         e0 = e0r - b0 * (px - ox0)
@@ -1268,16 +1302,6 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
                         if (((e0 > 0.0) or ((e0 == 0.0) and t0))
                                 and ((e1 > 0.0) or ((e1 == 0.0) and t1))
                                 and ((e2 > 0.0) or ((e2 == 0.0) and t2))):
-                            u = ids[i, j, s]
-                            mu = member[u] if u >= 0 else -1
-                            if mu >= 0 and group[mu] == gt:
-                                # coplanar and overlapping: the depth buffer's test (the
-                                # nearer NDC z, the first submitted on exact ties)
-                                cmp_ += 1
-                                zt = _ndc_z(coef, mt, px, py)
-                                zu = _ndc_z(coef, mu, px, py)
-                                if not (zt < zu or (zt == zu and source[mt] < source[mu])):
-                                    continue
                             ids[i, j, s] = at
                             cnt += 1
         written[band] = cnt
@@ -1285,27 +1309,43 @@ def _paint_kernel(xy, offsets, band_h, ids, member, group, source, coef, first):
     return written.sum(), settled.sum()
 
 
+class _Corners(NamedTuple):
+    """Raster corners (m, 3, 2) and NDC z (m, 3) float64: what
+    :func:`renderlab.raster.core.table_of` reads of a triangle list."""
+
+    xy: np.ndarray
+    z: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+
 _NO_MEMBER = np.zeros(0, np.int64)
-_NO_COEF = np.zeros((0, 16))
+_NO_TIES = table_of(_Corners(np.zeros((0, 3, 2)), np.zeros((0, 3))))
 
 
-def _paint_ties(xy, offsets, band_h, ids, ties=None, first=0):
-    """:func:`_paint`, returning (samples written, samples settled by a tie group)."""
+def paint_ties(xy, offsets, band_h, ids, ties=None, first=0):
+    """:func:`paint`, returning (samples written, samples settled by a tie group)."""
+    xy = np.ascontiguousarray(xy, np.float64)
+    E, TL, _, _, _ = table_of(_Corners(xy, np.zeros(xy.shape[:2])))
     if ties is None or not len(ties["group"]):
-        member, group, source, coef = _NO_MEMBER, _NO_MEMBER, _NO_MEMBER, _NO_COEF
+        member, group, source = _NO_MEMBER, _NO_MEMBER, _NO_MEMBER
+        SE, STL, sinva, _, sz = _NO_TIES
     else:
         member = np.ascontiguousarray(ties["member"], np.int64)
         group = np.ascontiguousarray(ties["group"], np.int64)
         source = np.ascontiguousarray(ties["source"], np.int64)
-        coef = _depth_planes(np.ascontiguousarray(ties["corners"], np.float64))
+        corners = np.asarray(ties["corners"], np.float64)
+        SE, STL, sinva, _, sz = table_of(_Corners(np.ascontiguousarray(corners[:, :, :2]),
+                                                  corners[:, :, 2]))
         if len(member) < first + len(xy):
             raise ValueError("ties: 'member' must cover every painting position")
-    w, c = _paint_kernel(xy, offsets, int(band_h), ids, member, group, source, coef,
-                         int(first))
+    w, c = _paint_kernel(xy, E, TL, offsets, int(band_h), ids, member, group, source, SE,
+                         STL, sinva, sz, int(first))
     return int(w), int(c)
 
 
-def _paint(xy, offsets, band_h, ids, ties=None, first=0):
+def paint(xy, offsets, band_h, ids, ties=None, first=0):
     """Paint triangles in index order: each writes its painting position into the samples
     it covers, except where a tie group decides otherwise.
 
@@ -1339,7 +1379,7 @@ def _paint(xy, offsets, band_h, ids, ties=None, first=0):
     Each band of ``band_h`` rows paints, in index order, only the triangles whose sample
     rows reach it (bucketed first), so a band does not look at every triangle.
     """
-    return _paint_ties(xy, offsets, band_h, ids, ties, first)[0]
+    return paint_ties(xy, offsets, band_h, ids, ties, first)[0]
 
 
 @njit(cache=True, parallel=True)
@@ -1390,105 +1430,27 @@ def _records(tris: TriangleList) -> np.ndarray:
     return T
 
 
-def depth_sort(geometry, camera, front_mask=None, samples: int = 1,
-               split: bool = True, record: dict | None = None) -> FragmentBuffer:
-    """Render visibility with the depth-sorting (painter's) method.
+def run(geometry, camera, front_mask, samples, split, record, tile=0):
+    """:func:`renderlab.visibility.depth_sort.depth_sort`'s kernel path.
 
-    Parameters
-    ----------
-    geometry : Geometry
-        World-space mesh: ``vertices`` (nv, 3), ``faces`` (nf, 3).
-    camera : CameraModel
-    front_mask : (nf,) bool or None
-        Faces to keep (back-face culling done by the caller); None keeps every face.
-    samples : int
-        Samples per pixel (``raster.samples.SUPPORTED_SAMPLES``).
-    split : bool
-        Split triangles to break cycles (cyclic overlap, interpenetration). False: reorder
-        only, and paint a detected cycle as it stands (the naive method's failure).
-    record : dict or None
-        When a dict, filled with how the order came about (for explain figures); None
-        records nothing and costs nothing. Keys, with ``n`` triangles (the culled and
-        clipped ones that cover a sample, farthest first, then every split piece in the
-        order made) of which ``k`` are painted:
-
-        ``pieces`` : (n, 3, 2) float64
-            Raster corners of every triangle, the input of ``_paint``:
-            ``_paint(np.ascontiguousarray(pieces[order[:j]]), offsets, band_h, ids, ties)``
-            on ``ids`` full of -1 paints the first ``j`` of them as the method does; at
-            ``j = k`` ``ids`` are the method's (positions in ``order``). A later batch
-            ``order[j:j2]`` paints over that with ``first=j``.
-        ``order`` : (k,) int64
-            Rows of ``pieces`` as painted, back to front.
-        ``piece_face`` : (n,) int32
-            Source face (``Geometry.faces`` row) of each piece.
-        ``piece_split`` : (n,) bool
-            Made by a split (not a triangle of the clipped input).
-        ``offsets`` : (S, 2) float64, ``band_h`` : int
-            The other arguments of ``_paint``.
-        ``events`` : list of dict
-            Every reorder and split, in the order they happened: ``step`` (triangles
-            painted before it: it happened before ``order[step]`` was painted), ``kind``
-            (``"reorder"`` or ``"split"``), ``test``, ``p``, ``q`` (rows of ``pieces``).
-            A reorder: ``p`` is the surface at the front of the list (the course's ``S``)
-            and ``q`` a surface ``S'`` that overlaps it in depth for which none of the tests
-            ``TEST_NAMES`` passed (``test`` is ``"none"``); ``q`` moves to the front.
-            A split: ``q`` was moved before and again may not follow ``p``, a cycle
-            (``test`` is ``"cycle"``); it also has ``cut`` (``"plane"``: by the other's
-            plane, ``"edge"``: by the line of an edge of the other in the image plane),
-            ``target`` (the row split) and ``new`` (the rows of its pieces).
-        ``tie_pairs`` : (t, 2) int64
-            Pairs of rows of ``pieces`` found coplanar and overlapping (the course's
-            test 4 passed only by their lying in one plane), and each piece of a split
-            row in such a pair with that row (it takes its place), each once, sorted.
-        ``tie_group`` : (n,) int64
-            Tie group of each row (the smallest row of the group), -1 for none.
-        ``ties`` : dict or None
-            The ``ties`` argument of ``_paint`` (None without tie pairs): per painting
-            position ``member`` (k,) int64 (-1, or a row of these tables), and per member
-            ``group``, ``source`` (the triangle it comes from, in submission order) and
-            ``corners`` (nm, 3, 3) float64 (that triangle's raster x, y, NDC z).
-
-    Returns
-    -------
-    FragmentBuffer
-        ``prim`` (H, W, S), ``depth`` (H, W, S), ``bary`` (H, W, S, 2), with ``stats``: the
-        setup counters plus ``method``, ``comparisons`` (pairs compared), ``reorders``,
-        ``splits``, ``unresolved`` (cycles painted unsplit), ``pieces`` (triangles painted),
-        ``passed_depth`` / ``passed_x`` / ``passed_y`` / ``passed_behind`` /
-        ``passed_front`` / ``passed_projection`` (which test settled each comparison),
-        ``samples_written``, ``guard_hit``, ``tile`` (side of the screen tiles, pixels),
-        ``coplanar_pairs`` (``tie_pairs`` above), ``tie_groups``, ``tie_samples`` (samples
-        where two members of a tie group were compared by depth).
+    ``tile`` is the tile side of ``_paint_order``: 0 chooses it from the triangle sizes;
+    ``tile=-1`` compares the front surface with every surface that overlaps it in depth
+    instead of only those sharing a screen tile (the same order, more comparisons).
     """
-    return _depth_sort(geometry, camera, front_mask, samples, split, record)
-
-
-def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
-    """:func:`depth_sort` with the tile side of ``_paint_order``: ``tile=-1`` compares the
-    front surface with every surface that overlaps it in depth instead of only those
-    sharing a screen tile (the same order, more comparisons: kept for the test that
-    binning changes nothing)."""
     tris = triangle_list(geometry, camera, front_mask, samples)
     counters = np.zeros(_NCOUNT, np.int64)
     T, G, face, order, ev, tie_pairs, src = _paint_order(
         tris.xy, tris.z, tris.invw, tris.depth, tris.bary, tris.face, tris.offsets,
         tris.width, tris.height, bool(split), counters, record is not None, int(tile))
     k = len(order)
-    ties = None
-    row_group = None
-    if len(tie_pairs):
-        row_group, member, group, source, corners = _tie_tables(order, tie_pairs, src,
-                                                                tris.xy, tris.z)
-        tie_pairs = np.unique(np.sort(tie_pairs, axis=1), axis=0)
-        ties = {"member": member, "group": group, "source": source, "corners": corners}
+    tie_pairs, row_group, ties = _tie_groups(order, tie_pairs, src, tris)
     pxy, pz, pinvw, pdepth, pbary, pface = _gather(T, G, face, order, counters[_C_SORTED],
                                                    src, tris.invw, tris.depth, tris.bary)
     pieces = TriangleList(face=pface, xy=pxy, z=pz, invw=pinvw, depth=pdepth, bary=pbary,
                           width=tris.width, height=tris.height, offsets=tris.offsets,
                           stats=tris.stats)
     ids = np.full((tris.height, tris.width, len(tris.offsets)), -1, np.int32)
-    written, settled = (_paint_ties(pieces.xy, tris.offsets, _BAND_H, ids, ties)
+    written, settled = (paint_ties(pieces.xy, tris.offsets, _BAND_H, ids, ties)
                         if k and ids.size else (0, 0))
     c = [int(v) for v in counters]
     stats = {"method": "depth_sort", "split": bool(split), "comparisons": c[_C_CMP],
@@ -1505,6 +1467,30 @@ def _depth_sort(geometry, camera, front_mask, samples, split, record, tile=0):
         _fill_record(record, G, face, order, ev, c[_C_SORTED], tris.offsets, tie_pairs,
                      row_group, ties)
     return fragments_from_ids(pieces, ids, stats)
+
+
+def _tie_groups(order, tie_pairs, src, tris):
+    """(the tie pairs, each once, sorted; ``row_group``; the ``ties`` argument of
+    :func:`paint`) from the pairs found, or (pairs, None, None) without any."""
+    if not len(tie_pairs):
+        return tie_pairs, None, None
+    row_group, member, group, source, corners = _tie_tables(order, tie_pairs, src, tris.xy,
+                                                            tris.z)
+    ties = {"member": member, "group": group, "source": source, "corners": corners}
+    return np.unique(np.sort(tie_pairs, axis=1), axis=0), row_group, ties
+
+
+def fill_record(record, rows, src, order, events, n_sorted, tie_pairs, tris):
+    """Fill ``record`` (see :func:`renderlab.visibility.depth_sort.depth_sort`) from a walk
+    made elsewhere (the reference's): its rows (a TriangleList: the sorted triangles, then
+    every piece), their source rows in ``tris``, the rows painted, the events as
+    ``_NEV``-tuples and the tie pairs of rows."""
+    order = np.asarray(order, np.int64)
+    tie_pairs = np.asarray(tie_pairs, np.int64).reshape(-1, 2)
+    tie_pairs, row_group, ties = _tie_groups(order, tie_pairs, np.asarray(src, np.int64), tris)
+    G = np.concatenate([rows.xy.reshape(-1, 6), rows.z], axis=1)
+    _fill_record(record, G, rows.face, order, np.asarray(events, np.int64).reshape(-1, _NEV),
+                 n_sorted, tris.offsets, tie_pairs, row_group, ties)
 
 
 def _fill_record(record, G, face, order, ev, n0, offsets, tie_pairs, row_group, ties):
@@ -1528,25 +1514,6 @@ def _fill_record(record, G, face, order, ev, n0, offsets, tie_pairs, row_group, 
     record["tie_group"] = (np.full(n, -1, np.int64) if row_group is None
                            else np.asarray(row_group, np.int64))
     record["ties"] = ties
-
-
-class DepthSortOptions(MethodOptions):
-    """``render.depth_sort``."""
-
-    #: Split triangles to break cycles; false keeps the naive painter's failures.
-    split: bool = True
-
-
-def _note(options) -> str:
-    return "depth_sort: " + ("overlap tests, reordering and splitting" if options.split
-                             else "split: false (the naive painter's: cycles stay wrong)")
-
-
-METHOD = Method("depth_sort", "visibility", depth_sort,
-                "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
-                "reorder and split (section 5.1.5)",
-                options=DepthSortOptions, note=_note, produces=frozenset({"record"}),
-                figures=("depth_sort_animation",), explain="renderlab.explain.depth_sort")
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

@@ -1,6 +1,6 @@
-"""The depth sort's radix sort (``depth_sort._stable_argsort_desc``) is the stable
-descending comparison sort it replaced: ``np.argsort(-a, kind="mergesort")``, ties kept in
-index order, ``-0.0`` equal to ``0.0``, infinities at the ends."""
+"""Sorting by decreasing depth (``kernel._stable_argsort_desc``) is stable: the order of
+``np.argsort(-a, kind="mergesort")``, ties kept in index order, ``-0.0`` equal to ``0.0``,
+infinities at the ends."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from renderlab.visibility.depth_sort import _stable_argsort_desc
+from renderlab.visibility.depth_sort.kernel import _stable_argsort_desc
 
 # few distinct values (many ties), both zeros, infinities, tiny and huge magnitudes
 _VALUES = st.one_of(st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, np.inf, -np.inf, 5e-324,
@@ -18,14 +18,14 @@ _VALUES = st.one_of(st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, np.inf, -np.inf,
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(_VALUES, max_size=300))
-def test_radix_sort_equals_the_stable_comparison_sort(values):
+def test_decreasing_order_keeps_ties_in_index_order(values):
     a = np.array(values, np.float64)
     got = _stable_argsort_desc(a)
     assert got.dtype == np.int64
     assert np.array_equal(got, np.argsort(-a, kind="mergesort"))
 
 
-def test_radix_sort_on_many_depths():
+def test_decreasing_order_of_many_depths():
     rng = np.random.default_rng(7)
     a = np.concatenate([rng.random(50_000), np.round(rng.random(50_000), 3)])  # ties
     rng.shuffle(a)

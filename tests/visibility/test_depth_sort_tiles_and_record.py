@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from renderlab.visibility.depth_sort import _depth_sort, _paint, depth_sort
+from renderlab.visibility.depth_sort import depth_sort
+from renderlab.visibility.depth_sort.kernel import paint as _paint, run as _depth_sort
 from tests.helpers import CONFIGS, config_view, look_at, mesh
 
 #: the counters that depend on how many pairs were looked at (binning looks at fewer)

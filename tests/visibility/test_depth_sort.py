@@ -8,7 +8,8 @@ from hypothesis import strategies as st
 
 from renderlab.raster.triangles import triangle_list
 from renderlab.visibility.backface import front_facing
-from renderlab.visibility.depth_sort import _records, _split, depth_sort
+from renderlab.visibility.depth_sort import depth_sort
+from renderlab.visibility.depth_sort.kernel import _records, _split
 from renderlab.visibility.zbuffer import zbuffer
 from tests.helpers import (CONFIGS, ROOT, config_view, cube, interpenetrating_pair, look_at,
                            mesh, stack, tol)
@@ -122,7 +123,7 @@ def _near_ties_only(a, b, rel=tol.f32, max_count=3):
 @given(pts=st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)),
                     min_size=6, max_size=27), samples=st.sampled_from([1, 4]))
 # found by hypothesis: a false cycle after a split (moved flags kept across it) painted a
-# piece of face 1 before face 0, behind it (also in test_14_depth_sort_regressions)
+# piece of face 1 before face 0, behind it (also in test_depth_sort_cycles_and_ties)
 @example(pts=[(0.5, 0.0, -1.5), (-0.5, 1.0, 0.0), (0.0, 0.375, 0.0), (1.0, 0.0, 0.0),
               (0.0, 2.0, -1.0), (-1.0, 0.0, 1.0), (0.0, 0.0, -1.25), (0.0, 2.0, 0.0),
               (-1.0, 0.0, -1.0)], samples=1)
