@@ -14,8 +14,8 @@ from renderlab.draw import new_figure, png_bytes, show_image, srgb_image
 __all__ = ["explain_part", "fragment_lists", "edge_pixel", "describe"]
 
 #: What the figures say when every list holds one fully covering fragment.
-TRIVIAL = ("{s} sample per pixel, opaque: every list holds the one surface seen at the "
-           "pixel centre; render.samples=4 (or more) shows partial coverage masks")
+TRIVIAL = ("{s} per pixel: every list holds one fragment covering the whole pixel, the "
+           "surface seen there; render.samples=4 (or more) shows partial coverage masks")
 
 
 def fragment_lists(ctx):
@@ -52,7 +52,7 @@ def edge_pixel(lists) -> tuple[int, int] | None:
     lengths = np.diff(lists.pixel_start)
     if not len(lists.frag_mask):
         return None
-    full = np.uint64((1 << s) - 1) if s < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+    full = _full_mask(s)
     pix = np.repeat(np.arange(w * h), lengths)
     partial = np.zeros(w * h, bool)
     partial[pix[lists.frag_mask != full]] = True
@@ -83,12 +83,15 @@ def _silhouette(lists, lengths) -> np.ndarray:
     return (edge & (mid >= 0)).reshape(-1)
 
 
+def _full_mask(s: int) -> np.uint64:
+    """The coverage mask of a fragment covering all ``s`` samples."""
+    return np.uint64((1 << s) - 1) if s < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
 def _trivial(lists) -> bool:
-    """Whether every list holds at most one fragment covering every sample."""
-    s = lists.samples
-    full = np.uint64((1 << s) - 1) if s < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+    """Whether every list holds at most one fragment, covering every sample."""
     return bool(np.diff(lists.pixel_start).max(initial=0) <= 1
-                and (lists.frag_mask == full).all())
+                and (lists.frag_mask == _full_mask(lists.samples)).all())
 
 
 def explain_part(ctx):
@@ -117,7 +120,9 @@ def explain_part(ctx):
     im = show_image(ax, lengths, f"A-buffer: {lists.n_fragments} fragments in the lists",
                     cmap="magma", vmin=0, vmax=max(1, int(lengths.max(initial=0))))
     fig.colorbar(im, ax=ax, shrink=0.8, label="fragments per pixel")
-    trivial = TRIVIAL.format(s=lists.samples) if _trivial(lists) else None
+    s = lists.samples
+    trivial = (TRIVIAL.format(s=f"{s} sample" + ("s" if s > 1 else "")) if _trivial(lists)
+               else None)
     if trivial:
         ax.set_xlabel(f"{stats.get('fragments_built')} fragments built, the hidden ones "
                       f"dropped.\n{trivial}", fontsize=7)
@@ -132,7 +137,6 @@ def explain_part(ctx):
         i, j = px
         p = i * w + j
         sl = slice(int(lists.pixel_start[p]), int(lists.pixel_start[p + 1]))
-        s = lists.samples
         off = sample_offsets(s)
         frags = [{"face": int(f), "object": r.geometry.object_names[
                       int(r.geometry.face_object[f])], "z": float(z),
