@@ -73,8 +73,10 @@ def test_crossing_planes_one_frame_per_piece_with_splits(tmp_path):
     assert all(e["test"] == ("none" if e["kind"] == "reorder" else "cycle")
                for e in ds["events"])
     # the painting grows: the first frame shows less than the last
-    bg = frames[0][0, 0]
-    assert (frames[0] != bg).any(axis=2).sum() < (frames[-1] != bg).any(axis=2).sum()
+    x, y, w, h = ds["frame_layout"]["render_box"]
+    first, last = frames[0][y:y + h, x:x + w], frames[-1][y:y + h, x:x + w]
+    bg = first[0, 0]
+    assert (first != bg).any(axis=2).sum() < (last != bg).any(axis=2).sum()
 
 
 def test_the_reference_animates_the_kernels_painting(tmp_path):

@@ -3,7 +3,7 @@ PNG, one frame per step (a batch of surfaces per frame for big scenes), split pi
 outlined, each reorder and split labelled with the test that decided it.
 
 Every frame is the real partial painting: the recorded pieces (``record["pieces"]``) are
-painted in the recorded order with the method's own ``_paint`` kernel, and the samples are
+painted in the recorded order with the method's own ``kernel.paint``, and the samples are
 shaded and resolved as the pipeline does (``ctx.reshade``). A frame has two titled
 panels side by side, each the image upscaled by an integer factor: on the left the painting
 alone, on the right the same with the outlines of the pieces, each outline clipped to its
@@ -63,7 +63,7 @@ def replay_ids(record, upto: int, ids=None, start: int = 0) -> np.ndarray:
         # over the earlier painting, with the tie groups (coplanar overlaps settled per
         # sample by depth, as the method does)
         paint(np.ascontiguousarray(record["pieces"][sel]), off, int(record["band_h"]), ids,
-               record.get("ties"), start)
+              record.get("ties"), start)
     return ids
 
 
@@ -110,8 +110,8 @@ def explain_part(ctx):
         ``depth_sort_animation`` (an animated PNG).
     numbers : dict
         ``pieces_painted``, ``pieces_split``, ``frames``, ``pieces_per_frame`` (the batch
-        size), ``frame_layout`` (``scale`` and ``render_box`` [x, y, w, h] of the painting
-        panel), ``reorders`` / ``splits`` (events counted), the first 200 events, and
+        size), ``frame_layout`` (``scale``, ``render_box`` and ``annotated_box`` [x, y, w,
+        h] of the two panels, their ``titles``), ``reorders`` / ``splits`` (events counted), the first 200 events, and
         ``replay_matches_render`` (the faces of the replayed painting equal the render's
         ``prim`` at every sample).
     """

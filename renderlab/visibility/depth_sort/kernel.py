@@ -107,7 +107,6 @@ import numpy as np
 from numba import njit, prange
 
 from renderlab.raster.core import covers, depth_at, nearer, table_of
-from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.setup import canonical_area2, triangle_sample_box
 from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
 from renderlab.scene.normals import _find
