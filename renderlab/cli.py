@@ -160,7 +160,7 @@ def _parser() -> argparse.ArgumentParser:
     ref = _command(sub, "reference", "render the Mitsuba ground truth for a scene",
                    "Render the scene's Mitsuba reference into references/<name>/ unless an "
                    "up-to-date one is there.")
-    _one_scene(ref)
+    _one_scene_argument(ref)
     _root_option(ref)
     ref.add_argument("--force", action="store_true", help="re-render even when cached")
 
@@ -168,7 +168,7 @@ def _parser() -> argparse.ArgumentParser:
                  "Render SCENE with renderlab, compare it with its Mitsuba reference; write "
                  "metrics.json, error heatmap and side-by-side PNGs into DIR (default "
                  "out/<name>/compare).")
-    _one_scene(c)
+    _one_scene_argument(c)
     c.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="report folder (default: out/<scene name>/compare); gets "
                         "metrics.json (the metrics, also per shading method), error.png "
@@ -240,7 +240,7 @@ def _parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("explain", help="draw the chapter's figures from a real run: back-face, "
                                         "the visibility method at work, shading vs reference",
                         formatter_class=raw, epilog=_ex_examples(), description=_EX_DESC)
-    _one_scene(ex)
+    _one_scene_argument(ex)
     ex.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder (default: out/<scene name>/explain)")
     ex.add_argument("--row", type=int, default=None, metavar="N",
@@ -581,7 +581,7 @@ def _jobs_option(parser) -> None:
                         help="worker processes (default 1)")
 
 
-def _one_scene(parser) -> None:
+def _one_scene_argument(parser) -> None:
     parser.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
                         help="one scene file, and overrides")
 

@@ -14,7 +14,9 @@ taking the visibility stage's :class:`~renderlab.raster.fragments.FragmentBuffer
 result is linear RGB, unclamped, averaged over the S samples of each pixel with uncovered
 samples counting 0: composite the background with ``fragments.coverage`` as alpha. Only
 visible fragments are shaded. ``stats``, if given a dict, receives counters for the run
-record (``polygons_lit``, ``vertices_lit`` or ``samples_lit``).
+record (``polygons_lit``, ``vertices_lit`` or ``samples_lit``). A method with an options
+model (fast Phong's ``implementation``) also takes its fields as keywords, read from
+``render.<method>``.
 
 The stage itself (per-object methods, compositing fragment lists) is
 :func:`renderlab.shading.stage.shade`. The illumination model, the two-sided convention and
