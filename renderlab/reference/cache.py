@@ -86,7 +86,7 @@ class ReferenceUnusable(RenderlabError):
     path : pathlib.Path
         The reference folder.
     problem : str
-        What is wrong, e.g. ``"aov.exr: checksum differs from meta.json's"``.
+        What is wrong, e.g. ``"aov.exr is missing"``.
     missing : bool
         Nothing (or no ``meta.json``) is there, rather than something broken.
     """
