@@ -13,8 +13,9 @@ plain definitions give.
   surrounding a parent are carried to its children unclassified, 2 x 2 areas with one
   sample are split by their samples and the obscuring test is only tried where a surface
   surrounds the area: equal to a plain recursive walk written here (every candidate
-  classified with ``classify`` against every child, every area visited by ``visit``), on
-  ids, counters and the recorded quadtree.
+  classified with ``classify`` against every child, every area's stopping tests run
+  alone by ``subdivide_area`` told not to subdivide), on ids, counters and the recorded
+  quadtree.
 """
 
 import numpy as np
@@ -140,8 +141,8 @@ def _outputs(tris, record=True):
 def _plain_walk(tris):
     """ids, counters and record of Warnock's subdivision written plainly: a recursive
     walk from the whole image, every candidate classified against every child by
-    ``classify`` (none carried down), every area visited by ``visit`` (its stopping tests
-    as defined, the pixel resolve included)."""
+    ``classify`` (none carried down), every area's stopping tests run alone
+    (``subdivide_area`` told not to subdivide)."""
     (E, TL, inva, z, box, plane, zmin, zerr, _), (root_t, root_r) = _root_list(tris)
     off = tris.offsets
     ob = asd._offset_bounds(off)
@@ -150,9 +151,8 @@ def _plain_walk(tris):
     def walk(i0, i1, j0, j1, cand_t, cand_r):
         pool_t = np.ascontiguousarray(cand_t, np.int32)
         pool_r = np.ascontiguousarray(cand_r, np.int8)
-        if asd.visit(E, TL, inva, z, box, plane, zmin, zerr, off, ob, i0, i1, j0, j1,
-                     pool_t, pool_r, 0, len(pool_t), True, ids, counters, leaf_at,
-                     leaf_cond):
+        if asd.subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, off, i0, i1, j0, j1,
+                              pool_t, pool_r, False, ids, counters, leaf_at, leaf_cond):
             return
         for c in range(4):
             a0, a1, b0, b1 = asd.child_rect(c, i0, i1, j0, j1)
@@ -172,8 +172,8 @@ def _plain_descent(tris, record):
     (E, TL, inva, z, box, plane, zmin, zerr, _), (root_t, root_r) = _root_list(tris)
     ids, counters, leaf_at, leaf_cond = _outputs(tris, record)
     asd.subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, tris.offsets, 0,
-                       tris.height - 1, 0, tris.width - 1, root_t, root_r, ids, counters,
-                       leaf_at, leaf_cond)
+                       tris.height - 1, 0, tris.width - 1, root_t, root_r, True, ids,
+                       counters, leaf_at, leaf_cond)
     return ids, counters, leaf_at, leaf_cond
 
 

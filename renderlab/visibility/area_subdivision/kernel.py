@@ -11,7 +11,8 @@ The steps, in the order a reader meets them below:
    extreme sample of the area on its outer side), *surrounding* (every extreme sample of
    the area inside every edge, and the sample box holds the area), *inside* (the sample
    box lies within the area), else *overlapping*.
-3. **The stopping tests** (:func:`visit`, the one place they are written): all surfaces
+3. **The stopping tests** (``visit`` in :func:`subdivide_area`, the one place they are
+   written): all surfaces
    outside (the background); only one inside, overlapping or surrounding surface (its own
    coverage); a surrounding surface obscures all the others (:func:`obscuring`: its
    plane's depth at the area's corners is nearer than every other surface's least depth
@@ -385,15 +386,6 @@ def split(E, TL, box, t, r, i0, i1, j0, j1, im, jm, xs, ys, pix):
 
 # ------------------------------------------------------------------ 3. the stopping tests
 @njit(cache=True, inline="always")
-def _fill(ids, i0, i1, j0, j1, t):
-    """Every sample of pixels [i0, i1] x [j0, j1] sees triangle t."""
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
-            for k in range(ids.shape[2]):
-                ids[i, j, k] = t
-
-
-@njit(cache=True)
 def _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, cond):
     """Recording: the leaf's top-left pixel (``i0 * W + j0``) and its stopping test on
     every pixel of the leaf; nothing when the record arrays are empty (a plain render)."""
@@ -467,62 +459,6 @@ def resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids):
         ids[i0, j0, k] = bt
 
 
-@njit(cache=True, inline="always")
-def visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, i0, i1, j0, j1, pool_t,
-          pool_r, start, n, surrounded, ids, counters, leaf_at, leaf_cond):
-    """The stopping tests of one area, pixels [i0, i1] x [j0, j1], whose surfaces not
-    outside it are ``pool_t[start:start + n]`` (relations in ``pool_r``).
-
-    Fills the area's samples of ``ids`` when a test holds, counts the visit and its
-    outcome in ``counters`` (:data:`VISITED` ...), and records the leaf. ``surrounded``:
-    whether any of the list may surround the area (False: the obscuring test cannot hold,
-    and is skipped). ``ob``: :func:`_offset_bounds` of ``offsets``.
-
-    Returns
-    -------
-    bool
-        True when the area is finished, False when it is to be subdivided.
-    """
-    top = start + n
-    counters[VISITED] += 1
-    # (the recorded stopping test is its ``STOP_CONDITIONS`` index: its counter's - 1)
-    # all surfaces outside: the background (ids hold -1 already)
-    if n == 0:
-        counters[ALL_OUTSIDE] += 1
-        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, ALL_OUTSIDE - 1)
-        return True
-    # only one surface in the area: its own coverage, no depth
-    if n == 1:
-        t = pool_t[start]
-        if pool_r[start] == SURROUNDING:
-            _fill(ids, i0, i1, j0, j1, t)
-        else:
-            for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
-                for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
-                    for k in range(offsets.shape[0]):
-                        if covers(E, TL, t, j + offsets[k, 0], i + offsets[k, 1])[0]:
-                            ids[i, j, k] = t
-        counters[SINGLE] += 1
-        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, SINGLE - 1)
-        return True
-    # a surrounding surface obscures all the others
-    best = obscuring(pool_t, pool_r, start, top, plane, zmin, zerr, j0 + ob[0], j1 + ob[1],
-                     i0 + ob[2], i1 + ob[3]) if surrounded else -1
-    if best >= 0:
-        _fill(ids, i0, i1, j0, j1, best)
-        counters[OBSCURES] += 1
-        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, OBSCURES - 1)
-        return True
-    # a single pixel: each sample by depth, as the depth buffer decides it
-    if i0 == i1 and j0 == j1:
-        resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids)
-        counters[PIXEL] += 1
-        _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, PIXEL - 1)
-        return True
-    counters[SUBDIVIDED] += 1
-    return False
-
-
 # ------------------------------------------------------------------ 4. subdivide into four
 @njit(cache=True, inline="always")
 def child_rect(c, i0, i1, j0, j1):
@@ -547,20 +483,11 @@ def _children_bounds(i0, i1, j0, j1, ob, S):
     return im, jm, xs, ys, S == 1 and i1 - i0 <= 1 and j1 - j0 <= 1
 
 
-@njit(cache=True, inline="always")
-def _keep(pool_t, pool_r, slot, n, u, t, r):
-    """Append t with relation r to the list at ``slot`` of length n (u of them
-    surrounding): written unconditionally, kept when not outside (no branch to
-    mispredict). Returns the new (n, u)."""
-    pool_t[slot + n] = t
-    pool_r[slot + n] = r
-    return n + (r != OUTSIDE), u + (r == SURROUNDING)
-
-
 @njit(cache=True)
 def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0r, j1r,
-                   cand_t, cand_r, ids, counts, leaf_at, leaf_cond):
-    """Warnock's subdivision of one area, depth first with an explicit stack.
+                   cand_t, cand_r, subdivide, ids, counts, leaf_at, leaf_cond):
+    """The stopping tests of one area and, unless they finish it, Warnock's subdivision
+    of it, depth first with an explicit stack.
 
     Parameters
     ----------
@@ -573,6 +500,9 @@ def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0
         Triangles not outside the area, ascending (submission order).
     cand_r : (n,) int8
         Their relation to the area.
+    subdivide : bool
+        False: only the area's own stopping tests (the breadth-first levels subdivide it
+        themselves).
     ids : (H, W, S) int32
         Out (pre-filled with -1): visible triangle per sample.
     counts : (6,) int64
@@ -583,20 +513,30 @@ def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0
         ``i0 * W + j0`` of the leaf area holding it and the index in ``STOP_CONDITIONS`` of
         the test that ended it. Empty: nothing recorded.
 
+    Returns
+    -------
+    bool
+        Whether the stopping tests finished the area itself.
+
     Notes
     -----
-    A subdivided area's candidates are classified against its four children in one pass
-    (:func:`split`), each child's list going to its own slot of n entries above the
-    parent's list (slot 3 - c for child c; the slots of a path take at most 4 n0 per
-    level). Each child is visited as soon as its list is made and pushed only when it is
-    to be subdivided; children are pushed last-first, so the area on top of the stack
-    owns the topmost list and popping it frees everything above. Every area writes its own
-    samples only, so ids, counters and the record do not depend on the order of visits.
+    The stopping tests are ``visit``, written here once as an inner function: numba
+    inlines it with the arrays it reads in place, where a call (or an inlined function)
+    taking them as arguments would count a reference to each on every visit, more than
+    the visit itself costs. A subdivided area's candidates are classified against its four
+    children in one pass (:func:`split`), each child's list going to its own slot of n
+    entries above the parent's list (slot 3 - c for child c; the slots of a path take at
+    most 4 n0 per level). Each child is visited as soon as its list is made and pushed
+    only when it is to be subdivided; children are pushed last-first, so the area on top
+    of the stack owns the topmost list and popping it frees everything above. Every area
+    writes its own samples only, so ids, counters and the record do not depend on the
+    order of visits.
     """
     S = offsets.shape[0]
     ob = _offset_bounds(offsets)
     counters = np.zeros(6, np.int64)
     n0 = cand_t.shape[0]
+    record = leaf_at.shape[0] > 0
     # Sizes fixed up front (no reallocation in the loop: that costs reference counting on
     # every pass). Each subdivision halves the longer side, so an area is at most
     # ``levels`` subdivisions above a pixel; the pool holds the root list plus, per level
@@ -606,17 +546,63 @@ def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0
     levels = 1
     while (1 << (levels - 1)) < max(i1r - i0r + 1, j1r - j0r + 1):
         levels += 1
-    pool_t = np.empty(n0 * (4 * levels + 1) + 4, np.int32)
-    pool_r = np.empty(n0 * (4 * levels + 1) + 4, np.int8)
+    size = n0 * (4 * levels + 1) + 4 if subdivide else n0
+    pool_t = np.empty(size, np.int32)
+    pool_r = np.empty(size, np.int8)
     pool_t[:n0] = cand_t
     pool_r[:n0] = cand_r
+
+    def visit(i0, i1, j0, j1, start, n, surrounded):
+        """The stopping tests of area [i0, i1] x [j0, j1], whose surfaces not outside it
+        are ``pool_t[start:start + n]``: fill its samples when one holds, count the visit
+        and its outcome, record the leaf (at its ``STOP_CONDITIONS`` index, its counter's
+        - 1). ``surrounded``: whether any of the list may surround the area (False: the
+        obscuring test cannot hold). True when the area is finished."""
+        top = start + n
+        counters[VISITED] += 1
+        stop = SUBDIVIDED
+        if n == 0:                    # all surfaces outside: the background
+            stop = ALL_OUTSIDE
+        elif n == 1:                  # only one surface in the area: its own coverage
+            stop = SINGLE
+            t = pool_t[start]
+            surrounds = pool_r[start] == SURROUNDING
+            for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
+                for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
+                    for k in range(S):
+                        if surrounds or covers(E, TL, t, j + offsets[k, 0],
+                                               i + offsets[k, 1])[0]:
+                            ids[i, j, k] = t
+        else:                         # a surrounding surface obscures all the others
+            best = obscuring(pool_t, pool_r, start, top, plane, zmin, zerr, j0 + ob[0],
+                             j1 + ob[1], i0 + ob[2], i1 + ob[3]) if surrounded else -1
+            if best >= 0:
+                stop = OBSCURES
+                for i in range(i0, i1 + 1):
+                    for j in range(j0, j1 + 1):
+                        for k in range(S):
+                            ids[i, j, k] = best
+            elif i0 == i1 and j0 == j1:   # a single pixel: each sample by depth
+                stop = PIXEL
+                resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids)
+        counters[stop] += 1
+        if stop != SUBDIVIDED and record:
+            _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, stop - 1)
+        return stop != SUBDIVIDED
+
+    def keep(slot, n, u, t, r):
+        """Append t with relation r to the list at ``slot`` of length n (u of them
+        surrounding): written unconditionally, kept when not outside (no branch to
+        mispredict). Returns the new (n, u)."""
+        pool_t[slot + n] = t
+        pool_r[slot + n] = r
+        return n + (r != OUTSIDE), u + (r == SURROUNDING)
+
+    finished = visit(i0r, i1r, j0r, j1r, 0, n0, True)
     stack = np.empty((4 * levels + 4, 6), np.int64)    # i0, i1, j0, j1, list start, length
-    sp = 0
-    if not visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, i0r, i1r, j0r, j1r,
-                 pool_t, pool_r, 0, n0, True, ids, counters, leaf_at, leaf_cond):
-        stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = i0r, i1r, j0r, j1r
-        stack[0, 4], stack[0, 5] = 0, n0
-        sp = 1
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = i0r, i1r, j0r, j1r
+    stack[0, 4], stack[0, 5] = 0, n0
+    sp = 0 if finished or not subdivide else 1
     while sp > 0:
         sp -= 1
         i0, i1, j0, j1 = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
@@ -633,24 +619,22 @@ def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0
             t = pool_t[q]
             r0, r1, r2, r3 = split(E, TL, box, t, pool_r[q], i0, i1, j0, j1, im, jm, xs, ys,
                                    pix)
-            n0c, u0 = _keep(pool_t, pool_r, s0, n0c, u0, t, r0)
-            n1c, u1 = _keep(pool_t, pool_r, s1, n1c, u1, t, r1)
-            n2c, u2 = _keep(pool_t, pool_r, s2, n2c, u2, t, r2)
-            n3c, u3 = _keep(pool_t, pool_r, s3, n3c, u3, t, r3)
+            n0c, u0 = keep(s0, n0c, u0, t, r0)
+            n1c, u1 = keep(s1, n1c, u1, t, r1)
+            n2c, u2 = keep(s2, n2c, u2, t, r2)
+            n3c, u3 = keep(s3, n3c, u3, t, r3)
         slots, sizes, surr = (s0, s1, s2, s3), (n0c, n1c, n2c, n3c), (u0, u1, u2, u3)
         for c in range(3, -1, -1):
             a0, a1, b0, b1 = child_rect(c, i0, i1, j0, j1)
             if a0 > a1 or b0 > b1:
                 continue
-            cstart, nc = slots[c], sizes[c]
-            if not visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, a0, a1, b0,
-                         b1, pool_t, pool_r, cstart, nc, surr[c] > 0, ids, counters,
-                         leaf_at, leaf_cond):
+            if not visit(a0, a1, b0, b1, slots[c], sizes[c], surr[c] > 0):
                 stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = a0, a1, b0, b1
-                stack[sp, 4], stack[sp, 5] = cstart, nc
+                stack[sp, 4], stack[sp, 5] = slots[c], sizes[c]
                 sp += 1
     for c in range(6):
         counts[c] += counters[c]
+    return finished
 
 
 #: The first levels of the subdivision are run level by level, each area's candidates
@@ -686,9 +670,11 @@ def next_level(E, TL, inva, z, box, plane, zmin, zerr, offsets, areas, pool_t, p
     total = 0
     nareas = 0
     for a in range(na):
-        go[a] = not visit(E, TL, inva, z, box, plane, zmin, zerr, offsets, ob, areas[a, 0],
-                          areas[a, 1], areas[a, 2], areas[a, 3], pool_t, pool_r,
-                          areas[a, 4], areas[a, 5], True, ids, counters, leaf_at, leaf_cond)
+        s, n = areas[a, 4], areas[a, 5]
+        go[a] = not subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets,
+                                   areas[a, 0], areas[a, 1], areas[a, 2], areas[a, 3],
+                                   pool_t[s:s + n], pool_r[s:s + n], False, ids, counters,
+                                   leaf_at, leaf_cond)
         if go[a]:
             total += areas[a, 5]
             for c in range(4):
@@ -792,7 +778,7 @@ def warnock(E, TL, inva, z, box, plane, zmin, zerr, valid, offsets, width, heigh
         s, n = areas[k, 4], areas[k, 5]
         subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, areas[k, 0],
                        areas[k, 1], areas[k, 2], areas[k, 3], pool_t[s:s + n],
-                       pool_r[s:s + n], ids, part[k], leaf_at, leaf_cond)
+                       pool_r[s:s + n], True, ids, part[k], leaf_at, leaf_cond)
     for k in range(ntask):
         for c in range(6):
             counters[c] += part[k, c]
