@@ -308,11 +308,11 @@ def _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys):
         hit = True
         allin = True
         for k in range(3):
-            a, b = E[t, k, 0], E[t, k, 1]
+            a, b, ox, oy, tl = E[t, k, 0], E[t, k, 1], E[t, k, 2], E[t, k, 3], TL[t, k]
             hx, lx = (cx0, cx1) if b > 0.0 else (cx1, cx0)
             hy, ly = (cy1, cy0) if a > 0.0 else (cy0, cy1)
-            hit &= _edge_in(E, TL, t, k, hx, hy)
-            allin &= _edge_in(E, TL, t, k, lx, ly)
+            hit &= _kept(a * (hy - oy) - b * (hx - ox), tl)
+            allin &= _kept(a * (ly - oy) - b * (lx - ox), tl)
         a0, a1 = (i0, im) if top else (im + 1, i1)
         b0, b1 = (j0, jm) if lef else (jm + 1, j1)
         r = _relation(hit, allin, bi0 <= a0 and bi1 >= a1 and bj0 <= b0 and bj1 >= b1,
