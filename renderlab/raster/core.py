@@ -7,9 +7,9 @@ decision, written once:
 - :func:`triangle_table`: per triangle, its three canonical edge functions
   ``E(p) = A (py - oy) - B (px - ox)`` (inside positive; the origin is the edge's
   lexicographically smaller endpoint, so the two triangles sharing an edge evaluate it with
-  the same arithmetic, :func:`edge_setup`), the top-left flag
-  of each edge (a sample exactly on an edge belongs to the triangle whose edge is a top or
-  left one, never to both), and ``1 / (2 |area|)``;
+  the same arithmetic, :func:`edge_setup`), the top-left flag of each edge (a sample
+  exactly on an edge belongs to the triangle whose edge is a top or left one, never to
+  both), and ``1 / (2 |area|)``;
 - :func:`covers`: the inside test of one triangle at one sample point, with the fill
   rule;
 - :func:`depth_at`: the NDC depth there, ``(e0 z0 + e1 z1 + e2 z2) / (2 |area|)``, the
@@ -63,6 +63,7 @@ def triangle_table(xy, E, TL, inva, valid):
         E[t, 0, 0], E[t, 0, 1], E[t, 0, 2], E[t, 0, 3], TL[t, 0] = a0, b0, ox0, oy0, t0
         E[t, 1, 0], E[t, 1, 1], E[t, 1, 2], E[t, 1, 3], TL[t, 1] = a1, b1, ox1, oy1, t1
         E[t, 2, 0], E[t, 2, 1], E[t, 2, 2], E[t, 2, 3], TL[t, 2] = a2, b2, ox2, oy2, t2
+
 
 def table_of(tris):
     """The table of a :class:`~renderlab.raster.triangles.TriangleList`.
@@ -120,7 +121,6 @@ def nearer(z, t, best_z, best_t):
     """Whether a hit of triangle ``t`` at depth ``z`` replaces the best so far: nearer, or
     as near and listed earlier (the depth buffer keeps the first submitted)."""
     return (z < best_z) | ((z == best_z) & (best_t >= 0) & (t < best_t))
-
 
 
 # ---------------------------------------------------------------------- scalar forms
