@@ -5,9 +5,8 @@ visibility method fills ``Result.record``, see ``registry.INPUTS["record"]``), t
 
 * back-face detection (always: it is the pre-pass of every method),
 * the figures of the chosen visibility method, drawn by the module its registry entry
-  names (``Method.figures`` and ``Method.explain``: :mod:`.zbuffer`, :mod:`.scanline`,
-  :mod:`.depth_sort`, :mod:`.area_subdivision`, :mod:`.abuffer`, or a method package's
-  own ``explain.py``),
+  names (``Method.figures`` and ``Method.explain``: the ``explain.py`` of the method's
+  package, e.g. :mod:`renderlab.visibility.scanline.explain`),
 * shading: flat, Gouraud and Phong side by side against the reference (:mod:`.shading`),
 
 and writes the figures and ``explain.json`` (the numbers behind them) into one folder, all

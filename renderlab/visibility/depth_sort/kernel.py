@@ -70,7 +70,7 @@ comparison through ``_compare_and_tie``; the swap; the split: ``_split_cycle``) 
    source triangle's NDC z at the sample (:func:`renderlab.raster.core.depth_at`) is
    smaller, or equal and submitted first (:func:`renderlab.raster.core.nearer`). So
    coplanar overlaps give the depth buffer's z-fighting pattern bit for bit,
-   deterministically (``tests/stress/test_05_coplanar.py``). Then
+   deterministically (``tests/stress/test_coplanar.py``). Then
    :func:`~renderlab.raster.triangles.fragments_from_ids` gives the exact depth and
    perspective-correct barycentrics of the winner at each sample.
 
