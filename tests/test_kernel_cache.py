@@ -219,7 +219,7 @@ def test_each_closure_holds_the_kernels_and_modules_the_module_refers_to():
         "renderlab.raster.rasterize": {"raster.setup", "tolerances"},
         "renderlab.visibility.abuffer.kernel": {"raster.rasterize", "raster.setup",
                                                 "raster.core", "tolerances"},
-        "renderlab.visibility.depth_sort.kernel": {"raster.rasterize", "raster.setup",
+        "renderlab.visibility.depth_sort.kernel": {"raster.core", "raster.setup",
                                                    "tolerances"},
     }
     for name, deps in expected.items():
