@@ -597,8 +597,8 @@ class _Writer:
             tp, allowed = next((TYPE_TEXT[f"{k.__name__}.{name}"] for k in cls.__mro__
                                 if f"{k.__name__}.{name}" in TYPE_TEXT), None) or \
                 self.types.describe(info.annotation, info.metadata, where)
-            if tp == "integer" and _has_own_validator(cls, name):
-                accepted = _accepted_ints(cls, name, _peel(info.annotation, info.metadata)[1])
+            if tp == "integer":
+                accepted = accepted_ints(cls, name, _peel(info.annotation, info.metadata)[1])
                 if accepted:
                     allowed = "one of " + ", ".join(map(str, accepted))
             section = self.types.section(info.annotation)
@@ -625,28 +625,67 @@ class _Writer:
         return value
 
 
-def _has_own_validator(cls, name: str) -> bool:
-    decorators = getattr(cls, "__pydantic_decorators__", None)
-    return decorators is not None and any(
-        name in d.info.fields for d in decorators.field_validators.values())
+#: The most values probed between an int field's bounds (beyond it, the bounds are the hint).
+_MAX_PROBED = 1024
 
 
-def _accepted_ints(cls, name: str, metadata) -> list[int] | None:
-    """The values between an int field's bounds that its model accepts, when a validator
-    of the model's own accepts fewer (``render.samples``); None otherwise."""
+def _int_bounds(metadata) -> tuple[int | None, int | None]:
     lo = next((int(m.ge) for m in metadata if isinstance(m, at.Ge)), None)
+    if lo is None:
+        lo = next((int(m.gt) + 1 for m in metadata if isinstance(m, at.Gt)), None)
     hi = next((int(m.le) for m in metadata if isinstance(m, at.Le)), None)
-    if lo is None or hi is None or hi - lo > 1024:
+    if hi is None:
+        hi = next((int(m.lt) - 1 for m in metadata if isinstance(m, at.Lt)), None)
+    return lo, hi
+
+
+def _has_validator(model_cls, name: str) -> bool:
+    decorators = getattr(model_cls, "__pydantic_decorators__", None)
+    return decorators is not None and any(
+        name in d.info.fields or "*" in d.info.fields
+        for d in decorators.field_validators.values())
+
+
+def accepted_ints(model_cls, name: str, metadata) -> list[int] | None:
+    """The values of int field ``name`` that ``model_cls`` accepts, when a validator of its
+    own accepts fewer than its bounds allow (``render.samples``: ``>= 1, <= 64`` in the
+    field, the supported sample counts in its validator).
+
+    Each value between the bounds is validated by the model itself, so the schema stays
+    the one source of the values. A value counts as accepted when the model reports no
+    problem at that field (other fields' problems are not the question).
+
+    Parameters
+    ----------
+    model_cls : type of pydantic.BaseModel or None
+    name : str
+        The field.
+    metadata : list
+        The field's constraints (``annotated_types`` bounds among them).
+
+    Returns
+    -------
+    list of int or None
+        The accepted values in order; None when the field has no validator of its own,
+        no finite bounds (or more than :data:`_MAX_PROBED` values between them), or when
+        its validator accepts every value between them.
+    """
+    if model_cls is None or not _has_validator(model_cls, name):
+        return None
+    lo, hi = _int_bounds(metadata)
+    if lo is None or hi is None or not 0 < hi - lo + 1 <= _MAX_PROBED:
         return None
     out = []
     for v in range(lo, hi + 1):
         try:
-            cls.model_validate({name: v})
+            model_cls.model_validate({name: v})
         except ValidationError as exc:
             if any(tuple(e["loc"][:1]) == (name,) for e in exc.errors(include_url=False)):
                 continue
+        except Exception:  # noqa: BLE001  a validator needing more context: not probed
+            return None
         out.append(v)
-    return out if len(out) < hi - lo + 1 else None
+    return out if out and len(out) < hi - lo + 1 else None
 
 
 # --------------------------------------------------------------------------- methods

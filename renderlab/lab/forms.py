@@ -32,6 +32,7 @@ from pydantic.fields import FieldInfo
 
 from renderlab.config import schema
 from renderlab.config._messages import path_text
+from renderlab.config.docs import accepted_ints
 from renderlab.config.overrides import _tokens
 from renderlab.registry import SHADING, VISIBILITY
 
@@ -113,71 +114,6 @@ def _limits(metadata) -> str:
     hi = next((f"<= {m.le:g}" for m in metadata if isinstance(m, at.Le)), None) or \
         next((f"< {m.lt:g}" for m in metadata if isinstance(m, at.Lt)), None)
     return ", ".join(x for x in (lo, hi) if x)
-
-
-#: The most values probed between an int field's bounds (beyond it, the bounds are the hint).
-_MAX_PROBED = 1024
-
-
-def _bounds(metadata) -> tuple[int | None, int | None]:
-    lo = next((int(m.ge) for m in metadata if isinstance(m, at.Ge)), None)
-    if lo is None:
-        lo = next((int(m.gt) + 1 for m in metadata if isinstance(m, at.Gt)), None)
-    hi = next((int(m.le) for m in metadata if isinstance(m, at.Le)), None)
-    if hi is None:
-        hi = next((int(m.lt) - 1 for m in metadata if isinstance(m, at.Lt)), None)
-    return lo, hi
-
-
-def _has_validator(model_cls, name: str) -> bool:
-    decorators = getattr(model_cls, "__pydantic_decorators__", None)
-    return decorators is not None and any(
-        name in d.info.fields or "*" in d.info.fields
-        for d in decorators.field_validators.values())
-
-
-def accepted_ints(model_cls, name: str, metadata) -> list[int] | None:
-    """The values of int field ``name`` that ``model_cls`` accepts, when a validator of its
-    own accepts fewer than its bounds allow (``render.samples``: ``>= 1, <= 64`` in the
-    field, the supported sample counts in its validator).
-
-    Each value between the bounds is validated by the model itself, so the schema stays
-    the one source of the values. A value counts as accepted when the model reports no
-    problem at that field (other fields' problems are not the question).
-
-    Parameters
-    ----------
-    model_cls : type of pydantic.BaseModel or None
-    name : str
-        The field.
-    metadata : list
-        The field's constraints (``annotated_types`` bounds among them).
-
-    Returns
-    -------
-    list of int or None
-        The accepted values in order; None when the field has no validator of its own,
-        no finite bounds (or more than :data:`_MAX_PROBED` values between them), or when
-        its validator accepts every value between them.
-    """
-    if model_cls is None or not _has_validator(model_cls, name):
-        return None
-    lo, hi = _bounds(metadata)
-    if lo is None or hi is None or not 0 < hi - lo + 1 <= _MAX_PROBED:
-        return None
-    from pydantic import ValidationError
-
-    out = []
-    for v in range(lo, hi + 1):
-        try:
-            model_cls.model_validate({name: v})
-        except ValidationError as exc:
-            if any(tuple(e["loc"][:1]) == (name,) for e in exc.errors(include_url=False)):
-                continue
-        except Exception:  # noqa: BLE001  a validator needing more context: not probed
-            return None
-        out.append(v)
-    return out if out and len(out) < hi - lo + 1 else None
 
 
 def _kind(info: FieldInfo, model_cls=None, name: str | None = None):
