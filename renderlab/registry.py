@@ -30,7 +30,8 @@ from dataclasses import dataclass, field
 
 from pydantic import BaseModel, ConfigDict
 
-__all__ = ["Method", "MethodOptions", "Registry", "VISIBILITY", "SHADING", "INPUTS"]
+__all__ = ["Method", "MethodOptions", "Registry", "VISIBILITY", "SHADING", "INPUTS",
+           "implementation_note"]
 
 #: What a method may declare in ``needs`` and ``produces``, and what each means.
 INPUTS = {
@@ -137,6 +138,27 @@ class Method:
     def describe(self, options=None) -> str:
         """The plan's line for this method with ``options`` (its options model instance)."""
         return self.note(options) if self.note is not None else self.name
+
+
+def implementation_note(name: str, words) -> Callable:
+    """A ``note`` for a method with an ``implementation`` option (:class:`Method`).
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+    words : str or callable
+        What the run does, or ``words(options) -> str`` when that depends on the options.
+
+    Returns
+    -------
+    callable
+        ``note(options) -> "<name> (<implementation>): <words>"``.
+    """
+    def note(options) -> str:
+        text = words(options) if callable(words) else words
+        return f"{name} ({options.implementation}): {text}"
+    return note
 
 
 @dataclass

@@ -25,7 +25,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from renderlab.registry import Method, MethodOptions
+from renderlab.registry import Method, MethodOptions, implementation_note
 
 __all__ = ["bsp_tree", "BspTreeOptions", "METHOD"]
 
@@ -107,14 +107,11 @@ def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
     return fragments_from_ids(tris, ids, stats, reuse_ids=True)
 
 
-def _note(options) -> str:
-    return f"bsp_tree ({options.implementation}): the BSP tree painted back to front"
-
-
 METHOD = Method("bsp_tree", "visibility", bsp_tree,
                 "BSP tree (Fuchs, Kedem and Naylor): space split by the polygons' planes "
                 "once per scene, then painted back to front from the eye (beyond the "
                 "chapter)",
-                options=BspTreeOptions, note=_note, produces=frozenset({"record"}),
+                options=BspTreeOptions, produces=frozenset({"record"}),
+                note=implementation_note("bsp_tree", "the BSP tree painted back to front"),
                 figures=("bsp_partition",),
                 explain="renderlab.visibility.bsp_tree.explain")

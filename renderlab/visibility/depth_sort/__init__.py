@@ -20,7 +20,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from renderlab.registry import Method, MethodOptions
+from renderlab.registry import Method, MethodOptions, implementation_note
 
 __all__ = ["depth_sort", "DepthSortOptions", "METHOD"]
 
@@ -118,17 +118,17 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1, split: bool 
     return kernel.run(geometry, camera, front_mask, samples, split, record)
 
 
-def _note(options) -> str:
-    """The plan's line: which implementation, and whether cycles are split."""
+def _splitting(options) -> str:
+    """The plan's words on whether cycles are split."""
     if options.split:
-        return f"depth_sort ({options.implementation}): overlap tests, reordering, splitting"
-    return (f"depth_sort ({options.implementation}): split: false (the naive painter's: "
-            f"cycles stay wrong)")
+        return "overlap tests, reordering, splitting"
+    return "split: false (the naive painter's: cycles stay wrong)"
 
 
 METHOD = Method("depth_sort", "visibility", depth_sort,
                 "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
                 "reorder and split (section 5.1.5)",
-                options=DepthSortOptions, note=_note, produces=frozenset({"record"}),
+                options=DepthSortOptions, produces=frozenset({"record"}),
+                note=implementation_note("depth_sort", _splitting),
                 figures=("depth_sort_animation",),
                 explain="renderlab.visibility.depth_sort.explain")

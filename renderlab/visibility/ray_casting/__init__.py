@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from renderlab.registry import Method, MethodOptions
+from renderlab.registry import Method, MethodOptions, implementation_note
 
 __all__ = ["ray_casting", "RayCastingOptions", "METHOD"]
 
@@ -100,13 +100,10 @@ def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
     return fragments_from_ids(tris, ids, stats, reuse_ids=True)
 
 
-def _note(options) -> str:
-    return f"ray_casting ({options.implementation}): one ray per sample through a BVH"
-
-
 METHOD = Method("ray_casting", "visibility", ray_casting,
                 "ray casting (Appel): a ray through every sample, the nearest hit wins, "
                 "through a bounding volume hierarchy (beyond the chapter)",
-                options=RayCastingOptions, note=_note, produces=frozenset({"record"}),
+                options=RayCastingOptions, produces=frozenset({"record"}),
+                note=implementation_note("ray_casting", "one ray per sample through a BVH"),
                 figures=("ray_casting_cost",),
                 explain="renderlab.visibility.ray_casting.explain")
