@@ -186,15 +186,13 @@ def _method_table(metrics: dict) -> None:
 def compare_command(scene_path, overrides, out, root) -> int:
     """Render a scene, compare it with its reference, print the table, check ``expect``.
 
+    ``scene_path, overrides, root``: as :func:`reference_command` (the reference is
+    rendered in ``root`` when missing or stale).
+
     Parameters
     ----------
-    scene_path : str or Path
-    overrides : list of str
-        ``dotted.key=value``.
     out : str or Path or None
         Report folder (default ``out/<name>/compare``).
-    root : str or Path
-        The reference cache folder (the reference is rendered there when missing or stale).
 
     Returns
     -------
