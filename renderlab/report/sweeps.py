@@ -235,29 +235,38 @@ def _range(lo, hi, fmt) -> str:
     return f"{fmt(lo)}-{fmt(hi)}"
 
 
-def equal_error_text(entry: dict) -> str:
-    """``"61.2 ms (55.0-70.3): 5.1x (4.3-6.0)"`` or the bound, for one table cell."""
-    ee = entry.get("equal_error")
-    if not ee:
+def _comparison_text(entry: dict, key: str, words) -> str:
+    """One table cell for the comparison ``entry[key]``: ``"n/a"`` when it is missing, its
+    bound when only a bound is known, else ``words(comparison)``."""
+    comparison = entry.get(key)
+    if not comparison:
         return "n/a"
-    if ee.get("bound"):
-        return ee["bound"]
+    if comparison.get("bound"):
+        return comparison["bound"]
+    return words(comparison)
+
+
+def _equal_error_words(ee: dict) -> str:
     x, (lo, hi) = ee["speedup"], ee["speedup_interval"]
     t, (tlo, thi) = ee["mitsuba_s"], ee["interval_s"]
     return (f"Mitsuba {_ms(t)} ({_range(tlo, thi, _ms)}): {x:.3g}x "
             f"({lo:.3g}-{hi:.3g}x)")
 
 
-def equal_time_text(entry: dict) -> str:
-    """``"Mitsuba 1.2e-2 (1.1e-2-1.3e-2): 1.8x renderlab's"`` or the bound."""
-    et = entry.get("equal_time")
-    if not et:
-        return "n/a"
-    if et.get("bound"):
-        return et["bound"]
+def _equal_time_words(et: dict) -> str:
     lo, hi = et["interval"]
     return (f"Mitsuba {et['mitsuba_error']:.3g} ({lo:.3g}-{hi:.3g}): "
             f"{et['ratio']:.3g}x renderlab's")
+
+
+def equal_error_text(entry: dict) -> str:
+    """``"61.2 ms (55.0-70.3): 5.1x (4.3-6.0)"`` or the bound, for one table cell."""
+    return _comparison_text(entry, "equal_error", _equal_error_words)
+
+
+def equal_time_text(entry: dict) -> str:
+    """``"Mitsuba 1.2e-2 (1.1e-2-1.3e-2): 1.8x renderlab's"`` or the bound."""
+    return _comparison_text(entry, "equal_time", _equal_time_words)
 
 
 def table_lines(section: dict) -> list[str]:
