@@ -57,6 +57,7 @@ __all__ = [
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
     "illuminate_points", "BLOCK", "SPECULAR_NONE",
     "specular_materials", "light_source", "specular_power", "combine_block",
+    "add_samples", "write_means",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
@@ -552,6 +553,32 @@ def combine_block(n, bm, mb, mats, ambient, buf, d, s):
             r, g, b = combine(np.uint32(mb[t]), mats, ambient, buf[d, t], buf[d + 1, t],
                               buf[d + 2, t], buf[s, t], buf[s + 1, t], buf[s + 2, t])
             buf[d, t], buf[d + 1, t], buf[d + 2, t] = r, g, b
+
+
+# --------------------------------------------------------------------------- the box filter
+@njit(**_DEVICE)
+def add_samples(n, pix, src, c, acc):
+    """Add the colours of samples ``0 .. n - 1`` to their pixels' sums.
+
+    ``src`` (rows, >= n) float64 holds sample ``t``'s colour in rows c, c + 1, c + 2;
+    ``pix`` (>= n,) int its pixel, a column of ``acc`` (3, pixels) float64.
+    """
+    for t in range(n):
+        p = pix[t]
+        acc[0, p] += src[c, t]
+        acc[1, p] += src[c + 1, t]
+        acc[2, p] += src[c + 2, t]
+
+
+@njit(**_DEVICE)
+def write_means(acc, npx, inv_ns, out, i, j0):
+    """Pixels ``j0 .. j0 + npx - 1`` of row ``i`` of ``out`` (H, W, 3) float32: the sums
+    ``acc[:, 0 .. npx - 1]`` times ``inv_ns`` (1 / samples per pixel; uncovered samples
+    add 0)."""
+    for jj in range(npx):
+        out[i, j0 + jj, 0] = acc[0, jj] * inv_ns
+        out[i, j0 + jj, 1] = acc[1, jj] * inv_ns
+        out[i, j0 + jj, 2] = acc[2, jj] * inv_ns
 
 
 # --------------------------------------------------------------------------- shared kernels

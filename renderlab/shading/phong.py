@@ -29,9 +29,10 @@ from numba import njit, prange
 from .._threads import threads_for
 from ..tolerances import TOL
 from ..registry import Method
-from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, combine_block, face_side,
-                           integer_shininess, light_block, pack_camera, pack_lights,
-                           pack_materials, specular_code, specular_materials)
+from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, add_samples, combine_block,
+                           face_side, integer_shininess, light_block, pack_camera,
+                           pack_lights, pack_materials, specular_code, specular_materials,
+                           write_means)
 
 __all__ = ["shade_phong", "METHOD"]
 
@@ -159,15 +160,8 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
             else:
                 for jj in range(npx):
                     acc[0, jj] = acc[1, jj] = acc[2, jj] = 0.0
-                for t in range(n):
-                    jj = pix[t]
-                    acc[0, jj] += buf[10, t]
-                    acc[1, jj] += buf[11, t]
-                    acc[2, jj] += buf[12, t]
-                for jj in range(npx):
-                    out[i, j0 + jj, 0] = acc[0, jj] * inv_ns
-                    out[i, j0 + jj, 1] = acc[1, jj] * inv_ns
-                    out[i, j0 + jj, 2] = acc[2, jj] * inv_ns
+                add_samples(n, pix, buf, 10, acc)
+                write_means(acc, npx, inv_ns, out, i, j0)
 
 
 def shade_phong(fragments, geometry, camera, materials, lights, specular="phong", *,

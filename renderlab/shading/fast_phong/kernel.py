@@ -128,10 +128,11 @@ import numpy as np
 from numba import njit, prange
 
 from renderlab._threads import threads_for
-from renderlab.shading.illumination import (KERNEL, combine_block, face_side, illuminate,
-                                            integer_shininess, light_source, pack_camera,
-                                            pack_lights, pack_materials, specular_code,
-                                            specular_power, view_vector)
+from renderlab.shading.illumination import (KERNEL, add_samples, combine_block, face_side,
+                                            illuminate, integer_shininess, light_source,
+                                            pack_camera, pack_lights, pack_materials,
+                                            specular_code, specular_power, view_vector,
+                                            write_means)
 from renderlab.tolerances import TOL
 
 __all__ = ["shade_fast_phong", "taylor_coefficients"]
@@ -593,15 +594,8 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                                             mb[t], mats, ambient, points, dirs, model)
                     sums[0, t], sums[1, t], sums[2, t] = r_, g_, b_
             # 5. the box filter over each pixel's samples (uncovered ones add 0)
-            for t in range(n):
-                j = col[t]
-                acc[0, j] += sums[0, t]
-                acc[1, j] += sums[1, t]
-                acc[2, j] += sums[2, t]
-        for j in range(w):
-            out[i, j, 0] = acc[0, j] * inv_ns
-            out[i, j, 1] = acc[1, j] * inv_ns
-            out[i, j, 2] = acc[2, j] * inv_ns
+            add_samples(n, col, sums, 0, acc)
+        write_means(acc, w, inv_ns, out, i, 0)
         runs[i] = nrun
 
 
