@@ -51,7 +51,7 @@ from renderlab.registry import INPUTS, SHADING, VISIBILITY
 from renderlab.tolerances import TOL
 
 __all__ = ["DOC_PATH", "EXAMPLES", "NOT_IN_FORMAT", "DocsError", "generate", "write",
-           "is_current", "main"]
+           "is_current", "main", "accepted_ints"]
 
 #: Where the generated page lives in a checkout.
 DOC_PATH = Path(__file__).resolve().parents[2] / "docs" / "scene-format.md"
