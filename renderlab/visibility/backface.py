@@ -70,35 +70,34 @@ def classify(normal, view) -> str:
     return "edge-on"
 
 
+@njit(cache=True, inline="always")
+def _dot_and_norms(vertices, faces, normals, eye, forward, perspective, f):
+    """V.N and |V| |N| of face ``f``: V from the eye to its first corner (perspective) or
+    the view direction (orthographic)."""
+    if perspective:
+        a = faces[f, 0]
+        vx = vertices[a, 0] - eye[0]
+        vy = vertices[a, 1] - eye[1]
+        vz = vertices[a, 2] - eye[2]
+    else:
+        vx, vy, vz = forward[0], forward[1], forward[2]
+    nx, ny, nz = normals[f, 0], normals[f, 1], normals[f, 2]
+    return (vx * nx + vy * ny + vz * nz,
+            np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz)))
+
+
 @njit(cache=True, parallel=True)
 def _vdotn(vertices, faces, normals, eye, forward, perspective, out):
     for f in prange(faces.shape[0]):
-        if perspective:
-            a = faces[f, 0]
-            vx = vertices[a, 0] - eye[0]
-            vy = vertices[a, 1] - eye[1]
-            vz = vertices[a, 2] - eye[2]
-        else:
-            vx, vy, vz = forward[0], forward[1], forward[2]
-        nx, ny, nz = normals[f, 0], normals[f, 1], normals[f, 2]
-        out[f, 0] = vx * nx + vy * ny + vz * nz
-        out[f, 1] = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
+        out[f, 0], out[f, 1] = _dot_and_norms(vertices, faces, normals, eye, forward,
+                                              perspective, f)
 
 
 @njit(cache=True, parallel=True)
 def _front(vertices, faces, normals, eye, forward, perspective, edge_on, out):
     """``out[f] = not (V.N > edge_on * |V| |N|)``: :func:`_vdotn` and the test in one pass."""
     for f in prange(faces.shape[0]):
-        if perspective:
-            a = faces[f, 0]
-            vx = vertices[a, 0] - eye[0]
-            vy = vertices[a, 1] - eye[1]
-            vz = vertices[a, 2] - eye[2]
-        else:
-            vx, vy, vz = forward[0], forward[1], forward[2]
-        nx, ny, nz = normals[f, 0], normals[f, 1], normals[f, 2]
-        d = vx * nx + vy * ny + vz * nz
-        s = np.sqrt((vx * vx + vy * vy + vz * vz) * (nx * nx + ny * ny + nz * nz))
+        d, s = _dot_and_norms(vertices, faces, normals, eye, forward, perspective, f)
         out[f] = not (d > edge_on * s)
 
 
