@@ -320,6 +320,7 @@ def _render_one(path: Path, overrides, out: Path | None, many: bool,
     import os
 
     import renderlab
+    from renderlab.io.folder_lock import hold_folder
     from renderlab.io.outputs import output_folder_name, write_error_message, write_outputs
 
     scene = renderlab.load_scene(path, overrides)
@@ -349,7 +350,8 @@ def _render_one(path: Path, overrides, out: Path | None, many: bool,
         print(f"renderlab: warning: {scene.name}: {warning}", file=sys.stderr)
     t0 = time.perf_counter()
     try:
-        written = write_outputs(result, out)
+        with hold_folder(out):  # one writer per folder: not into one a batch or sweep holds
+            written = write_outputs(result, out)
     except OSError as exc:  # write_outputs reports its own; this is a last resort
         raise RenderlabError(write_error_message(out, exc)) from None
     except MemoryError:     # write_outputs has removed its temporaries

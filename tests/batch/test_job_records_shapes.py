@@ -225,3 +225,27 @@ def test_the_lock_of_a_killed_batch_is_taken_over(tmp_path):
                          text=True, timeout=600)
     assert run.returncode == 0, run.stderr
     assert not (out / LOCK_NAME).exists()
+
+
+def test_a_render_into_a_held_folder_is_refused_and_writes_nothing(tmp_path):
+    scene = _scene(tmp_path / "s")
+    out = tmp_path / "out"
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(out)], cwd=ROOT, env=_env(),
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        run = subprocess.run([sys.executable, "-m", "renderlab", "render", str(scene), *TINY,
+                              "--out", str(out / "one")], cwd=ROOT, env=_env(),
+                             capture_output=True, text=True, timeout=300)
+    finally:
+        holder.kill()
+        holder.wait(10)
+    assert run.returncode == 1, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"inside {out}/, which is held" in lines[0], run.stderr
+    assert not any(p.is_file() for p in (out / "one").rglob("*"))
+    free = subprocess.run([sys.executable, "-m", "renderlab", "render", str(scene), *TINY,
+                           "--out", str(out / "one")], cwd=ROOT, env=_env(),
+                          capture_output=True, text=True, timeout=300)
+    assert free.returncode == 0, free.stderr           # the holder gone, the render writes
+    assert (out / "one" / "run.json").is_file() and not (out / "one" / LOCK_NAME).exists()
