@@ -1,7 +1,7 @@
 """One registry per stage: the methods renderlab knows, and what each one needs.
 
-Every visibility and shading method is one file that declares a :class:`Method` next to its
-code, and one line in its stage's package (``renderlab/visibility/__init__.py``,
+Every visibility and shading method is one module or package that declares a :class:`Method`
+next to its code, and one line in its stage's package (``renderlab/visibility/__init__.py``,
 ``renderlab/shading/__init__.py``) that registers it. Everything else reads the registry:
 
 * the schema's choices (``render.visibility``, ``render.shading``, ``objects[i].shading``)

@@ -35,8 +35,8 @@ def test_a_bad_thread_count_is_one_line_and_exit_2(value, says):
                "--print-scene")
     assert run.returncode == 2, (run.returncode, run.stderr[-500:])
     lines = run.stderr.strip().splitlines()
-    assert lines == [f"renderlab: error: NUMBA_NUM_THREADS={value!r}: " + lines[0].split(
-        ": ", 3)[-1]]
+    assert len(lines) == 1, run.stderr
+    assert lines[0].startswith(f"renderlab: error: NUMBA_NUM_THREADS={value!r}: ")
     assert says in lines[0] and f"to {max_threads()}" in lines[0]
     assert run.stdout == ""
 

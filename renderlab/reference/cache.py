@@ -19,8 +19,8 @@ A reference folder holds ``reference.exr`` (linear RGBA, composited over the bac
 A cached reference cannot lie: ``meta.json``'s ``checksums`` holds the sha256 of each EXR
 file's bytes, and :func:`load_reference` checks them, then every channel's presence and
 size (``width`` x ``height``) and that no value is NaN (and none infinite but the
-background's depth). A reference written before checksums existed (the committed ones)
-has no ``checksums`` and is checked by its arrays alone; it is never rewritten for it.
+background's depth). A reference whose ``meta.json`` has no ``checksums`` (the committed
+ones) is checked by its arrays alone, and never rewritten for it.
 A reference that fails is :class:`ReferenceUnusable` (a :class:`RenderlabError`: one line
 saying what is wrong and how to render it again); :func:`make_reference` drops it and
 renders it again, saying so once on stderr, when the folder is writable.

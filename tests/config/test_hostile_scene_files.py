@@ -82,7 +82,7 @@ def test_billion_laughs_is_refused_in_milliseconds(tmp_path, capsys, levels):
     one_error(tmp_path, capsys, text, 15, "&a4", "sweep['render.samples'][5][0]",
               f"aliases expand the document too far: repeating the anchored values would "
               f"make more than {MAX_ALIAS_VALUES} values")
-    assert time.perf_counter() - t0 < 5          # two commands; was > 120 s each
+    assert time.perf_counter() - t0 < 5          # refused before expanding, not minutes later
 
 
 def test_modest_aliases_still_work(tmp_path):

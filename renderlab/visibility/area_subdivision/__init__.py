@@ -27,7 +27,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from renderlab.registry import Method, MethodOptions
+from renderlab.registry import Method, MethodOptions, implementation_note
 
 __all__ = ["area_subdivision", "AreaSubdivisionOptions", "METHOD", "STOP_CONDITIONS"]
 
@@ -97,7 +97,6 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
 METHOD = Method("area_subdivision", "visibility", area_subdivision,
                 "area subdivision (Warnock): split the view until each area is "
                 "simple (section 5.1, method 5)", options=AreaSubdivisionOptions,
-                note=lambda options: f"area_subdivision ({options.implementation}): "
-                                     f"Warnock's quadtree of areas",
+                note=implementation_note("area_subdivision", "Warnock's quadtree of areas"),
                 produces=frozenset({"record"}), figures=("quadtree",),
                 explain="renderlab.visibility.area_subdivision.explain")

@@ -58,7 +58,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from renderlab.raster.core import covers, depth_at, nearer, table_of, triangle_table
+from renderlab.raster.core import (covers, depth_at, edge_inside, nearer, table_of,
+                                   triangle_table)
 from renderlab.raster.setup import sample_bbox
 from renderlab.tolerances import TOL
 
@@ -183,16 +184,10 @@ def _offset_bounds(offsets):
 
 # ------------------------------------------------------------------ 2. the four relations
 @njit(cache=True, inline="always")
-def _kept(e, tl):
-    """The fill rule on one edge value: inside when positive, or zero on a top-left edge
-    (:func:`renderlab.raster.core.covers` applies it to all three edges)."""
-    return (e > 0.0) | ((e == 0.0) & tl)
-
-
-@njit(cache=True, inline="always")
 def _edge_in(E, TL, t, k, px, py):
     """Whether the point ``(px, py)`` is on the inner side of triangle t's edge k."""
-    return _kept(E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2]), TL[t, k])
+    return edge_inside(E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2]),
+                       TL[t, k])
 
 
 @njit(cache=True, inline="always")
@@ -279,8 +274,9 @@ def _edge_in_children(a, b, ox, oy, tl, xs, ys):
         ht, lt, hb, lb = ay1, ay0, ay3, ay2
     else:
         ht, lt, hb, lb = ay0, ay1, ay2, ay3
-    return (_kept(ht - hl, tl), _kept(lt - ll, tl), _kept(ht - hr, tl), _kept(lt - lr, tl),
-            _kept(hb - hl, tl), _kept(lb - ll, tl), _kept(hb - hr, tl), _kept(lb - lr, tl))
+    return (edge_inside(ht - hl, tl), edge_inside(lt - ll, tl), edge_inside(ht - hr, tl),
+            edge_inside(lt - lr, tl), edge_inside(hb - hl, tl), edge_inside(lb - ll, tl),
+            edge_inside(hb - hr, tl), edge_inside(lb - lr, tl))
 
 
 @njit(cache=True, inline="always")
@@ -311,8 +307,8 @@ def _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys):
             a, b, ox, oy, tl = E[t, k, 0], E[t, k, 1], E[t, k, 2], E[t, k, 3], TL[t, k]
             hx, lx = (cx0, cx1) if b > 0.0 else (cx1, cx0)
             hy, ly = (cy1, cy0) if a > 0.0 else (cy0, cy1)
-            hit &= _kept(a * (hy - oy) - b * (hx - ox), tl)
-            allin &= _kept(a * (ly - oy) - b * (lx - ox), tl)
+            hit &= edge_inside(a * (hy - oy) - b * (hx - ox), tl)
+            allin &= edge_inside(a * (ly - oy) - b * (lx - ox), tl)
         a0, a1 = (i0, im) if top else (im + 1, i1)
         b0, b1 = (j0, jm) if lef else (jm + 1, j1)
         r = _relation(hit, allin, bi0 <= a0 and bi1 >= a1 and bj0 <= b0 and bj1 >= b1,
@@ -357,10 +353,10 @@ def _pixels_in(E, TL, box, t, im, jm, xs, ys):
         br = b * (xs[2] - ox)
         at = a * (ys[0] - oy)
         ab = a * (ys[2] - oy)
-        h0 &= _kept(at - bl, tl)
-        h1 &= _kept(at - br, tl)
-        h2 &= _kept(ab - bl, tl)
-        h3 &= _kept(ab - br, tl)
+        h0 &= edge_inside(at - bl, tl)
+        h1 &= edge_inside(at - br, tl)
+        h2 &= edge_inside(ab - bl, tl)
+        h3 &= edge_inside(ab - br, tl)
     s = np.int8(SURROUNDING)
     return np.int8(h0) * s, np.int8(h1) * s, np.int8(h2) * s, np.int8(h3) * s
 

@@ -106,7 +106,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from renderlab.raster.core import covers, depth_at, nearer, table_of
+from renderlab.raster.core import covers, depth_at, edge_inside, nearer, table_of
 from renderlab.raster.setup import canonical_area2, triangle_sample_box
 from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
 from renderlab.scene.normals import _find
@@ -1298,9 +1298,8 @@ def _paint_kernel(xy, E, TL, offsets, band_h, ids, member, group, source, SE, ST
                         e0 = e0r - b0 * (px - ox0)
                         e1 = e1r - b1 * (px - ox1)
                         e2 = e2r - b2 * (px - ox2)
-                        if (((e0 > 0.0) or ((e0 == 0.0) and t0))
-                                and ((e1 > 0.0) or ((e1 == 0.0) and t1))
-                                and ((e2 > 0.0) or ((e2 == 0.0) and t2))):
+                        if (edge_inside(e0, t0) and edge_inside(e1, t1)
+                                and edge_inside(e2, t2)):
                             ids[i, j, s] = at
                             cnt += 1
         written[band] = cnt

@@ -36,7 +36,7 @@ from renderlab.tolerances import TOL
 
 __all__ = ["depth_sort", "test_passed", "Surface"]
 
-TIE = 7    # test 3 passed by two surfaces in one plane that overlap: a tie group
+TIE = 7    # two surfaces in one plane that overlap: a tie group (neither is behind)
 
 
 class Surface:
