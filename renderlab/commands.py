@@ -30,8 +30,9 @@ def _describe(res) -> str:
     if res.status == "cached":
         return (f"{m.get('name')}: up to date in {res.path}/ (hash {str(m.get('hash'))[:12]}); "
                 f"nothing rendered")
+    seconds = float((m.get("seconds") or {}).get("make_reference", 0))
     return (f"{m.get('name')}: rendered {m.get('kind')} reference, {m.get('spp')} spp, "
-            f"variant {m.get('variant')}, {float((m.get('seconds') or {}).get('make_reference', 0)):.1f} s -> {res.path}/")
+            f"variant {m.get('variant')}, {seconds:.1f} s -> {res.path}/")
 
 
 def reference_folder_name(name: str, digest: str, as_written: str) -> str:

@@ -1,8 +1,8 @@
 """The Dask executor: ``dask.distributed``.
 
 No address: a ``LocalCluster`` of ``jobs`` worker processes, one thread each. An address
-(``tcp://host:8786``, checked first: :func:`probe_scheduler`): any running scheduler (``dask scheduler`` here, ``dask worker
-tcp://host:8786`` on each machine); the workers need renderlab installed and the scene,
+(``tcp://host:8786``, checked first: :func:`probe_scheduler`): any running scheduler
+(``dask scheduler`` here, ``dask worker tcp://host:8786`` on each machine); the workers need renderlab installed and the scene,
 output and reference folders at the same paths (a shared file system). Each task is
 :func:`renderlab.batch.jobs.run_job`, as for the local executor.
 """

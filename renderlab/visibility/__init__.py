@@ -1,4 +1,5 @@
-"""Hidden-surface methods, one package each (``backface_only`` one module), registered in :data:`renderlab.registry.VISIBILITY`.
+"""Hidden-surface methods, one package each (``backface_only`` one module), registered in
+:data:`renderlab.registry.VISIBILITY`.
 
 A method is ``run(geometry, camera, front_mask, samples, **options, **inputs)`` returning a
 :class:`renderlab.raster.fragments.FragmentBuffer`. ``front_mask`` is a (nf,) bool array of
