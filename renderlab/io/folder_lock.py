@@ -95,6 +95,9 @@ def _acquire(folder: Path, lock: Path):
 def hold_folder(folder):
     """Hold ``folder`` (made if missing) for the enclosed writes.
 
+    Folders it made that are empty when the writes are done (nothing was written: a
+    refusal, a full disk) are removed again, so a failed run leaves nothing behind.
+
     Parameters
     ----------
     folder : str or Path
@@ -105,11 +108,26 @@ def hold_folder(folder):
         Another live process holds ``folder`` or a folder above it.
     """
     folder = Path(folder)
+    made = [p for p in (folder, *folder.parents) if not p.exists()]   # deepest first
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
         yield                            # the writes will say why they cannot
         return
+    try:
+        with _held(folder):
+            yield
+    finally:
+        for p in made:
+            try:
+                p.rmdir()                # only an empty folder goes
+            except OSError:
+                break
+
+
+@contextlib.contextmanager
+def _held(folder: Path):
+    """The lock of an existing ``folder`` for the enclosed block (see :func:`hold_folder`)."""
     real = Path(os.path.realpath(folder))
     if str(real) in _HELD:
         yield
@@ -121,9 +139,12 @@ def hold_folder(folder):
         yield
         return
     command = " ".join(["renderlab", *sys.argv[1:]]) if sys.argv else "renderlab"
-    os.ftruncate(fd, 0)
-    os.write(fd, f"{os.getpid()} {command[:200]} since "
-                 f"{time.strftime('%H:%M:%S')}\n".encode("utf-8", "replace"))
+    try:                                 # the holder's name is a courtesy: on a full disk
+        os.ftruncate(fd, 0)              # the lock holds without it
+        os.write(fd, f"{os.getpid()} {command[:200]} since "
+                     f"{time.strftime('%H:%M:%S')}\n".encode("utf-8", "replace"))
+    except OSError:
+        pass
     _HELD.add(str(real))
     try:
         yield
