@@ -80,8 +80,9 @@ def mitsuba_env(base: dict | None = None) -> dict:
 
 def _cache_dirs() -> list[Path]:
     dirs = []
-    if os.environ.get("RENDERLAB_CACHE_DIR"):
-        dirs.append(Path(os.environ["RENDERLAB_CACHE_DIR"]))
+    value = os.environ.get("RENDERLAB_CACHE_DIR", "").strip()
+    if value and value.lower() != "off":    # off turns the caches off: it names no folder
+        dirs.append(Path(value))
     dirs.append(Path.home() / ".cache" / "renderlab")
     dirs.append(Path(sys.prefix) / "var" / "renderlab")
     return dirs

@@ -81,3 +81,14 @@ def test_failed_probe_falls_back_to_scalar(monkeypatch):
     assert variant.resolve_variant("scalar_rgb") == "scalar_rgb"
     with pytest.raises(RenderlabError, match="llvm_ad_rgb cannot run"):
         variant.resolve_variant("llvm_ad_rgb")
+
+
+def test_cache_dir_off_names_no_folder(monkeypatch):
+    """``RENDERLAB_CACHE_DIR=off`` turns the caches off; the probe's record never lands
+    in a folder called ``off``."""
+    from renderlab.reference import variant
+
+    monkeypatch.setenv("RENDERLAB_CACHE_DIR", "off")
+    assert Path("off") not in variant._cache_dirs()
+    monkeypatch.setenv("RENDERLAB_CACHE_DIR", "/tmp/somewhere")
+    assert variant._cache_dirs()[0] == Path("/tmp/somewhere")
