@@ -746,3 +746,17 @@ def cyclic_bars() -> Geometry:
                       [-1.6, 0.25, 0.3]]) @ rot.T + rot @ [0, 0.5, 0]
         bars.append((v, np.array([[0, 1, 2], [0, 2, 3]])))
     return mesh(*stack(*bars))
+
+
+#: A square pyramid as OBJ text: a quad base (one polygon of two triangles) and four sides.
+PYRAMID_OBJ = """v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0.5 0.5 1
+f 1 4 3 2
+f 1 2 5
+f 2 3 5
+f 3 4 5
+f 4 1 5
+"""

@@ -11,23 +11,11 @@ import pytest
 import renderlab
 from renderlab.scene import geometry_cache as gc
 from renderlab.scene.build import build_geometry_report
-from tests.helpers import ROOT
+from tests.helpers import PYRAMID_OBJ as OBJ, ROOT
 
 FIELDS = ("vertices", "normals", "faces", "face_normals", "face_object", "face_material",
           "face_polygon", "polygon_centroids", "polygon_normals", "object_closed",
           "object_smooth", "object_bounds")
-
-OBJ = """v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-v 0.5 0.5 1
-f 1 4 3 2
-f 1 2 5
-f 2 3 5
-f 3 4 5
-f 4 1 5
-"""
 
 
 @pytest.fixture
