@@ -204,13 +204,25 @@ with hold_folder(sys.argv[1]):
 """
 
 
+def _holder(folder):
+    """A live process holding ``folder`` (it has said so when this returns)."""
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(folder)], cwd=ROOT,
+                              env=_env(), stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "held"
+    return holder
+
+
+def _cli_render(scene, out):
+    return subprocess.run([sys.executable, "-m", "renderlab", "render", str(scene), *TINY,
+                           "--out", str(out)], cwd=ROOT, env=_env(), capture_output=True,
+                          text=True, timeout=300)
+
+
 def test_the_lock_of_a_killed_batch_is_taken_over(tmp_path):
     scene = _scene(tmp_path / "s")
     out = tmp_path / "out"
-    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(out)], cwd=ROOT, env=_env(),
-                              stdout=subprocess.PIPE, text=True)
+    holder = _holder(out)
     try:
-        assert holder.stdout.readline().strip() == "held"
         inner = subprocess.run(_cli_batch(scene, out / "inner"), cwd=ROOT, env=_env(),
                                capture_output=True, text=True, timeout=300)
         assert inner.returncode == 1                 # a folder below a held one
@@ -230,22 +242,16 @@ def test_the_lock_of_a_killed_batch_is_taken_over(tmp_path):
 def test_a_render_into_a_held_folder_is_refused_and_writes_nothing(tmp_path):
     scene = _scene(tmp_path / "s")
     out = tmp_path / "out"
-    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(out)], cwd=ROOT, env=_env(),
-                              stdout=subprocess.PIPE, text=True)
+    holder = _holder(out)
     try:
-        assert holder.stdout.readline().strip() == "held"
-        run = subprocess.run([sys.executable, "-m", "renderlab", "render", str(scene), *TINY,
-                              "--out", str(out / "one")], cwd=ROOT, env=_env(),
-                             capture_output=True, text=True, timeout=300)
+        run = _cli_render(scene, out / "one")
     finally:
         holder.kill()
         holder.wait(10)
     assert run.returncode == 1, run.stderr
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and f"inside {out}/, which is held" in lines[0], run.stderr
-    assert not any(p.is_file() for p in (out / "one").rglob("*"))
-    free = subprocess.run([sys.executable, "-m", "renderlab", "render", str(scene), *TINY,
-                           "--out", str(out / "one")], cwd=ROOT, env=_env(),
-                          capture_output=True, text=True, timeout=300)
+    assert not (out / "one").exists()                  # not even the folder
+    free = _cli_render(scene, out / "one")
     assert free.returncode == 0, free.stderr           # the holder gone, the render writes
     assert (out / "one" / "run.json").is_file() and not (out / "one" / LOCK_NAME).exists()
