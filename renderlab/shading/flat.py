@@ -4,18 +4,18 @@ The source polygons seen by the buffer (``Geometry.face_polygon`` of the visible
 each lit once, at ``polygon_centroids`` with ``polygon_normals``, two-sided with respect to
 the eye at the centroid (the normal is flipped where N.V < 0, V from the centroid towards
 the eye, or ``-forward`` for orthographic cameras); every covered sample of the polygon
-then takes that intensity. A fan-triangulated polygon or a primitive's quad is one source
-polygon, so it is one constant colour however it was split into triangles.
-
-Pixels average their S samples; uncovered samples add 0.
+then takes that intensity (:func:`~renderlab.shading.gather.gather_corners`). A
+fan-triangulated polygon or a primitive's quad is one source polygon, so it is one constant
+colour however it was split into triangles.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..registry import Method
+from .gather import gather_corners
 from .illumination import (KERNEL, illuminate_points, pack_camera, specular_code,
                            view_vector, visible_face_mask)
 
@@ -25,12 +25,8 @@ __all__ = ["shade_flat", "METHOD"]
 @njit(**KERNEL)
 def _polygon_slots(visible, face_polygon, face_material, centroids, pnormals, perspective,
                    eye, forward):
-    """Number the visible source polygons.
-
-    Parameters
-    ----------
-    visible : (nf,) uint8
-        :func:`~renderlab.shading.illumination.visible_face_mask`.
+    """Number the source polygons of the faces marked in ``visible`` ((nf,) uint8, from
+    :func:`~renderlab.shading.illumination.visible_face_mask`).
 
     Returns
     -------
@@ -70,28 +66,6 @@ def _polygon_slots(visible, face_polygon, face_material, centroids, pnormals, pe
     return slot, s_pts[:n], s_norm[:n], s_view[:n], s_mat[:n]
 
 
-@njit(parallel=True, **KERNEL)
-def _gather_flat(prim, face_polygon, slot, table, out):
-    h, w, ns = prim.shape
-    inv = 1.0 / ns
-    for i in prange(h):
-        for j in range(w):
-            r = 0.0
-            g = 0.0
-            b = 0.0
-            for k in range(ns):
-                f = prim[i, j, k]
-                if f < 0:
-                    continue
-                q = slot[face_polygon[np.uint32(f)]]
-                r += table[q, 0]
-                g += table[q, 1]
-                b += table[q, 2]
-            out[i, j, 0] = r * inv
-            out[i, j, 1] = g * inv
-            out[i, j, 2] = b * inv
-
-
 def shade_flat(fragments, geometry, camera, materials, lights, specular="phong", *,
                stats=None):
     """Flat-shade a fragment buffer.
@@ -116,7 +90,8 @@ def shade_flat(fragments, geometry, camera, materials, lights, specular="phong",
     table = illuminate_points(s_pts, s_norm, s_view, s_mat, materials, lights, specular,
                               two_sided=True)
     out = np.empty((h, w, 3), np.float32)
-    _gather_flat(prim, face_polygon, slot, table, out)
+    bary = np.ascontiguousarray(fragments.bary, np.float32)  # not read: one row per face
+    gather_corners(prim, bary, slot[face_polygon].reshape(-1, 1), table, out)
     if stats is not None:
         stats["polygons_lit"] = int(len(s_mat))
     return out

@@ -16,18 +16,17 @@ given, even where it tilts away from the eye near a silhouette.
 A vertex is lit once per (side, material); in the rare mesh where faces of different
 materials share a vertex, the later materials' corners are lit separately. A zero vertex
 normal (shorter than ``TOL.zero_normal``) falls back to the normal of the face using it,
-lit per corner.
-
-Pixels average their S samples; uncovered samples add 0.
+lit per corner. The samples' gather: :func:`~renderlab.shading.gather.gather_corners`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..tolerances import TOL
 from ..registry import Method
+from .gather import gather_corners
 from .illumination import (KERNEL, face_side, illuminate_points, pack_camera, specular_code,
                            view_vector, visible_face_mask)
 
@@ -102,42 +101,6 @@ def _vertex_slots(visible, faces, fnorms, fmat, verts, vnorms, perspective, eye,
     return corner, s_pts[:n], s_norm[:n], s_view[:n], s_mat[:n]
 
 
-@njit(parallel=True, **KERNEL)
-def _gather_gouraud(prim, bary, corner, table, out):
-    h, w, ns = prim.shape
-    inv = 1.0 / ns
-    for i in prange(h):
-        # the current face's corner intensities, cached: neighbouring samples share faces
-        last = -1
-        r0 = g0 = b0 = r1 = g1 = b1 = r2 = g2 = b2 = 0.0
-        for j in range(w):
-            r = 0.0
-            g = 0.0
-            b = 0.0
-            for k in range(ns):
-                f = prim[i, j, k]
-                if f < 0:
-                    continue
-                if f != last:
-                    last = f
-                    u = np.uint32(f)  # unsigned indices skip negative-index wraparound
-                    q0 = np.uint32(corner[u, 0])
-                    q1 = np.uint32(corner[u, 1])
-                    q2 = np.uint32(corner[u, 2])
-                    r0, g0, b0 = table[q0, 0], table[q0, 1], table[q0, 2]
-                    r1, g1, b1 = table[q1, 0] - r0, table[q1, 1] - g0, table[q1, 2] - b0
-                    r2, g2, b2 = table[q2, 0] - r0, table[q2, 1] - g0, table[q2, 2] - b0
-                c1 = np.float64(bary[i, j, k, 0])
-                c2 = np.float64(bary[i, j, k, 1])
-                # I0 + c1 (I1 - I0) + c2 (I2 - I0) = c0 I0 + c1 I1 + c2 I2
-                r += r0 + c1 * r1 + c2 * r2
-                g += g0 + c1 * g1 + c2 * g2
-                b += b0 + c1 * b1 + c2 * b2
-            out[i, j, 0] = r * inv
-            out[i, j, 1] = g * inv
-            out[i, j, 2] = b * inv
-
-
 def shade_gouraud(fragments, geometry, camera, materials, lights, specular="phong", *,
                   stats=None):
     """Gouraud-shade a fragment buffer.
@@ -163,7 +126,7 @@ def shade_gouraud(fragments, geometry, camera, materials, lights, specular="phon
         float(TOL.zero_normal))
     table = illuminate_points(s_pts, s_norm, s_view, s_mat, materials, lights, specular)
     out = np.empty((h, w, 3), np.float32)
-    _gather_gouraud(prim, bary, corner, table, out)
+    gather_corners(prim, bary, corner, table, out)
     if stats is not None:
         stats["vertices_lit"] = int(len(s_mat))
     return out

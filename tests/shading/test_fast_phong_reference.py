@@ -12,7 +12,7 @@ import pytest
 
 import renderlab
 from renderlab.registry import SHADING
-from renderlab.shading.fast_phong import fast_phong, reference
+from renderlab.shading.fast_phong import fast_phong, quadratics, reference
 from renderlab.tolerances import TOL
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
@@ -124,9 +124,9 @@ def test_the_chapters_vertex_equations():
     c = normals[0] - a * xy[0, 0] - b * xy[0, 1]
     np.testing.assert_allclose(xy[:, :1] * a + xy[:, 1:] * b + c, normals, atol=1e-14)
     p, q = np.array([1.0, 2.0, -1.0, 0, 0, 0]), np.array([3.0, 0.5, 4.0, 0, 0, 0])
-    assert np.array_equal(reference.times(p, q), [3.0, 6.5, 1.0, 1.0, 7.5, -4.0])
+    assert np.array_equal(quadratics.times(p, q), [3.0, 6.5, 1.0, 1.0, 7.5, -4.0])
     origin, da, db = np.array([1.0, 2.0, 2.0]), np.array([0.1, 0, 0]), np.array([0, -0.2, 0.1])
-    u = reference.unit(reference.linear(origin, da, db))
+    u = reference.unit(quadratics.linear(origin, da, db))
     step = 1e-4
     ahead = origin + step * da
     np.testing.assert_allclose(u[0], origin / 3.0, atol=1e-15)

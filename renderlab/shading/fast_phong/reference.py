@@ -10,7 +10,8 @@ The chapter's steps, for every triangle the buffer sees:
 3. "approximates the intensity calculations using a Taylor series expansion": the specular
    cosine (R.V, or N.H for Blinn) of the unit vectors of N, L, V is replaced by its
    second-order Taylor polynomial about the triangle's centroid, computed here by
-   arithmetic on polynomials truncated after the second order (:func:`times`).
+   arithmetic on polynomials truncated after the second order
+   (:func:`.quadratics.times`).
 4. "incremental methods are used to evaluate ... along each individual scan line": each
    quadratic is stepped from sample to sample by forward differences (:func:`scan_line`).
 5. The reflectivity and attenuation put back: ``I = Ia Ka + sum_lights w IL (Kd L.N /
@@ -30,27 +31,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from renderlab.shading.fast_phong.quadratics import at, dot, linear, times
 from renderlab.shading.illumination import (illuminate_points, pack_lights, pack_materials,
                                             specular_code)
 from renderlab.tolerances import TOL
 
-__all__ = ["shade", "vertex_equations", "times", "scan_line"]
+__all__ = ["shade", "vertex_equations", "unit", "scan_line"]
 
-# A quadratic in (dx, dy) is its 6 coefficients of 1, dx, dy, dx^2, dx dy, dy^2 (a vector
-# quadratic: (6, 3)); dx, dy are measured from the triangle's centroid.
-
-
-def times(a, b):
-    """The product of two quadratics (6,) truncated after the second order."""
-    return np.array([a[0] * b[0], a[0] * b[1] + a[1] * b[0], a[0] * b[2] + a[2] * b[0],
-                     a[0] * b[3] + a[1] * b[1] + a[3] * b[0],
-                     a[0] * b[4] + a[1] * b[2] + a[2] * b[1] + a[4] * b[0],
-                     a[0] * b[5] + a[2] * b[2] + a[5] * b[0]])
-
-
-def dot(a, b):
-    """a.b of two vector quadratics (6, 3), truncated: a quadratic (6,)."""
-    return sum(times(a[:, i], b[:, i]) for i in range(3))
+# A quadratic: its 6 coefficients of 1, dx, dy, dx^2, dx dy, dy^2, dx and dy measured from
+# the triangle's centroid (:mod:`.quadratics`).
 
 
 def unit(a):
@@ -66,11 +55,6 @@ def unit(a):
     e[0] = 0.0
     inv = (np.eye(6)[0] - 0.5 * e + 0.375 * times(e, e)) / np.sqrt(q[0])
     return np.stack([times(a[:, i], inv) for i in range(3)], axis=1)
-
-
-def linear(c, a=(0.0, 0.0, 0.0), b=(0.0, 0.0, 0.0)):
-    """The vector quadratic c + a dx + b dy: (6, 3)."""
-    return np.array([c, a, b, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)], np.float64)
 
 
 def vertex_equations(xy, values):
@@ -138,11 +122,6 @@ def scan_line(q, dx0, dy, count):
         out[t] = value
         value, step = value + step, step + 2.0 * gamma
     return out
-
-
-def at(q, dx, dy):
-    """A quadratic evaluated directly at the samples (dx, dy) (arrays)."""
-    return q[0] + dx * (q[1] + dx * q[3]) + dy * (q[2] + dx * q[4] + dy * q[5])
 
 
 def intensity(t, values, mats, ambient, points, dirs):

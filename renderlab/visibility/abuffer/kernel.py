@@ -131,6 +131,16 @@ def _seen(z, t, oz, ot):
 
 
 @njit(cache=True, inline="always")
+def _list_start(loc, in_place, i, j, r0, width, nloc):
+    """Pixel ``(i, j)``'s index in its band and in the image; without ``in_place`` its
+    list's first slot counted from the band's first (``nloc``) goes to ``loc``."""
+    p = i * width + j
+    if not in_place:
+        loc[p] = nloc
+    return (i - r0) * width + j, p
+
+
+@njit(cache=True, inline="always")
 def _slot(in_place, cursor, p, wpos, wend, n, full):
     """Where pixel ``p``'s ``n`` fragments go: at ``cursor[p]``, or next in the thread's
     buffer while it has room (else ``full``). Returns (first slot, next free, full)."""
@@ -257,10 +267,7 @@ def _emit(r0, r1, tab, offsets, width, in_place, all_opaque, bcnt, loc, cursor, 
     # (rows then columns: no integer division per pixel)
     for i in range(r0, r1 + 1):
         for j in range(width):
-            lp = (i - r0) * width + j
-            p = i * width + j
-            if not in_place:
-                loc[p] = nloc
+            lp, p = _list_start(loc, in_place, i, j, r0, width, nloc)
             k = head[lp]
             if k < 0:
                 for s in range(S):
@@ -445,10 +452,7 @@ def _emit_opaque(r0, r1, tab, offsets, width, in_place, bcnt, loc, cursor, frag_
     nloc = max_kept = visible = 0
     for i in range(r0, r1 + 1):
         for j in range(width):
-            lp = (i - r0) * width + j
-            p = i * width + j
-            if not in_place:
-                loc[p] = nloc
+            lp, p = _list_start(loc, in_place, i, j, r0, width, nloc)
             n = 0
             owned = np.uint64(0)
             for s in range(S):

@@ -562,13 +562,17 @@ def subdivide_area(E, TL, inva, z, box, plane, zmin, zerr, offsets, i0r, i1r, j0
         elif n == 1:                  # only one surface in the area: its own coverage
             stop = SINGLE
             t = pool_t[start]
-            surrounds = pool_r[start] == SURROUNDING
-            for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
-                for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
-                    for k in range(S):
-                        if surrounds or covers(E, TL, t, j + offsets[k, 0],
-                                               i + offsets[k, 1])[0]:
+            if pool_r[start] == SURROUNDING:      # every sample of the area
+                for i in range(i0, i1 + 1):
+                    for j in range(j0, j1 + 1):
+                        for k in range(S):
                             ids[i, j, k] = t
+            else:                                 # the samples inside, in its box
+                for i in range(max(i0, box[t, 0]), min(i1, box[t, 1]) + 1):
+                    for j in range(max(j0, box[t, 2]), min(j1, box[t, 3]) + 1):
+                        for k in range(S):
+                            if covers(E, TL, t, j + offsets[k, 0], i + offsets[k, 1])[0]:
+                                ids[i, j, k] = t
         else:                         # a surrounding surface obscures all the others
             best = obscuring(pool_t, pool_r, start, top, plane, zmin, zerr, j0 + ob[0],
                              j1 + ob[1], i0 + ob[2], i1 + ob[3]) if surrounded else -1

@@ -23,6 +23,8 @@ readable version beside the compiled :mod:`.kernel`, with the same ids sample fo
 Overlapping surfaces in one plane ("different polygons may have same depth") have no
 painter's order: they form a *tie group*; where two members cover a sample the depth
 buffer's rule decides (nearer, else the first listed). The tolerances are the kernel's.
+The surfaces themselves (their depth extent, the side of a plane or of an edge's line a
+point is on, the cut into two pieces) are in :mod:`.surfaces`.
 """
 
 from __future__ import annotations
@@ -30,50 +32,12 @@ from __future__ import annotations
 import numpy as np
 
 from renderlab.raster.core import covers, depth_at, nearer, table_of
-from renderlab.raster.setup import canonical_area2, triangle_sample_box
-from renderlab.raster.triangles import TriangleList, fragments_from_ids, triangle_list
-from renderlab.tolerances import TOL
+from renderlab.raster.triangles import fragments_from_ids, triangle_list
+from renderlab.visibility.depth_sort.surfaces import Surface, as_triangle_list, cut
 
-__all__ = ["depth_sort", "test_passed", "Surface"]
+__all__ = ["depth_sort", "test_passed"]
 
 TIE = 7    # two surfaces in one plane that overlap: a tie group (neither is behind)
-
-
-class Surface:
-    """A triangle of the list: ``v`` (3, 8) float64, per corner x, y, NDC z, 1/w, view
-    depth and barycentrics in its face; its depth extent, depth gradient and ``box``, the
-    pixel rows and columns (i0, i1, j0, j1) its samples may lie in. ``rows`` lists every
-    surface made (``row`` is the index there)."""
-
-    def __init__(self, v, face, src, screen, rows):
-        self.v, self.face, self.src, self.row = v, int(face), int(src), len(rows)
-        self.moved = self.tied = False
-        rows.append(self)
-        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = v[:, :3].tolist()
-        self.zmin, self.zmax = min(z0, min(z1, z2)), max(z0, max(z1, z2))
-        area = canonical_area2(x0, y0, x1, y1, x2, y2)
-        self.gx = ((z1 - z0) * (y2 - y0) - (z2 - z0) * (y1 - y0)) / area if area else 0.0
-        self.gy = ((x1 - x0) * (z2 - z0) - (x2 - x0) * (z1 - z0)) / area if area else 0.0
-        self.box = triangle_sample_box(x0, y0, x1, y1, x2, y2, *screen)
-        self.on_screen = self.box[0] <= self.box[1] and self.box[2] <= self.box[3]
-
-    def behind(self, s):
-        """How far each corner of ``s`` lies behind this surface's plane (in z), and the
-        tolerances: two lists of 3."""
-        out = []
-        for x, y, z in s.v[:, :3].tolist():
-            a, b, z0 = self.gx * (x - self.v[0, 0]), self.gy * (y - self.v[0, 1]), self.v[0, 2]
-            out.append((z - (z0 + a + b),
-                        TOL.plane_side * (1.0 + abs(z0) + abs(a) + abs(b) + abs(z))))
-        return tuple(zip(*out))
-
-    def edge_line(self, e, s):
-        """Each corner of ``s`` against the line of edge ``e`` in the view plane, and the
-        tolerances (as :meth:`behind`)."""
-        (ax, ay), (bx, by) = self.v[e, :2].tolist(), self.v[(e + 1) % 3, :2].tolist()
-        dx, dy = bx - ax, by - ay
-        return ([dx * (y - ay) - dy * (x - ax) for x, y in s.v[:, :2].tolist()],
-                [TOL.split_line * (abs(dx) + abs(dy))] * 3)
 
 
 def _outside(a, b):
@@ -111,37 +75,15 @@ def test_passed(S, T):
     return 6 if _outside(S, T) or _outside(T, S) else 0   # the projections do not overlap
 
 
-def _cut(s, values, screen, rows):
-    """The pieces of ``s`` on either side of where ``values`` (at its corners) is 0."""
-    d, eps = values
-    sign = [1 if v > e else -1 if v < -e else 0 for v, e in zip(d, eps)]
-    if 1 not in sign or -1 not in sign:
-        return []
-    sides = ([], [])
-    for i, j in ((0, 1), (1, 2), (2, 0)):
-        for side, keep in zip(sides, (sign[i] >= 0, sign[i] <= 0)):
-            if keep:
-                side.append(s.v[i])
-        if sign[i] * sign[j] < 0:                     # the edge crosses: its zero point
-            t, va, vb = d[i] / (d[i] - d[j]), s.v[i], s.v[j]
-            p = np.empty(8)
-            p[:4] = va[:4] + t * (vb[:4] - va[:4])    # screen-affine: x, y, z, 1/w
-            p[4:] = va[4:] + t * vb[3] / p[3] * (vb[4:] - va[4:])  # perspective-correct
-            sides[0].append(p)
-            sides[1].append(p)
-    return [Surface(np.array([c[0], c[k], c[k + 1]]), s.face, s.src, screen, rows)
-            for c in sides for k in range(1, len(c) - 1)]
-
-
 def split(S, T, screen, rows):
     """Split ``T`` by the plane of ``S``, else ``S`` by the plane of ``T``, else one by the
     line of an edge of the other: (pieces, the one cut, "plane" or "edge")."""
-    for target, values, cut in ([(T, S.behind(T), "plane"), (S, T.behind(S), "plane")]
-                                + [(S, T.edge_line(e, S), "edge") for e in range(3)]
-                                + [(T, S.edge_line(e, T), "edge") for e in range(3)]):
-        pieces = _cut(target, values, screen, rows)
+    for target, values, by in ([(T, S.behind(T), "plane"), (S, T.behind(S), "plane")]
+                               + [(S, T.edge_line(e, S), "edge") for e in range(3)]
+                               + [(T, S.edge_line(e, T), "edge") for e in range(3)]):
+        pieces = cut(target, values, screen, rows)
         if pieces:
-            return pieces, target, cut
+            return pieces, target, by
     return [], None, None
 
 
@@ -210,7 +152,7 @@ def depth_sort(geometry, camera, front_mask=None, samples=1, split=True, record=
         if ga is not gb:
             ga |= gb
             group.update((r, ga) for r in gb)
-    painted = _as_list(order, tris)
+    painted = as_triangle_list(order, tris)
     E, TL, _, _, _ = table_of(painted)
     SE, STL, sinva, _, sz = table_of(tris)
     ids = np.full((tris.height, tris.width, len(offsets)), -1, np.int32)
@@ -234,15 +176,6 @@ def depth_sort(geometry, camera, front_mask=None, samples=1, split=True, record=
              "splits": sum(e[1] == 1 for e in events), "tie_groups": len(
                  {id(g) for g in group.values()})}
     if record is not None:
-        fill_record(record, _as_list(rows, tris), [s.src for s in rows],
+        fill_record(record, as_triangle_list(rows, tris), [s.src for s in rows],
                     [s.row for s in order], events, len(surfaces), ties, tris)
     return fragments_from_ids(painted, ids, stats)
-
-
-def _as_list(surfaces, tris):
-    """``surfaces`` as a TriangleList (for the raster core and the fragments)."""
-    v = np.array([s.v for s in surfaces]).reshape(-1, 3, 8)
-    return TriangleList(face=np.array([s.face for s in surfaces], np.int32).reshape(-1),
-                        xy=v[:, :, :2].copy(), z=v[:, :, 2].copy(), invw=v[:, :, 3].copy(),
-                        depth=v[:, :, 4].copy(), bary=v[:, :, 5:].copy(), width=tris.width,
-                        height=tris.height, offsets=tris.offsets, stats=tris.stats)
