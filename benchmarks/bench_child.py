@@ -13,8 +13,10 @@ What it measures, in this order:
    ``first_s``; then ``rss_peak_mb``: the process's peak RSS after that render (geometry,
    frame buffers and every temporary of one render; Linux's VmHWM, see :func:`_rss_mb`),
    taken before llvmpipe is opened so that its buffers are not counted.
-3. ``rounds`` more renders (1 when the first took over ``slow_s``), each followed by one
-   llvmpipe frame when ``llvmpipe`` (interleaved, so both see the same machine load),
+3. ``rounds`` more renders (1 when the first took over ``slow_s``), each followed by
+   three llvmpipe frames into each colour target when ``llvmpipe`` (RGBA8 and RGBA32F, a
+   shader made for the scene: ``benchmarks/llvmpipe.py``; interleaved, so both see the
+   same machine load; ``llvmpipe_targets`` per target, ``llvmpipe_ms`` the faster's),
    timed by :func:`renderlab.timing.measure` as every renderlab figure is: medians (and
    min-max, ``*_range``) of the whole call (``whole_ms``), of each pipeline stage
    (``stages_ms``), and of the stages after the geometry build (``render_ms``).
@@ -108,6 +110,11 @@ def run(case: dict) -> dict:
     if memory is not None and hasattr(memory, "as_dict"):
         out["plan_memory"] = memory.as_dict()
     out["covered"] = int(np.count_nonzero(result.object_id >= 0))
+    out["lit_samples"] = int(np.count_nonzero(result.fragments.prim >= 0))
+    from renderlab.scene.lights import light_table
+
+    lights = light_table(scene.lights)           # an area light: its sub-lights
+    out["lights"] = lights.n_point + lights.n_directional
     rounds = 1 if out["first_s"] > case.get("slow_s", 8.0) else int(case["rounds"])
     out["rounds"] = rounds
 
@@ -120,14 +127,22 @@ def run(case: dict) -> dict:
             gl = open_llvmpipe(geo, result.camera,
                                material_table(scene.materials, geo.material_names),
                                light_table(scene.lights))
-            gl.time_frame()  # warm-up: shader compile, upload
-            out["llvmpipe_renderer"] = gl.renderer
+            for target in gl.values():
+                for _ in range(4):      # the first compiles the shader; then 3 untimed
+                    target.time_frame()
+            out["llvmpipe_renderer"] = next(iter(gl.values())).renderer
         except LlvmpipeUnavailable as e:
             out["llvmpipe_unavailable"] = str(e)
 
     from renderlab.timing import measure
 
-    stages, gl_frames = {}, []
+    stages = {}
+    gl_frames = {t: [] for t in gl} if gl is not None else {}
+
+    def gl_round():
+        for t, target in gl.items():        # every target between two renders
+            for _ in range(_GL_FRAMES_PER_ROUND):
+                gl_frames[t].append(target.time_frame())
 
     def one_render():
         r = renderlab.render(scene)
@@ -136,8 +151,7 @@ def run(case: dict) -> dict:
         return r
 
     result, whole, _ = measure(one_render, repeat=rounds, warmup=0,
-                               between=(lambda: gl_frames.append(gl.time_frame()))
-                               if gl is not None else None)
+                               between=gl_round if gl is not None else None)
     med = {k: 1e3 * statistics.median(v) for k, v in stages.items()}
     out["whole_ms"] = 1e3 * whole.median
     out["whole_ms_range"] = [1e3 * whole.min, 1e3 * whole.max]
@@ -147,10 +161,17 @@ def run(case: dict) -> dict:
     out["render_ms"] = 1e3 * statistics.median(after_geometry)
     out["render_ms_range"] = [1e3 * min(after_geometry), 1e3 * max(after_geometry)]
     if gl is not None:
-        out["llvmpipe_ms"] = 1e3 * statistics.median(gl_frames)
-        out["llvmpipe_ms_range"] = [1e3 * min(gl_frames), 1e3 * max(gl_frames)]
-        out["llvmpipe_covered"] = gl.covered_pixels()
-        gl.release()
+        from benchmarks.llvmpipe import release_all
+
+        by = {t: {"ms": 1e3 * statistics.median(f), "range": [1e3 * min(f), 1e3 * max(f)],
+                  "frames": len(f)} for t, f in gl_frames.items()}
+        best = min(by, key=lambda t: by[t]["ms"])   # every ratio is to the faster target
+        out["llvmpipe_targets"] = by
+        out["llvmpipe_target"] = best
+        out["llvmpipe_ms"] = by[best]["ms"]
+        out["llvmpipe_ms_range"] = by[best]["range"]
+        out["llvmpipe_covered"] = gl[best].covered_pixels()
+        release_all(gl)
 
     asked = case["visibility"]
     if result.plan.visibility_run != asked:
@@ -162,6 +183,10 @@ def run(case: dict) -> dict:
         out["direct_visibility_ms"] = 1e3 * direct.median
     out["rss_end_mb"] = _rss_mb()
     return out
+
+
+#: llvmpipe frames per target between two renderlab renders (a frame is much shorter).
+_GL_FRAMES_PER_ROUND = 3
 
 
 def _status_mb(*fields) -> list:

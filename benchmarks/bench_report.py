@@ -128,18 +128,26 @@ class Printer:
             st = r["stages_ms"]
             split = ", ".join(f"{k} {st[k]:.1f}" for k in ("backface", "visibility", "shading",
                                                            "composite") if k in st)
+            targets = r.get("llvmpipe_targets", {})
+            by = "  ".join(f"{t} {_f(v['ms'])}" for t, v in targets.items())
+            lim = r.get("physical_limit")
             rows.append([f"{r['scene']} {r['width']}x{r['height']}", f"{r['faces']:,}",
                          f"{r['render_ms']:.1f} ({split})", _f(r["whole_ms"]),
-                         _f(r["llvmpipe_ms"]), _ratio(r["render_vs_llvmpipe"]),
-                         _ratio(r["whole_vs_llvmpipe"]), f"{r['covered']:,}",
-                         f"{r['llvmpipe_covered']:,}"])
+                         by or _f(r["llvmpipe_ms"]), _ratio(r["render_vs_llvmpipe"]),
+                         _ratio(r["whole_vs_llvmpipe"]),
+                         (f"{lim['limit_ms']:.2f} (memory {lim['memory_ms']:.2f}, "
+                          f"compute {lim['compute_ms']:.2f})") if lim else "n/a",
+                         _ratio(r["render_vs_limit"]) if lim else "n/a",
+                         f"{r['covered']:,}", f"{r['llvmpipe_covered']:,}"])
         footer = [f"llvmpipe not available ({why})" for why in sorted(reasons)]
         if rows or footer:
-            self.table("Depth buffer + Phong against llvmpipe (same scene, same run, rounds "
-                       "interleaved)", ["scene", "faces", "renderlab render ms (stages)",
-                                        "whole ms", "llvmpipe ms", "render/llvmpipe",
-                                        "whole/llvmpipe", "covered renderlab",
-                                        "covered llvmpipe"], rows, footer)
+            self.table("Depth buffer + Phong against llvmpipe at its best (a shader made for "
+                       "the scene; ratios to the faster target; same scene, same run, rounds "
+                       "interleaved) and against the frame's physical limit",
+                       ["scene", "faces", "renderlab render ms (stages)", "whole ms",
+                        "llvmpipe ms by target", "render/llvmpipe", "whole/llvmpipe",
+                        "physical limit ms", "render/limit", "covered renderlab",
+                        "covered llvmpipe"], rows, footer)
 
     def _scaling(self, sc):
         for name, label in (("triangles", "triangles"), ("pixels", "pixels")):

@@ -9,9 +9,11 @@ Sections (all at 1024x1024 unless said):
   (``benchmarks/bench_scenes.py``), with ratios to the depth buffer + Phong measured in
   the same run on the same scene;
 * llvmpipe: every depth buffer + Phong case also draws the same geometry, camera, light
-  and Phong model through Mesa's llvmpipe (``benchmarks/llvmpipe.py``), rounds
-  interleaved with renderlab's; the ratio and both covered pixel counts are printed, or
-  "llvmpipe not available (reason)"; no remembered figure, ever;
+  and Phong model through Mesa's llvmpipe (``benchmarks/llvmpipe.py``: a shader made for
+  the scene, into RGBA8 and into RGBA32F), rounds interleaved with renderlab's; both
+  targets' times, the ratio to the faster, both covered pixel counts and the ratio to the
+  frame's physical limit (``benchmarks/physical_limit.py``, the machine measured in the
+  same run) are printed, or "llvmpipe not available (reason)"; no remembered figure, ever;
 * scaling: UV spheres of 10k..1M triangles, and the 20k sphere at 256^2..2048^2, with the
   log-log slope (``np.polyfit`` on the logs) of time against triangles and pixels;
 * memory: every case's peak RSS beside its mesh and frame-buffer bytes; and, for the 1M
@@ -133,8 +135,10 @@ def _ok(r) -> bool:
     return r.get("status") == "ok"
 
 
-def add_ratios(results: list[dict]) -> None:
-    """Ratios to the depth buffer + Phong case of the same scene and size, same run."""
+def add_ratios(results: list[dict], limits: dict | None = None) -> None:
+    """Ratios to the depth buffer + Phong case of the same scene and size, same run, to
+    llvmpipe (its faster target) and, with ``limits`` (:func:`benchmarks.physical_limit.
+    machine`, measured in the same run), to the frame's physical limit."""
     for r in results:
         if _ok(r) and r.get("probe") == "memory":
             mem = r["mesh_bytes"] + r["frame_bytes"]
@@ -164,6 +168,12 @@ def add_ratios(results: list[dict]) -> None:
         if "llvmpipe_ms" in r:
             r["render_vs_llvmpipe"] = r["render_ms"] / r["llvmpipe_ms"]
             r["whole_vs_llvmpipe"] = r["whole_ms"] / r["llvmpipe_ms"]
+        if limits and "lit_samples" in r:
+            from benchmarks.physical_limit import limit_ms
+
+            r["physical_limit"] = limit_ms(r["frame_bytes"], r["lit_samples"], r["lights"],
+                                           limits)
+            r["render_vs_limit"] = r["render_ms"] / r["physical_limit"]["limit_ms"]
 
 
 def slope(xs, ys) -> float | None:
@@ -258,8 +268,11 @@ def main(argv=None) -> int:
         r = dict(case, **run_case(case, timeout))
         results.append(r)
         printer.progress(i, len(cases), r)
-    add_ratios(results)
-    doc = {"machine": machine(), "quick": args.quick, "rounds": rounds,
+    from benchmarks.physical_limit import machine as measured_limits
+
+    limits = measured_limits()
+    add_ratios(results, limits)
+    doc = {"machine": dict(machine(), **limits), "quick": args.quick, "rounds": rounds,
            "timeout_s": timeout, "memory_goal": MEMORY_GOAL, "cases": results}
     if any(s.startswith("scaling") for c in cases for s in c["sections"]):
         doc["scaling"] = scaling(results)

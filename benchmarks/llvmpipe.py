@@ -2,13 +2,16 @@
 
 Renders renderlab's built geometry (vertices, faces, vertex normals) with renderlab's camera
 (its view and projection matrices), a framebuffer of the same size, depth test and back-face
-culling on, and a per-pixel Phong fragment shader with renderlab's illumination model::
+culling on, and a per-pixel Phong fragment shader written for the scene as a GL programmer
+writes it (:func:`fragment_shader`: its lights, material and eye compiled in as constants)
+with renderlab's illumination model::
 
     I = Ia*Ka + sum_point fatt * IL * c * (Kd*max(N.L, 0) + Ks*max(R.V, 0)^n)
               + sum_dir          IL *     (Kd*max(N.L, 0) + Ks*max(R.V, 0)^n)
 
 with ``fatt = 1 / (a0 + a1 d + a2 d^2)``, spec 0 where N.L <= 0 and ``x^0 = 1``.
-Timed: clear + draw + ``ctx.finish()``, the median of ``repeat`` after a warm-up draw.
+Drawn into an RGBA8 colour buffer (what an 8-bit PNG needs) and into an RGBA32F one (what a
+float EXR needs): :data:`TARGETS`. Timed: clear + draw + ``ctx.finish()``.
 
 Needs the optional ``bench`` extra (``pip install renderlab[bench]``: moderngl) and Mesa's
 EGL (Debian: ``libegl-mesa0 libegl1``). :func:`open_llvmpipe` raises
@@ -23,10 +26,11 @@ import time
 
 import numpy as np
 
-__all__ = ["LlvmpipeScene", "LlvmpipeUnavailable", "measure", "open_llvmpipe"]
+__all__ = ["LlvmpipeScene", "LlvmpipeUnavailable", "TARGETS", "fragment_shader", "open_llvmpipe",
+           "release_all"]
 
-#: Point / directional lights the shader takes (uniform arrays).
-MAX_POINT, MAX_DIR = 16, 8
+#: Colour targets: what an 8-bit PNG needs, and what a float EXR needs.
+TARGETS = {"rgba8": "f1", "rgba32f": "f4"}
 
 _VS = """
 #version 330
@@ -42,64 +46,91 @@ void main() {
 }
 """
 
-_FS = f"""
-#version 330
-#define MAX_POINT {MAX_POINT}
-#define MAX_DIR {MAX_DIR}
-uniform vec3 eye;
-uniform bool perspective;
-uniform vec3 forward;
-uniform vec3 Ia;
-uniform vec3 Ka;
-uniform vec3 Kd;
-uniform vec3 Ks;
-uniform float shininess;
-uniform int n_point;
-uniform vec3 lp_pos[MAX_POINT];
-uniform vec3 lp_int[MAX_POINT];
-uniform vec3 lp_att[MAX_POINT];
-uniform vec3 lp_nrm[MAX_POINT];
-uniform int n_dir;
-uniform vec3 ld_dir[MAX_DIR];
-uniform vec3 ld_int[MAX_DIR];
-in vec3 v_pos;
-in vec3 v_nrm;
-out vec4 f_color;
 
-float spec_term(vec3 N, vec3 L, vec3 V, float nl) {{
-    vec3 R = 2.0 * nl * N - L;
-    float rv = max(dot(R, V), 0.0);
-    return shininess == 0.0 ? 1.0 : pow(rv, shininess);
-}}
+def _num(x) -> str:
+    """A GLSL float literal of ``x``, exact to float32."""
+    text = f"{float(x):.9g}"
+    return text if any(c in text for c in ".en") else text + ".0"
 
-void main() {{
-    vec3 N = normalize(v_nrm);
-    vec3 V = perspective ? normalize(eye - v_pos) : -forward;
-    vec3 D = vec3(0.0);
-    vec3 S = vec3(0.0);
-    for (int i = 0; i < n_point; ++i) {{
-        vec3 Lv = lp_pos[i] - v_pos;
-        float d = length(Lv);
-        if (d <= 0.0) continue;
-        vec3 L = Lv / d;
-        float nl = dot(N, L);
-        if (nl <= 0.0) continue;
-        float fatt = 1.0 / (lp_att[i].x + lp_att[i].y * d + lp_att[i].z * d * d);
-        float c = (lp_nrm[i] == vec3(0.0)) ? 1.0 : max(0.0, dot(lp_nrm[i], -L));
-        vec3 w = fatt * c * lp_int[i];
-        D += w * nl;
-        S += w * spec_term(N, L, V, nl);
-    }}
-    for (int i = 0; i < n_dir; ++i) {{
-        vec3 L = -ld_dir[i];
-        float nl = dot(N, L);
-        if (nl <= 0.0) continue;
-        D += ld_int[i] * nl;
-        S += ld_int[i] * spec_term(N, L, V, nl);
-    }}
-    f_color = vec4(Ia * Ka + Kd * D + Ks * S, 1.0);
-}}
-"""
+
+def _vec(a) -> str:
+    return "vec3({})".format(", ".join(_num(x) for x in np.ravel(a)))
+
+
+def _attenuation(a0: float, a1: float, a2: float) -> str:
+    """1 / (a0 + a1 d + a2 d^2) with its zero terms left out ("" where it is 1)."""
+    terms = [t for t, c in ((_num(a0), a0), (f"{_num(a1)} * d", a1),
+                            (f"{_num(a2)} * d * d", a2)) if c != 0.0]
+    terms = [t.replace("1.0 * ", "") for t in terms]
+    if terms == ["1.0"]:
+        return ""
+    return f"(1.0 / ({' + '.join(terms)}))"
+
+
+def _spec(shininess: float) -> str:
+    """GLSL for the specular power of ``rv`` (x^0 = 1, as renderlab's model)."""
+    return "1.0" if shininess == 0.0 else f"pow(rv, {_num(shininess)})"
+
+
+def fragment_shader(camera, materials, m: int, lights) -> str:
+    """The fragment shader a GL programmer writes for this scene: every light, the
+    material and the eye compiled in as constants, one block per light, no loops and no
+    uniforms, terms that are zero left out (no specular for ks = 0, no attenuation
+    polynomial where it is 1, no emitter cosine for isotropic lights).
+
+    Parameters
+    ----------
+    camera : CameraModel
+    materials : MaterialTable
+    m : int
+        The material index the faces use.
+    lights : LightTable
+
+    Returns
+    -------
+    str
+        GLSL 330 source.
+    """
+    ka, kd, ks = (np.asarray(t, np.float64)[m] for t in (materials.ka, materials.kd,
+                                                          materials.ks))
+    shin = float(np.asarray(materials.shininess)[m])
+    specular = bool(np.any(ks != 0.0))
+    view = (f"normalize({_vec(camera.eye)} - v_pos)" if camera.perspective
+            else f"-{_vec(camera.forward)}")
+    body = []
+
+    def lit(weight: str, intensity) -> None:
+        w = f"{weight} * {_vec(intensity)}" if weight else _vec(intensity)
+        body.append(f"        vec3 w = {w};")
+        body.append("        D += w * nl;")
+        if specular:
+            body.append("        vec3 R = 2.0 * nl * N - L; float rv = max(dot(R, V), 0.0);")
+            body.append(f"        S += w * {_spec(shin)};")
+
+    for p, il, att, nrm in zip(lights.point_position, lights.point_intensity,
+                               lights.point_attenuation, lights.point_normal):
+        body.append(f"    {{ vec3 Lv = {_vec(p)} - v_pos; float d = length(Lv);"
+                    f" vec3 L = Lv / d; float nl = dot(N, L);")
+        body.append("      if (nl > 0.0) {")
+        weight = _attenuation(*(float(x) for x in att))
+        if np.any(np.asarray(nrm) != 0.0):
+            cos = f"max(0.0, dot({_vec(nrm)}, -L))"
+            weight = f"{weight} * {cos}" if weight else cos
+        lit(weight, il)
+        body.append("    } }")
+    for direction, il in zip(lights.dir_direction, lights.dir_intensity):
+        body.append(f"    {{ vec3 L = -{_vec(direction)}; float nl = dot(N, L);")
+        body.append("      if (nl > 0.0) {")
+        lit("", il)
+        body.append("    } }")
+    ambient = np.asarray(lights.ambient, np.float64) * ka
+    out = f"{_vec(ambient)} + {_vec(kd)} * D" + (f" + {_vec(ks)} * S" if specular else "")
+    lines = ["#version 330", "in vec3 v_pos;", "in vec3 v_nrm;", "out vec4 f_color;",
+             "void main() {", "    vec3 N = normalize(v_nrm);",
+             f"    vec3 V = {view};" if specular else "",
+             "    vec3 D = vec3(0.0);", "    vec3 S = vec3(0.0);", *body,
+             f"    f_color = vec4({out}, 1.0);", "}"]
+    return "\n".join(line for line in lines if line) + "\n"
 
 
 class LlvmpipeUnavailable(RuntimeError):
@@ -136,10 +167,20 @@ class LlvmpipeScene:
     materials : renderlab.scene.lights.MaterialTable
         Exactly one material must be used by the faces (the benchmark scenes).
     lights : renderlab.scene.lights.LightTable
+    target : "rgba8" or "rgba32f"
+        The colour buffer (:data:`TARGETS`).
+    ctx : moderngl.Context, optional
+        A context to share (two targets of one scene); made here when None and released
+        by :meth:`release`.
     """
 
-    def __init__(self, geometry, camera, materials, lights):
-        self.ctx, self.renderer = _context()
+    def __init__(self, geometry, camera, materials, lights, target="rgba8", ctx=None):
+        if target not in TARGETS:
+            raise ValueError(f"target {target!r}: one of {', '.join(TARGETS)}")
+        self.owns = ctx is None
+        self.ctx, self.renderer = _context() if ctx is None else (ctx, ctx.info.get(
+            "GL_RENDERER", "?"))
+        self.target = target
         ctx = self.ctx
         v = np.ascontiguousarray(geometry.vertices, np.float32)
         n = np.ascontiguousarray(geometry.normals, np.float32)
@@ -148,74 +189,58 @@ class LlvmpipeScene:
         if len(used) != 1:
             raise LlvmpipeUnavailable(f"the llvmpipe shader takes one material; the scene's "
                                       f"faces use {len(used)}")
-        if lights.n_point > MAX_POINT or lights.n_directional > MAX_DIR:
-            raise LlvmpipeUnavailable(f"the llvmpipe shader takes up to {MAX_POINT} point "
-                                      f"and {MAX_DIR} directional lights")
-        m = int(used[0])
         # which winding is front: the stored face normals point outwards (the lit side)
         e1, e2 = v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
         ccw = float(np.sum(np.cross(e1, e2) * np.asarray(geometry.face_normals))) >= 0
 
-        self.prog = prog = ctx.program(vertex_shader=_VS, fragment_shader=_FS)
+        self.shader = fragment_shader(camera, materials, int(used[0]), lights)
+        self.prog = prog = ctx.program(vertex_shader=_VS, fragment_shader=self.shader)
         prog["clip"].write(camera.clip_matrix().T.astype("f4").tobytes())  # column-major
-        prog["eye"].value = tuple(map(float, camera.eye))
-        prog["perspective"].value = bool(camera.perspective)
-        prog["forward"].value = tuple(map(float, camera.forward))
-        prog["Ia"].value = tuple(map(float, lights.ambient))
-        for name, arr in (("Ka", materials.ka), ("Kd", materials.kd), ("Ks", materials.ks)):
-            prog[name].value = tuple(map(float, np.asarray(arr)[m]))
-        prog["shininess"].value = float(np.asarray(materials.shininess)[m])
-
-        def arr(name, a, size):
-            a = np.zeros((size, 3), np.float32) if len(a) == 0 else a
-            a = np.concatenate([np.asarray(a, np.float32).reshape(-1, 3),
-                                np.zeros((size - len(a), 3), np.float32)])
-            if name in prog:
-                prog[name].write(a.tobytes())
-
-        prog["n_point"].value = lights.n_point
-        for name, a in (("lp_pos", lights.point_position), ("lp_int", lights.point_intensity),
-                        ("lp_att", lights.point_attenuation), ("lp_nrm", lights.point_normal)):
-            arr(name, a, MAX_POINT)
-        prog["n_dir"].value = lights.n_directional
-        for name, a in (("ld_dir", lights.dir_direction), ("ld_int", lights.dir_intensity)):
-            arr(name, a, MAX_DIR)
-
         vbo = ctx.buffer(np.concatenate([v, n], axis=1).tobytes())
         ibo = ctx.buffer(f.tobytes())
         self.vao = ctx.vertex_array(prog, [(vbo, "3f 3f", "in_pos", "in_nrm")],
                                     index_buffer=ibo, index_element_size=4)
         self.size = (camera.width, camera.height)
-        self.color = ctx.renderbuffer(self.size, components=4, dtype="f4")
+        self.color = ctx.renderbuffer(self.size, components=4, dtype=TARGETS[target])
         self.depth = ctx.depth_renderbuffer(self.size)
         self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+        self.ccw = ccw
+        self.n_faces = len(f)
+
+    def _bind(self):
+        ctx = self.ctx
         self.fbo.use()
         ctx.viewport = (0, 0, *self.size)
         ctx.enable(ctx.DEPTH_TEST | ctx.CULL_FACE)
         ctx.cull_face = "back"
-        ctx.front_face = "ccw" if ccw else "cw"
-        self.n_faces = len(f)
+        ctx.front_face = "ccw" if self.ccw else "cw"
 
     def time_frame(self) -> float:
         """Seconds for one clear + draw + finish."""
         ctx = self.ctx
+        self._bind()
         t0 = time.perf_counter()
         self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.vao.render()
         ctx.finish()
         return time.perf_counter() - t0
 
+    def _rgba(self) -> np.ndarray:
+        """(h, w, 4) float32 of the last draw, row 0 at the top (as renderlab's)."""
+        raw = self.fbo.read(components=4, dtype="f4")
+        return np.frombuffer(raw, np.float32).reshape(self.size[1], self.size[0], 4)[::-1]
+
     def covered_pixels(self) -> int:
         """Pixels the last draw covered (alpha 1; cleared to 0)."""
-        raw = self.fbo.read(components=4, dtype="f4")
-        rgba = np.frombuffer(raw, np.float32).reshape(self.size[1], self.size[0], 4)
-        return int(np.count_nonzero(rgba[..., 3] > 0.5))
+        return int(np.count_nonzero(self._rgba()[..., 3] > 0.5))
+
+    def coverage(self) -> np.ndarray:
+        """(h, w) bool: the pixels the last draw covered."""
+        return self._rgba()[..., 3] > 0.5
 
     def image(self) -> np.ndarray:
         """(h, w, 3) float32 of the last draw, row 0 at the top (as renderlab's)."""
-        raw = self.fbo.read(components=4, dtype="f4")
-        rgba = np.frombuffer(raw, np.float32).reshape(self.size[1], self.size[0], 4)
-        return rgba[::-1, :, :3].copy()
+        return self._rgba()[..., :3].copy()
 
     def measure(self, repeat: int) -> tuple[float, int, str]:
         """(median ms of ``repeat`` frames after a warm-up, covered pixels, renderer)."""
@@ -224,19 +249,21 @@ class LlvmpipeScene:
         return ms, self.covered_pixels(), self.renderer
 
     def release(self) -> None:
-        self.ctx.release()
+        for obj in (self.vao, self.prog, self.fbo, self.color, self.depth):
+            obj.release()
+        if self.owns:
+            self.ctx.release()
 
 
-def open_llvmpipe(geometry, camera, materials, lights) -> LlvmpipeScene:
-    """An :class:`LlvmpipeScene`; raises :class:`LlvmpipeUnavailable` with the reason."""
-    return LlvmpipeScene(geometry, camera, materials, lights)
-
-
-def measure(geometry, camera, materials, lights, repeat: int = 7):
-    """(ms, covered_pixels, renderer) of the scene through llvmpipe, or raises
+def open_llvmpipe(geometry, camera, materials, lights, targets=tuple(TARGETS)) -> dict:
+    """``{target: LlvmpipeScene}`` for each of ``targets``, in one context; raises
     :class:`LlvmpipeUnavailable` with the reason."""
-    s = open_llvmpipe(geometry, camera, materials, lights)
-    try:
-        return s.measure(repeat)
-    finally:
+    first = LlvmpipeScene(geometry, camera, materials, lights, targets[0])
+    return {targets[0]: first, **{t: LlvmpipeScene(geometry, camera, materials, lights, t,
+                                                   ctx=first.ctx) for t in targets[1:]}}
+
+
+def release_all(scenes: dict) -> None:
+    """Release what :func:`open_llvmpipe` made (the shared context last)."""
+    for s in reversed(list(scenes.values())):
         s.release()
