@@ -648,13 +648,18 @@ def _cmd_batch(args) -> int:
 def _cmd_report(args) -> int:
     import renderlab.batch as batch
     from renderlab.commands import check_expectations
+    from renderlab.report.records import BaselineError
     from renderlab.report.results import build_report
 
     paths, choices = _batch_targets(args)
-    res = build_report(paths, args.out, batch=batch, check_expectations=check_expectations,
-                       choices=choices, root=args.root, jobs=args.jobs,
-                       baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve,
-                       repeat=_repeat_count(args))
+    try:
+        res = build_report(paths, args.out, batch=batch, check_expectations=check_expectations,
+                           choices=choices, root=args.root, jobs=args.jobs,
+                           baseline=args.baseline, mitsuba_curve=not args.no_mitsuba_curve,
+                           repeat=_repeat_count(args))
+    except BaselineError as exc:    # bad input on the command line: a usage error's code
+        print(f"renderlab: error: {exc}", file=sys.stderr)
+        return 2
     rows, gates = res["rows"], [g for r in res["rows"] for g in r["gates"]]
     print(f"report: {len(rows)} job(s), {len(res['failed_jobs'])} failed; "
           f"{len(gates)} gate(s), {len(res['gates_failed'])} failed; {res['seconds']:.2f} s "

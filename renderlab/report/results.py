@@ -6,8 +6,10 @@ results as they are (any folder holding ``run.json`` records: a render's, a swee
 batch's). Each job's ``run.json`` and ``compare/metrics.json`` become one row per scene x
 sweep point: methods, metrics, the warm render time (median and min-max of the repeats,
 :mod:`renderlab.timing`), stage times in ms in pipeline order, plan skips and the scene's
-``expect:`` gates. Every value read from a file is checked for its type first: a file
-renderlab did not write (or a damaged one) gives a blank, never a crash. Sweeps get their
+``expect:`` gates. Every file read is checked first (:mod:`renderlab.report.records`): a
+field that is absent is a blank; a run whose run.json or metrics.json has a field of
+another type, or is not JSON, is left out with one warning line naming the file and the
+field, never a crash; a baseline of the wrong shape is refused in one line. Sweeps get their
 time-against-error analysis (:mod:`renderlab.report.sweeps`). Then ``OUT/results.json``,
 ``OUT/results.csv`` and ``OUT/index.html`` (:mod:`renderlab.report.page`).
 """
@@ -18,6 +20,7 @@ import csv
 import io
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -38,13 +41,6 @@ SLOWER = 0.20
 SLOWER_ABS_S = 1e-3
 
 
-def _read_json(path: Path):
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, ValueError):
-        return None
-
-
 def _methods_text(methods: dict | None) -> str:
     if not methods:
         return ""
@@ -56,7 +52,8 @@ def _methods_text(methods: dict | None) -> str:
 
 
 def _gates(job, metrics, check_expectations):
-    """[{gate, bound, passed, message}] for each ``expect`` key set in the job's scene."""
+    """[{gate, bound, passed, message}] for each ``expect`` key set in the job's scene
+    (``metrics``: a checked :class:`~renderlab.report.records.MetricsRecord` or None)."""
     from renderlab.config.loader import load_scene
 
     if not Path(job.scene).is_file() or Path(job.scene).name == "run.json":
@@ -73,7 +70,7 @@ def _gates(job, metrics, check_expectations):
     if metrics is None:
         return [{"gate": k, "bound": v, "passed": False, "message": "no metrics"}
                 for k, v in set_.items()]
-    failed = check_expectations(scene, metrics)
+    failed = check_expectations(scene, metrics.gate_input())
     out = []
     for k, v in set_.items():
         lines = [ln for ln in failed if ln.startswith(f"expect.{k}:")]
@@ -82,22 +79,22 @@ def _gates(job, metrics, check_expectations):
     return out
 
 
-def _stage_ms(timing: dict, times: dict) -> dict:
+def _stage_ms(timing, times: dict) -> dict:
     """{stage: median ms} in pipeline order: the warm repeats' medians when the run was
-    timed so, else the single render's stages."""
-    from renderlab.timing import Spread, in_pipeline_order
+    timed so, else the single render's stages (``timing``: a TimingRecord or None)."""
+    from renderlab.timing import in_pipeline_order
 
     stages = {}
-    for name, d in ((timing.get("stages") or {}) if isinstance(timing, dict) else {}).items():
-        sp = Spread.from_dict(d)
+    for name, d in (timing.stages if timing is not None else {}).items():
+        sp = d.spread()
         if sp is not None:
             stages[name] = sp.median * 1e3
     if not stages:
-        stages = {k: v * 1e3 for k, v in (times or {}).items() if _number(v) and k != "write"}
-    write = timing.get("write_s") if isinstance(timing, dict) else None
-    if _number(write):
+        stages = {k: v * 1e3 for k, v in times.items() if k != "write"}
+    write = timing.write_s if timing is not None else None
+    if write is not None:
         stages["write"] = write * 1e3
-    elif _number((times or {}).get("write")):
+    elif times.get("write") is not None:
         stages["write"] = times["write"] * 1e3
     return {k: stages[k] for k in in_pipeline_order(stages)}
 
@@ -106,51 +103,47 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _dict(v) -> dict:
-    return v if isinstance(v, dict) else {}
+def _row(job, run, metrics, entry: dict, check_expectations, source: str) -> dict:
+    """One job's row: identity, methods, metrics, timing, plan skips, gates (``run``,
+    ``metrics``: checked records, or None when the file is absent)."""
+    from renderlab.report.records import MetricsRecord, RunRecord
 
-
-def _row(job, run: dict, metrics, entry: dict, check_expectations, source: str) -> dict:
-    """One job's row: identity, methods, metrics, timing, plan skips, gates."""
-    from renderlab.timing import Spread
-
-    run, metrics = _dict(run), (metrics if isinstance(metrics, dict) else None)
-    image = _dict((metrics or {}).get("image"))
-    ref = _dict((metrics or {}).get("reference"))
-    vis = _dict((metrics or {}).get("visibility"))
-    steps = [s for s in (_dict(run.get("plan")).get("steps") or []) if isinstance(s, dict)]
-    timing = _dict(run.get("timing"))
-    render = Spread.from_dict(timing.get("render"))
-    times = {k: v for k, v in _dict(run.get("timings_s")).items() if _number(v)}
-    name = run.get("name") if isinstance(run.get("name"), str) else Path(job.scene).stem
+    run = run if run is not None else RunRecord()
+    m = metrics if metrics is not None else MetricsRecord()
+    image, ref, vis = m.image, m.reference, m.visibility
+    steps = run.plan.steps if run.plan is not None else []
+    timing = run.timing
+    render = timing.render.spread() if timing is not None and timing.render else None
+    methods = run.methods.model_dump(exclude_unset=True) if run.methods is not None else {}
+    scene_image = run.scene.image if run.scene is not None else None
+    times = {k: v for k, v in run.timings_s.items() if v is not None}
     row = {
-        "scene": name, "file": job.scene, "point_id": job.point_id, "label": job.label,
+        "scene": run.name if run.name is not None else Path(job.scene).stem,
+        "file": job.scene, "point_id": job.point_id, "label": job.label,
         "out": job.out, "source": source, "overrides": _overrides_json(job.overrides),
         "status": entry.get("status", "failed" if job.error else "unknown"),
         "error": entry.get("error") or job.error,
-        "methods": _dict(run.get("methods")),
-        "method": _method_name(_dict(run.get("methods"))) or job.point_id or "",
-        "metrics": {k: (image.get(k) if _number(image.get(k)) else None) for k in METRICS},
-        "noise_rmse": ref.get("noise_rmse") if _number(ref.get("noise_rmse")) else None,
-        "mismatch_fraction": vis.get("mismatch_fraction")
-        if _number(vis.get("mismatch_fraction")) else None,
-        "mismatch_interior": vis.get("mismatch_fraction_interior")
-        if _number(vis.get("mismatch_fraction_interior")) else None,
-        "reference": {"kind": ref.get("kind"), "spp": ref.get("spp"), "hash": ref.get("hash"),
-                      "path": ref.get("path") if isinstance(ref.get("path"), str) else None},
-        "heatmap_vmax": (metrics or {}).get("heatmap_vmax")
-        if _number((metrics or {}).get("heatmap_vmax")) else None,
+        "methods": methods,
+        "method": _method_name(methods) or job.point_id or "",
+        "metrics": {k: getattr(image, k) if image is not None else None for k in METRICS},
+        "noise_rmse": ref.noise_rmse if ref is not None else None,
+        "mismatch_fraction": vis.mismatch_fraction if vis is not None else None,
+        "mismatch_interior": vis.mismatch_fraction_interior if vis is not None else None,
+        "reference": {"kind": ref.kind, "spp": ref.spp, "hash": ref.hash, "path": ref.path}
+        if ref is not None else {"kind": None, "spp": None, "hash": None, "path": None},
+        "heatmap_vmax": m.heatmap_vmax,
         "render_s": render.as_dict() if render else None,
-        "first_s": timing.get("first_s") if _number(timing.get("first_s")) else None,
-        "threads": timing.get("threads") if isinstance(timing.get("threads"), int) else None,
+        "first_s": timing.first_s if timing is not None else None,
+        "threads": timing.threads if timing is not None else None,
         "stages_ms": _stage_ms(timing, times),
         "stages_s": {k: sp.as_dict() for k, sp in
-                     ((k, Spread.from_dict(v)) for k, v in _dict(timing.get("stages")).items())
+                     ((k, v.spread()) for k, v in
+                      (timing.stages if timing is not None else {}).items())
                      if sp is not None},
-        "times": times, "total_s": run.get("total_s") if _number(run.get("total_s")) else None,
-        "skips": [f"{s.get('stage')}: {s.get('why', '')}" for s in steps
-                  if not s.get("ran", True)],
-        "image": _dict(_dict(run.get("scene")).get("image")),
+        "times": times, "total_s": run.total_s,
+        "skips": [f"{s.stage}: {s.why}" for s in steps if not s.ran],
+        "image": scene_image.model_dump(exclude_unset=True) if scene_image is not None
+        else {},
     }
     row["gates"] = (_gates(job, metrics, check_expectations)
                     if not job.error and row["status"] in ("ok", "skipped", "from results")
@@ -174,15 +167,36 @@ def _method_name(methods: dict) -> str:
     return f"{vis} + {shading}" if shading else vis
 
 
-def gather_rows(jobs, summary, check_expectations) -> list[dict]:
-    """One dict per job of a batch just run: what its folder holds, and its status."""
+def _records(folder: Path, warn):
+    """(run, metrics) of a render folder, checked; None for a file that is absent. A file
+    of the wrong shape leaves the whole run out: ``(False, None)``, and one warning line."""
+    from renderlab.report.records import (METRICS_FIX, RUN_FIX, MetricsRecord, RunRecord,
+                                          read_record)
+
+    run, problem = read_record(folder / "run.json", RunRecord)
+    fix = RUN_FIX
+    if problem is None:
+        metrics, problem = read_record(folder / "compare" / "metrics.json", MetricsRecord)
+        fix = METRICS_FIX
+    if problem is not None:
+        warn(f"report: {problem}; {fix}; this run is left out of the report")
+        return False, None
+    return run, metrics
+
+
+def gather_rows(jobs, summary, check_expectations, warn=None) -> list[dict]:
+    """One dict per job of a batch just run: what its folder holds, and its status (a
+    job whose run.json or metrics.json is of the wrong shape is left out, said by
+    ``warn``)."""
+    warn = warn or _warn
     status = {e["out"]: e for e in summary["jobs"]}
     rows = []
     for job in jobs:
-        folder = Path(job.out)
-        rows.append(_row(job, _read_json(folder / "run.json") or {},
-                         _read_json(folder / "compare" / "metrics.json"),
-                         status.get(job.out, {}), check_expectations, "rendered"))
+        run, metrics = _records(Path(job.out), warn)
+        if run is False:
+            continue
+        rows.append(_row(job, run, metrics, status.get(job.out, {}), check_expectations,
+                         "rendered"))
     return rows
 
 
@@ -212,44 +226,51 @@ def is_results_path(path) -> bool:
     return bool(result_folders(path))
 
 
-def _job_of_folder(folder: Path, run: dict):
+def _job_of_folder(folder: Path, run):
     """The Job a result folder was made by: its job.json (a batch's), else what run.json
-    says (a sweep point's choices, the scene file read)."""
-    from renderlab.io.job import JOB_FILE, Job, override_from_text
+    (a checked RunRecord) says: a sweep point's choices, the scene file read."""
+    from renderlab.io.job import Job, override_from_text, read_job_record
 
-    done = _dict(_read_json(folder / JOB_FILE))
+    done = read_job_record(folder) or {}
     scene_file = done.get("scene") if isinstance(done.get("scene"), str) else None
     if scene_file is None:
-        for entry in run.get("files_read") or []:
-            if isinstance(entry, dict) and entry.get("field") == "scene":
-                scene_file = str(entry.get("path"))
+        for entry in run.files_read:
+            if entry.field == "scene" and entry.path is not None:
+                scene_file = entry.path
                 break
-    sweep = _dict(_dict(run.get("stats")).get("sweep"))
-    point = done.get("point_id") if "point_id" in done else sweep.get("point_id")
+    sweep = run.stats.sweep if run.stats is not None else None
+    point = done.get("point_id") if "point_id" in done else (sweep.point_id if sweep else None)
     point = point if isinstance(point, str) else None
-    given = done.get("overrides") if "overrides" in done else sweep.get("overrides")
+    given = done.get("overrides") if "overrides" in done else (sweep.overrides if sweep
+                                                                else None)
     if isinstance(given, list) and all(isinstance(o, str) for o in given):
         overrides = tuple(override_from_text(o) for o in given)
     else:
-        overrides = tuple((k, v) for k, v in _dict(sweep.get("choices")).items())
+        overrides = tuple((sweep.choices or {}).items()) if sweep else ()
     scene_file = scene_file or str(folder / "run.json")
     label = f"{folder}" + (f" [{point}]" if point else "")
     return Job(scene_file, overrides, point, str(folder), label)
 
 
-def rows_from_results(paths, check_expectations) -> list[dict]:
+def rows_from_results(paths, check_expectations, warn=None) -> list[dict]:
     """One row per render folder below ``paths`` (results already there: nothing is
-    rendered)."""
+    rendered). A folder whose run.json or metrics.json is not of the shape renderlab
+    writes is left out, in one line through ``warn``."""
+    warn = warn or _warn
     rows = []
     for path in paths:
         for folder in result_folders(path):
-            run = _read_json(folder / "run.json")
-            if not isinstance(run, dict):
+            run, metrics = _records(folder, warn)
+            if run is False or run is None:
                 continue
             job = _job_of_folder(folder, run)
-            rows.append(_row(job, run, _read_json(folder / "compare" / "metrics.json"),
-                             {"status": "from results"}, check_expectations, "results"))
+            rows.append(_row(job, run, metrics, {"status": "from results"},
+                             check_expectations, "results"))
     return rows
+
+
+def _warn(line: str) -> None:
+    print(f"renderlab: warning: {line}", file=sys.stderr, flush=True)
 
 
 def _csv_text(rows) -> str:
@@ -320,7 +341,24 @@ def time_regression(now, was) -> str | None:
             f"{b.min * 1e3:.3g}-{b.max * 1e3:.3g} ms)")
 
 
-def compare_baseline(rows, baseline: dict) -> list[dict]:
+def _median_s(d):
+    """The median seconds of a Spread dict (its ``median_s``, else its samples'), or a
+    plain number as it is."""
+    from renderlab.timing import Spread
+
+    if not isinstance(d, dict):
+        return d
+    if d.get("median_s") is not None:
+        return d["median_s"]
+    sp = Spread.from_dict(d)
+    return sp.median if sp is not None else None
+
+
+def _spread_dict(record) -> dict | None:
+    return record.model_dump() if record is not None else None
+
+
+def compare_baseline(rows, baseline) -> list[dict]:
     """Mark regressions against an earlier ``results.json``.
 
     An error metric is worse when it moved the wrong way by more than the reference's
@@ -328,20 +366,32 @@ def compare_baseline(rows, baseline: dict) -> list[dict]:
     baseline's). A time (the warm render and each stage) is slower as
     :func:`time_regression` says: beyond both runs' spread, by 20 % and by 1 ms.
     Each row gets ``regressions`` (list of {what, now, before, why}); returns them all.
+
+    Parameters
+    ----------
+    rows : list of dict
+        This report's rows.
+    baseline : dict or renderlab.report.records.Baseline
+        The earlier results.json (a dict is checked first).
+
+    Raises
+    ------
+    renderlab.report.records.BaselineError
+        ``baseline`` is not of a results.json's shape (one line naming the field).
     """
-    baseline = _dict(baseline)
-    before = {_key(r): r for r in (baseline.get("rows") or []) if isinstance(r, dict)
-              and "scene" in r and "point_id" in r}
+    from renderlab.report.records import check_baseline
+
+    before = {_key(r.model_dump()): r for r in check_baseline(baseline).rows}
     found = []
     for row in rows:
         row["regressions"] = []
         old = before.get(_key(row))
         if old is None:
             continue
-        old_noise = old.get("noise_rmse") if _number(old.get("noise_rmse")) else 0.0
+        old_noise = old.noise_rmse if old.noise_rmse is not None else 0.0
         noise = max(row.get("noise_rmse") or 0.0, old_noise)
         for k in METRICS:
-            now, was = row["metrics"].get(k), _dict(old.get("metrics")).get(k)
+            now, was = row["metrics"].get(k), old.metrics.get(k)
             if not _number(now) or not _number(was):
                 continue
             tol = _metric_tolerance(k, row, noise)
@@ -349,17 +399,14 @@ def compare_baseline(rows, baseline: dict) -> list[dict]:
             if worse > tol:
                 row["regressions"].append({"what": k, "now": now, "before": was,
                                            "why": f"worse by {worse:.3g} > noise {tol:.3g}"})
-        times = {"render": (row.get("render_s"), old.get("render_s"))}
-        old_stages = _dict(old.get("stages_s"))
-        times |= {f"{s}_ms": (v, old_stages.get(s))
-                  for s, v in _dict(row.get("stages_s")).items()}
+        times = {"render": (row.get("render_s"), _spread_dict(old.render_s))}
+        times |= {f"{s}_ms": (v, _spread_dict(old.stages_s.get(s)))
+                  for s, v in (row.get("stages_s") or {}).items()}
         for what, (now, was) in times.items():
             why = time_regression(now, was)
             if why:
-                now_s, was_s = (d.get("median_s") if isinstance(d, dict) else d
-                                for d in (now, was))
-                row["regressions"].append({"what": what, "now": now_s, "before": was_s,
-                                           "why": why})
+                row["regressions"].append({"what": what, "now": _median_s(now),
+                                           "before": _median_s(was), "why": why})
         found += [dict(r, scene=row["scene"], point_id=row["point_id"])
                   for r in row["regressions"]]
     return found
@@ -375,8 +422,14 @@ def split_paths(paths) -> tuple[list[str], list[str]]:
 
 def build_report(paths, out="reports", *, batch, check_expectations, choices=(),
                  root="references", jobs: int = 1, baseline=None, mitsuba_curve: bool = True,
-                 repeat: int | None = None, progress=None, log=print) -> dict:
+                 repeat: int | None = None, progress=None, log=print, warn=None) -> dict:
     """Run ``paths`` and write the report into ``out``; return ``results.json``'s dict.
+
+    Every run.json, metrics.json and the baseline are checked
+    (:mod:`renderlab.report.records`): a run whose files are of the wrong shape is left
+    out, said in one warning line. Images are read only from inside ``out``, the results
+    folders given and ``root`` (:mod:`renderlab.report.image_roots`); the page withholds
+    any other, in one warning line each. The warnings are ``results.json``'s ``warnings``.
 
     Parameters
     ----------
@@ -401,15 +454,23 @@ def build_report(paths, out="reports", *, batch, check_expectations, choices=(),
         Measure Mitsuba's own time-error curve for each sweep (``report/sweeps.py``).
     repeat : int, optional
         Timed renders per job (:mod:`renderlab.timing`).
+    log : callable(str)
+        Progress lines (the sweeps' tables).
+    warn : callable(str), optional
+        Each warning line (default: ``renderlab: warning: ...`` on stderr).
 
     Raises
     ------
     RenderlabError
-        A path holds nothing to report; the baseline is not a results.json.
+        A path holds nothing to report.
+    renderlab.report.records.BaselineError
+        The baseline is not a results.json (a RenderlabError; the CLI exits 2).
     """
     from renderlab.errors import RenderlabError
     from renderlab.io.atomic import write_text_atomic
+    from renderlab.report.image_roots import ImageRoots
     from renderlab.report.page import write_page
+    from renderlab.report.records import read_baseline
     from renderlab.report.sweeps import sweep_sections
 
     t0 = time.perf_counter()
@@ -421,26 +482,31 @@ def build_report(paths, out="reports", *, batch, check_expectations, choices=(),
             raise RenderlabError(f"{p}: nothing to report: no scene file (*.yaml) in it and "
                                  f"no run.json below it; give scenes, sweeps or a folder "
                                  f"a render, sweep or batch wrote")
-    base = None
-    if baseline is not None:
-        base = _read_json(Path(baseline))
-        if not isinstance(base, dict) or not isinstance(base.get("rows"), list):
-            raise RenderlabError(f"--baseline {baseline}: not a readable results.json "
-                                 f"(give the results.json of an earlier report)")
+    base = read_baseline(baseline) if baseline is not None else None
     out.mkdir(parents=True, exist_ok=True)
+    warnings = []
+
+    def warned(line: str) -> None:
+        warnings.append(line)
+        (warn or _warn)(line)
+
+    roots = ImageRoots([out, root, *(p if Path(p).is_dir() else Path(p).parent
+                                     for p in result_paths)])
     rows, failed, batch_seconds = [], [], 0.0
     if scene_paths:
         runs = out / "runs"
         jobs_list = batch.expand_jobs(scene_paths, choices, runs)
         summary = batch.run_batch(scene_paths, choices, runs, jobs=jobs, root=root,
                                   progress=progress, repeat=repeat)
-        rows += gather_rows(jobs_list, summary, check_expectations)
+        rows += gather_rows(jobs_list, summary, check_expectations, warned)
         failed, batch_seconds = summary["failed"], summary["seconds"]
-    rows += rows_from_results(result_paths, check_expectations)
+    rows += rows_from_results(result_paths, check_expectations, warned)
     if not rows:
-        raise RenderlabError(f"{', '.join(paths)}: nothing to report (no job and no run.json)")
+        why = (f"every run was left out ({len(warnings)} warning(s) above)" if warnings
+               else "no job and no run.json")
+        raise RenderlabError(f"{', '.join(paths)}: nothing to report ({why})")
     sweeps = sweep_sections(rows, out, root=root, mitsuba_curve=mitsuba_curve, repeat=repeat,
-                            log=log)
+                            log=log, roots=roots)
     results = {"generated": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "paths": paths,
                "choices": choices, "rows": rows, "sweeps": sweeps,
                "gates_failed": [f"{_key(r)} {g['message']}" for r in rows for g in r["gates"]
@@ -452,7 +518,8 @@ def build_report(paths, out="reports", *, batch, check_expectations, choices=(),
                                         "(RMS of its standard error); times: beyond both "
                                         "runs' min-max, by 20 % and 1 ms",
                                "regressions": compare_baseline(rows, base)}
-    write_page(results, out)
+    results["warnings"] = warnings          # the page's images add theirs as it is made
+    write_page(results, out, roots=roots, warn=warned)
     write_text_atomic(out / "results.json", json.dumps(results, indent=2, default=str) + "\n")
     write_text_atomic(out / "results.csv", _csv_text(rows))
     results["seconds"] = time.perf_counter() - t0

@@ -110,31 +110,44 @@ def _curve(row, root, log, repeat):
     return scored, ref, noise_floor(ref), info
 
 
-def _own_reference(row):
+def _own_reference(row, roots):
+    """(the reference the row was compared against, or None; why there is none). One
+    outside ``roots`` is not read."""
     from renderlab.reference.cache import load_reference
+    from renderlab.report.image_roots import WITHHELD
 
     path = (row.get("reference") or {}).get("path")
     if not path:
-        return None
+        return None, _NO_REFERENCE
+    if roots is not None and not roots.folder_inside(path):
+        return None, f"reference {WITHHELD}"
     try:
-        return load_reference(path)
+        return load_reference(path), None
     except Exception:  # noqa: BLE001 - the section says the points could not be scored
-        return None
+        return None, _NO_REFERENCE
 
 
-def _points(group, ref):
-    """The plotted points: warm time, errors against ``ref``, claim."""
+_NO_REFERENCE = "no reference to score it against"
+
+
+def _points(group, ref, roots, no_ref=_NO_REFERENCE):
+    """The plotted points: warm time, errors against ``ref``, claim (a point's image.exr
+    is read only from inside ``roots``)."""
     from renderlab.io.images import read_exr
+    from renderlab.report.image_roots import WITHHELD
 
     pts, skipped = [], []
     for r in group:
         if not _timed(r):
             skipped.append(f"{r['point_id']}: no warm render time (rendered once, or failed)")
             continue
-        errors, why = None, "no reference to score it against"
-        if ref is not None:
+        errors, why = None, no_ref
+        exr = Path(r["out"]) / "image.exr"
+        if ref is not None and roots is not None and not roots.inside(exr):
+            why = f"image.exr {WITHHELD}"
+        elif ref is not None:
             try:
-                img = read_exr(Path(r["out"]) / "image.exr")
+                img = read_exr(exr)
                 rgb = img.get("RGB")
                 if rgb is None:
                     import numpy as np
@@ -158,9 +171,11 @@ def _points(group, ref):
 
 
 def sweep_sections(rows, out, *, root="references", mitsuba_curve: bool = True,
-                   repeat: int | None = None, log=print) -> list[dict]:
+                   repeat: int | None = None, log=print, roots=None) -> list[dict]:
     """One section per sweep of ``rows``: its plot ``out/img/sweep_<scene>.png``, its
-    points, Mitsuba's curve and the equal-error / equal-time table; printed as it goes."""
+    points, Mitsuba's curve and the equal-error / equal-time table; printed as it goes.
+    ``roots`` (:class:`renderlab.report.image_roots.ImageRoots`): the folders a point's
+    image and its own reference are read from (None: anywhere)."""
     from renderlab.report.figures import draw_time_error
     from renderlab.report.page import _slug
     from renderlab.report.tradeoff import tradeoff_rows
@@ -171,7 +186,7 @@ def sweep_sections(rows, out, *, root="references", mitsuba_curve: bool = True,
             groups.setdefault(_group_key(r), []).append(r)
     sections = []
     for (file, scene, ref_hash), group in groups.items():
-        note, curve, info, floor, ref = None, [], None, None, None
+        note, curve, info, floor, ref, no_ref = None, [], None, None, None, _NO_REFERENCE
         timed = [r for r in group if _timed(r)]
         if mitsuba_curve and timed:
             try:
@@ -180,12 +195,12 @@ def sweep_sections(rows, out, *, root="references", mitsuba_curve: bool = True,
                 note = f"Mitsuba's curve not measured: {type(exc).__name__}: {exc}"
                 log(f"report: {scene}: {note}")
         if ref is None:
-            ref = _own_reference(timed[0]) if timed else None
+            ref, no_ref = _own_reference(timed[0], roots) if timed else (None, no_ref)
             if ref is not None:
                 from renderlab.reference.curve import noise_floor
 
                 floor = noise_floor(ref)
-        pts, skipped = _points(group, ref)
+        pts, skipped = _points(group, ref, roots, no_ref or _NO_REFERENCE)
         claimed = [k for k, p in enumerate(pts) if p["claim"]]
         front = [claimed[i] for i in pareto_front(
             [(pts[k]["time"]["median_s"], pts[k]["errors"]["rmse"]) for k in claimed])]

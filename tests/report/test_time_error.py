@@ -118,7 +118,7 @@ def test_a_run_json_naming_no_scene_is_listed_without_gates(tmp_path):
     scene, and its time is no figure."""
     (tmp_path / "res" / "a").mkdir(parents=True)
     (tmp_path / "res" / "a" / "run.json").write_text(
-        '{"timing": {"render": {"median_s": NaN}}, "name": 3}')
+        '{"timing": {"render": {"median_s": NaN}}}')
     assert main(["report", str(tmp_path / "res"), "--out", str(tmp_path / "rep"),
                  "--no-mitsuba-curve"]) == 0
     (row,) = json.loads((tmp_path / "rep" / "results.json").read_text())["rows"]
