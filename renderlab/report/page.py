@@ -29,8 +29,13 @@ from pathlib import Path
 
 __all__ = ["write_page", "number_text", "ms_text"]
 
-#: The names of a row's three images, in the flip view's order.
-_VIEWS = ("render", "reference", "error heatmap")
+#: The time table's columns: these four, each stage, then the last.
+_TIME_HEAD = ["method", "point", "render ms, warm median (min-max)", "first render ms",
+              "plan skips"]
+#: A sweep's equal-error / equal-time table's columns.
+_TRADEOFF_HEAD = ["point", "method", "renderlab ms (min-max)", "metric", "renderlab error",
+                  "equal error: Mitsuba's time, renderlab's speed-up",
+                  "equal time: Mitsuba's error"]
 
 
 def _slug(text: str) -> str:
@@ -95,33 +100,27 @@ def _images(row, img_dir: Path, roots, warn) -> tuple[list[str], list[str]]:
     folder = Path(row["out"])
     ref_path = row["reference"].get("path")
     made, withheld = [], []
-    sources = [(folder / "image.png", f"{stem}_render.png"),
-               (ref_path, f"{stem}_reference.png"),
-               (folder / "compare" / "error.png", f"{stem}_error.png")]
-    for view, (src, name) in zip(_VIEWS, sources):
-        dest = img_dir / name
+    sources = [("render", folder / "image.png", False),
+               ("reference", ref_path, True),
+               ("error heatmap", folder / "compare" / "error.png", False)]
+    for (view, src, is_reference), suffix in zip(sources, ("render", "reference", "error")):
         if not src:
             continue
-        if src is ref_path:
-            inside = roots.folder_inside(src)
-            where = f"{folder}/compare/metrics.json: reference.path"
-        else:
-            inside = roots.inside(src)
-            where = f"{src}"
+        dest = img_dir / f"{stem}_{suffix}.png"
+        inside = roots.folder_inside(src) if is_reference else roots.inside(src)
         if not inside:
             withheld.append(view)
-            warn(f"report: {where}: {view} {WITHHELD} ({shown(_resolved(src))}); not "
-                 f"read, not copied; give --root the reference folder it is in, or "
-                 f"report the folder it is in")
+            where, fix = ((f"{folder}/compare/metrics.json: reference.path",
+                           "give --root the reference folder it is in") if is_reference
+                          else (str(src), "put the file itself there, not a link to it"))
+            warn(f"report: {shown(where)}: {view} {WITHHELD} ({shown(_resolved(src))}); "
+                 f"not read, not copied; {fix}")
             continue
-        if src is ref_path:
-            ok = _reference_png(src, dest)
-        else:
-            ok = Path(src).is_file()
-            if ok:
-                shutil.copyfile(src, dest)
+        ok = _reference_png(src, dest) if is_reference else Path(src).is_file()
+        if ok and not is_reference:
+            shutil.copyfile(src, dest)
         if ok:
-            made.append(f"img/{name}")
+            made.append(f"img/{dest.name}")
     return made, withheld
 
 
@@ -195,13 +194,17 @@ def write_page(results: dict, out, *, roots, warn) -> Path:
         idx = max([idx, *(v["idx"] for v in views)])
         stages = in_pipeline_order({s for r in group for s in r["stages_ms"]})
         groups.append({"file": file, "scene": scene, "views": views, "stages": stages,
-                       "stage_heads": [f"{s} ms" for s in stages],
+                       "time_head": _TIME_HEAD[:4] + [f"{s} ms" for s in stages]
+                       + _TIME_HEAD[4:],
                        "gates": [(r, g) for r in group for g in r["gates"]]})
     text = _environment().get_template("index.html.j2").render(
         rows=rows, paths=results["paths"], generated=results["generated"],
         gates_failed=results.get("gates_failed", []), baseline=results.get("baseline"),
         warnings=results.get("warnings", []), groups=groups, metrics=METRICS,
-        sweeps=results.get("sweeps", []), gradient=_magma_gradient(), withheld=WITHHELD)
+        accuracy_head=["method", "point", "status", *METRICS, "ref. noise",
+                       "visibility mismatch"],
+        tradeoff_head=_TRADEOFF_HEAD, sweeps=results.get("sweeps", []),
+        gradient=_magma_gradient(), withheld=WITHHELD)
     page = out / "index.html"
     write_text_atomic(page, text)
     return page

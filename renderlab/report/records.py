@@ -36,6 +36,7 @@ RUN_FIX = "render it again (renderlab render, sweep or batch) or remove the fold
 METRICS_FIX = "compare it again (renderlab compare, or batch --compare) or remove compare/"
 BASELINE_FIX = "give --baseline the results.json of an earlier renderlab report"
 
+
 def _no_figure(value):
     """NaN and inf as None: run.json's and results.json's writer (``json.dumps``' default)
     may write them, and a time that is not finite is no figure."""
@@ -56,8 +57,9 @@ class BaselineError(RenderlabError):
 
 
 class _Record(BaseModel):
-    # strict: "1.5" is not a number and true is not 1; allow_inf_nan: run.json's writer
-    # never writes NaN or inf where the report reads, metrics.json's writes null instead
+    # strict: "1.5" is not a number and true is not 1; allow_inf_nan: NaN is refused where
+    # a finite number is due (metrics.json's writer writes null; a time's NaN is made null
+    # first, see Seconds)
     model_config = ConfigDict(strict=True, extra="ignore", allow_inf_nan=False, frozen=True)
 
 
@@ -293,20 +295,18 @@ def shown(text) -> str:
     return text if text.isprintable() else json.dumps(text)
 
 
+#: What a JSON value of each Python type is called in a message.
+_KINDS = {type(None): "null", str: "a string", list: "a list", dict: "an object"}
+
+
 def _found(value) -> str:
-    if value is None:
-        return "null"
+    """What kind of JSON value ``value`` is (never the value itself)."""
     if isinstance(value, bool):
-        return "true" if value else "false"
+        return str(value).lower()
     if isinstance(value, (int, float)):
-        return "a number" if value == value and abs(value) != float("inf") else "NaN or inf"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "an object"
-    return type(value).__name__
+        finite = value == value and abs(value) != float("inf")
+        return "a number" if finite else "NaN or inf"
+    return _KINDS.get(type(value), type(value).__name__)
 
 
 _EXPECTED = {"float_type": "a number", "finite_number": "a finite number",
@@ -357,6 +357,8 @@ def _parse(path: Path):
     except json.JSONDecodeError as exc:
         raise ValueError(f"not JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}; "
                          f"truncated or not renderlab's)") from None
+    except ValueError:          # an integer of more digits than Python converts
+        raise ValueError("not JSON renderlab writes (a number too long)") from None
     except RecursionError:
         raise ValueError("not JSON renderlab writes (nested too deeply)") from None
 
@@ -382,18 +384,19 @@ def read_record(path, model: type[M]) -> tuple[M | None, str | None]:
     path = Path(path)
     if not path.exists() and not path.is_symlink():
         return None, None
+    name = shown(path)
     if not path.is_file():
-        return None, f"{path}: not a regular file"
+        return None, f"{name}: not a regular file"
     try:
         value = _parse(path)
     except ValueError as exc:
-        return None, f"{path}: {exc}"
+        return None, f"{name}: {exc}"
     if not isinstance(value, dict):
-        return None, f"{path}: expected a JSON object, found {_found(value)}"
+        return None, f"{name}: expected a JSON object, found {_found(value)}"
     try:
         return model.model_validate(value), None
     except ValidationError as exc:
-        return None, f"{path}: {problem_text(exc)}"
+        return None, f"{name}: {problem_text(exc)}"
 
 
 def read_baseline(path) -> Baseline:
@@ -407,7 +410,8 @@ def read_baseline(path) -> Baseline:
     """
     path = Path(path)
     if not path.is_file():
-        raise BaselineError(f"--baseline {path}: no such file; {BASELINE_FIX}")
+        what = "not a file" if path.exists() else "no such file"
+        raise BaselineError(f"--baseline {shown(path)}: {what}; {BASELINE_FIX}")
     record, problem = read_record(path, Baseline)
     if record is None:
         raise BaselineError(f"--baseline {problem}; {BASELINE_FIX}")

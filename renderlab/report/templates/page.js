@@ -7,7 +7,8 @@
   }
   document.addEventListener('click',function(e){
     var t=e.target;
-    if(t.classList&&t.classList.contains('flip')){show(t,parseInt(t.getAttribute('data-i')||'0')+1);}});
+    if(t.classList&&t.classList.contains('flip')){
+      show(t,parseInt(t.getAttribute('data-i')||'0')+1);}});
   document.addEventListener('keydown',function(e){
     if(e.key==='f'||e.key==='F'||e.key===' '){
       shown=(shown+1)%names.length;
