@@ -110,6 +110,10 @@ def _curve(row, root, log, repeat):
     return scored, ref, noise_floor(ref), info
 
 
+#: Why a point is not scored when its sweep has no reference.
+_NO_REFERENCE = "no reference to score it against"
+
+
 def _own_reference(row, roots):
     """(the reference the row was compared against, or None; why there is none). One
     outside ``roots`` is not read."""
@@ -125,9 +129,6 @@ def _own_reference(row, roots):
         return load_reference(path), None
     except Exception:  # noqa: BLE001 - the section says the points could not be scored
         return None, _NO_REFERENCE
-
-
-_NO_REFERENCE = "no reference to score it against"
 
 
 def _points(group, ref, roots, no_ref=_NO_REFERENCE):
