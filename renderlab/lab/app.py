@@ -17,7 +17,8 @@ Routes
 Refused paths (absolute, ``..``, symlinks out of their folder) answer 403, unknown ones
 404, in JSON ``{"error": line}``. Only requests addressed to the loopback host are served
 (``Host`` 127.0.0.1 / localhost: a page elsewhere cannot reach the lab by DNS rebinding),
-and posts must be JSON from the lab's own origin.
+and posts must be JSON from the lab's own origin. A request body over 1 MB is refused (413)
+before it is read (``body_limit.py``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response
 from starlette.routing import Route
 
+from renderlab.lab.body_limit import BodyLimit
 from renderlab.lab.paths import LabPathError, confined_file
 from renderlab.lab.session import LabSession
 
@@ -141,7 +143,8 @@ def create_app(session: LabSession) -> Starlette:
               Route("/api/job/{job:int}", job), Route("/api/history", history),
               Route("/out/{path:path}", out_file)]
     app = Starlette(routes=routes,
-                    middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=LOOPBACK_HOSTS)],
+                    middleware=[Middleware(BodyLimit),
+                                Middleware(TrustedHostMiddleware, allowed_hosts=LOOPBACK_HOSTS)],
                     exception_handlers={LabPathError: refused})
     app.state.session = session
     return app

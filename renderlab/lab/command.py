@@ -10,6 +10,7 @@ import socket
 from pathlib import Path
 
 from renderlab.errors import RenderlabError
+from renderlab.lab.connections import BACKLOG
 
 __all__ = ["lab_command", "bind_loopback", "HOST"]
 
@@ -30,7 +31,7 @@ def bind_loopback(port: int) -> socket.socket:
         raise RenderlabError(f"--port {port}: cannot listen on {HOST}:{port} "
                              f"({exc.strerror or exc}); pick another with --port N, or "
                              f"--port 0 for any free one") from None
-    sock.listen(64)
+    sock.listen(BACKLOG)
     return sock
 
 
@@ -62,6 +63,8 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     """
     import uvicorn
 
+    from renderlab.lab.connections import server_config
+
     app = make_app(targets, out, overrides, reference_root)
     session = app.state.session
     if not session.roots.scenes():
@@ -71,7 +74,8 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     print(f"renderlab lab: {len(session.roots.scenes())} scene(s) from "
           f"{', '.join(str(r.shown) for r in session.roots.roots.values())}; outputs in "
           f"{out}/; open {url}  (Ctrl-C stops)", flush=True)
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
+    # timeouts and a cap on connections, sized from the file limit it raises first
+    server = uvicorn.Server(server_config(app))
     try:
         server.run(sockets=[sock])
     except KeyboardInterrupt:   # uvicorn re-raises the Ctrl-C it handled, once stopped
