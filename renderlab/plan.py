@@ -13,7 +13,7 @@ from renderlab.errors import NotAvailableYet, RenderlabError
 from renderlab.registry import SHADING, VISIBILITY
 
 __all__ = ["Plan", "Step", "make_plan", "MemoryEstimate", "estimate_memory",
-           "available_memory", "check_memory"]
+           "explain_memory", "available_memory", "check_memory"]
 
 
 @dataclass(frozen=True)
@@ -273,6 +273,15 @@ _WRITE = {"png": 7, "exr": 1, "tiff_cmyk": 10}  # png: codes 3 + Pillow's 4-byte
 #   one separation 1 + its Pillow copy 1
 _FIXED = 48 << 20    # not per pixel: bands of rows converted at a time (inks, float64 sRGB),
 #                      encoder and chunk buffers, the kernels' per-thread scratch
+# explain (renderlab/explain/) renders the scene again with recording on and keeps that result
+# (its buffers, as a finished render holds them: the "write" stage less the encoder) while it
+# draws; the shading figure renders flat, Gouraud and Phong, keeping their images, and a
+# stand-in reference (Phong at 16 samples) when no Mitsuba reference is cached.
+_EXPLAIN_IMAGES = 48     # flat, Gouraud, Phong images 3 x 12 + the reference's 12 /pixel
+_EXPLAIN_FIGURES = 256   # drawing a figure: the error maps 3 x 8, float64 differences 48, sRGB
+#                          codes 3 per panel, and matplotlib's RGBA resampling of each
+#                          full-size panel (measured 150-220 bytes/pixel above the held result)
+_STAND_IN_SAMPLES = 16   # renderlab.explain.shading.STAND_IN_SAMPLES
 #: A render may use this fraction of the memory available (the rest: the system, others).
 MEMORY_HEADROOM = 0.9
 
@@ -296,6 +305,11 @@ class MemoryEstimate:
     width, height, samples : int
     layers : int
         Fragment-list layers assumed (A-buffer: 1 + 2 per transparent object; else 0).
+    fixed : int
+        The part that does not grow with the image (bands, encoders, per-thread scratch).
+
+    A job that also draws the explain figures adds their stage with :meth:`with_stage`
+    (``"explain"``, :func:`explain_memory`).
     """
 
     bytes: int
@@ -312,6 +326,15 @@ class MemoryEstimate:
         """Bytes per pixel at the peak, without the fixed part (``fixed``)."""
         return (self.bytes - self.fixed) / max(1, self.width * self.height)
 
+    def with_stage(self, stage: str, nbytes: int) -> "MemoryEstimate":
+        """This estimate with one more stage (run after the render's, which it does not
+        overlap): the peak is the larger of the two."""
+        stages = {**self.stages, stage: int(nbytes)}
+        peak = max(stages, key=stages.get)
+        return MemoryEstimate(bytes=int(stages[peak]), stage=peak, stages=stages,
+                              width=self.width, height=self.height, samples=self.samples,
+                              layers=self.layers, fixed=self.fixed)
+
     def describe(self) -> str:
         lists = (f", fragment lists at {self.layers} layer(s) per pixel" if self.layers else "")
         return (f"about {_gb(self.bytes)} of image buffers at the peak ({self.stage}): "
@@ -325,7 +348,21 @@ class MemoryEstimate:
 
 
 def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimate:
-    """Bytes of image-sized buffers the render of ``scene`` holds at its peak (see above)."""
+    """Bytes of image-sized buffers the render of ``scene`` holds at its peak.
+
+    Each stage's peak is the buffers it allocates plus those held from the stages before,
+    in bytes per pixel (P = width x height) and per sample (N = P x samples), read off the
+    code that allocates them (the constants above), plus a fixed 48 MiB. The buffers held
+    from visibility on are the fragment buffer, 16 bytes/sample (primitive int32 4, depth
+    float32 4, barycentrics 2 x float32 8), and, for the A-buffer, its fragment lists:
+    ``pixel_start`` int64 8 bytes/pixel, and per layer and pixel 24 bytes (triangle int32 4,
+    face int32 4, depth float64 8, coverage mask uint64 8). The A-buffer assumes
+    1 + 2 x (transparent objects) layers. Its shading stage (the peak with transparency)
+    holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
+    int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's
+    fragments 16; plus the object-id terms when objects use several shading methods), and
+    the composited colour and alpha 12 + 4 bytes/pixel.
+    """
     w, h, S = scene.image.width, scene.image.height, scene.render.samples
     P = w * h
     N = P * S
@@ -356,6 +393,27 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     stage = max(stages, key=stages.get)
     return MemoryEstimate(bytes=int(stages[stage]), stage=stage, stages=stages, width=w,
                           height=h, samples=S, layers=layers, fixed=_FIXED)
+
+
+def explain_memory(scene) -> int:
+    """Bytes the explain figures of ``scene`` hold at their peak (``renderlab.explain``).
+
+    The recorded render's own peak; then that render's buffers held (its "write" stage less
+    the encoder) while the shading figure renders each method and a stand-in reference at
+    16 samples (the larger of the two renders' peaks), keeping four images (48
+    bytes/pixel); then, drawing the figures, 256 bytes/pixel more.
+    """
+    render = make_plan(scene).memory
+    P = scene.image.width * scene.image.height
+    writing = max((_WRITE.get(f, 0) for f in scene.output.formats), default=0)
+    held = render.stages["write"] - writing * P
+    objects = [o.model_copy(update={"shading": None}) for o in scene.objects]
+    stand_in = scene.model_copy(update={"objects": objects, "render": scene.render.model_copy(
+        update={"shading": "phong", "samples": _STAND_IN_SAMPLES})})
+    run = _visibility_run(stand_in)[0] if stand_in.render.visibility in VISIBILITY else None
+    second = estimate_memory(stand_in, run, ("phong",) * len(objects)).bytes if run else 0
+    shading = held + _EXPLAIN_IMAGES * P + max(render.bytes, second)
+    return int(max(render.bytes, shading, held + (_EXPLAIN_IMAGES + _EXPLAIN_FIGURES) * P))
 
 
 def available_memory() -> tuple[int, str]:

@@ -10,6 +10,7 @@ Routes
                                   422 ``{"errors": [{"line", "control"}]}``
 ``POST /api/reference``           the same, rendering the Mitsuba reference first
 ``GET /api/job/N``                a job's state (``worker.py``)
+``GET /api/worker``               ``{"processes_ready"}``: warm job processes (``runner.py``)
 ``GET /api/history``              the session's (time, error) points, and ``plot``: them
                                   grouped by scene and method (``renderlab.lab.plot``)
 ``GET /out/PATH``                 a file of the output folder
@@ -124,6 +125,10 @@ def create_app(session: LabSession) -> Starlette:
             return _error(404, f"job {request.path_params['job']}: unknown")
         return JSONResponse(state, headers=_NO_STORE)
 
+    def worker(request: Request) -> Response:
+        return JSONResponse({"processes_ready": session.worker.processes_ready()},
+                            headers=_NO_STORE)
+
     def history(request: Request) -> Response:
         return JSONResponse({"points": list(session.history), "plot": session.plot()},
                             headers=_NO_STORE)
@@ -140,7 +145,8 @@ def create_app(session: LabSession) -> Starlette:
               Route("/api/scene-file", scene_file),
               Route("/api/render", render, methods=["POST"]),
               Route("/api/reference", reference, methods=["POST"]),
-              Route("/api/job/{job:int}", job), Route("/api/history", history),
+              Route("/api/job/{job:int}", job), Route("/api/worker", worker),
+              Route("/api/history", history),
               Route("/out/{path:path}", out_file)]
     app = Starlette(routes=routes,
                     middleware=[Middleware(BodyLimit),

@@ -35,14 +35,16 @@ def bind_loopback(port: int) -> socket.socket:
     return sock
 
 
-def make_app(targets, out, overrides=(), reference_root=Path("references")):
-    """The app for ``targets`` (folders and scene files), writing into ``out``."""
+def make_app(targets, out, overrides=(), reference_root=Path("references"), worker="thread"):
+    """The app for ``targets`` (folders and scene files), writing into ``out``; its jobs
+    run as ``worker`` says (``LabSession``)."""
     from renderlab.lab.app import create_app
     from renderlab.lab.paths import SceneRoots
     from renderlab.lab.session import LabSession
 
     roots = SceneRoots(targets or [Path("configs")])
-    return create_app(LabSession(roots, out, overrides, reference_roots=[reference_root]))
+    return create_app(LabSession(roots, out, overrides, reference_roots=[reference_root],
+                                 worker=worker))
 
 
 def lab_command(targets, overrides, port: int, out, reference_root) -> int:
@@ -65,7 +67,8 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
 
     from renderlab.lab.connections import server_config
 
-    app = make_app(targets, out, overrides, reference_root)
+    # a job runs in a child process, killed at once when a newer job supersedes it
+    app = make_app(targets, out, overrides, reference_root, worker="processes")
     session = app.state.session
     if not session.roots.scenes():
         raise RenderlabError(f"no scene file (*.yaml) in {', '.join(map(str, targets))}")

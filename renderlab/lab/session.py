@@ -30,10 +30,14 @@ from renderlab.lab.paths import SceneRoots
 from renderlab.lab.plot import LAB_REPEAT, make_point, plot_json
 from renderlab.lab.worker import JobContext, Worker
 
-__all__ = ["LabSession", "find_reference", "explain_api", "LAB_REPEAT"]
+__all__ = ["LabSession", "find_reference", "explain_api", "explain_scene", "check_job_memory",
+           "LAB_REPEAT", "EXPLAIN_MAX_SIDE"]
 
 #: Job folders kept in OUT/jobs/ (older ones, this lab's own outputs, are removed).
 KEPT_JOBS = 40
+#: The explain figures are drawn from a render at most this many pixels on its longer side:
+#: at the page's size a larger one shows nothing more, for many times the memory and time.
+EXPLAIN_MAX_SIDE = 1024
 _REF_FILES = ("reference.exr", "aov.exr", "stderr.exr", "meta.json")
 _METRIC_ROWS = ("rmse", "relmse", "psnr", "ssim", "flip", "max_abs_error", "p95_abs_error")
 
@@ -45,6 +49,29 @@ def explain_api():
     except Exception:  # noqa: BLE001  missing, or half-installed: the page says so
         return None
     return explain
+
+
+def explain_scene(scene):
+    """``scene`` at most :data:`EXPLAIN_MAX_SIDE` pixels on its longer side (the aspect
+    kept): the scene the lab's explain figures are drawn from."""
+    w, h = scene.image.width, scene.image.height
+    k = EXPLAIN_MAX_SIDE / max(w, h)
+    if k >= 1:
+        return scene
+    image = scene.image.model_copy(update={"width": max(1, round(w * k)),
+                                           "height": max(1, round(h * k))})
+    return scene.model_copy(update={"image": image})
+
+
+def check_job_memory(scene, figures_scene=None) -> None:
+    """Refuse, in the render's one line (:func:`renderlab.plan.check_memory`), a job whose
+    render, or explain figures drawn from ``figures_scene`` after it, would not fit."""
+    from renderlab.plan import check_memory, explain_memory, make_plan
+
+    estimate = make_plan(scene).memory
+    if figures_scene is not None:
+        estimate = estimate.with_stage("explain", explain_memory(figures_scene))
+    check_memory(estimate)
 
 
 def _explain_reference(ref_dir: Path | None, lab_references: Path):
@@ -93,10 +120,17 @@ class LabSession:
     reference_roots : sequence of Path
         Read-only reference caches (default ``references/``); the lab's own,
         ``OUT/references``, is searched after them and is where it renders one.
+    worker : {"thread", "processes", None}
+        Where jobs run (:mod:`renderlab.lab.worker`): in the worker's thread, stopped at
+        their next stage when superseded; in child processes, killed at once when
+        superseded (``renderlab lab``); None: no worker (a job process's own session).
+    tag : str, optional
+        The prefix of the job folders (default: the start time and the process id).
     """
 
     def __init__(self, roots: SceneRoots, out, base_overrides=(),
-                 reference_roots=(Path("references"),)):
+                 reference_roots=(Path("references"),), worker: str | None = "thread",
+                 tag: str | None = None):
         self.roots = roots
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -106,8 +140,12 @@ class LabSession:
         self.base_overrides = list(base_overrides)
         self.history: list[dict] = []
         self._history_lock = threading.Lock()
-        self.tag = time.strftime("%Y%m%d-%H%M%S") + f"-{os.getpid()}"
-        self.worker = Worker(self._run)
+        self.tag = tag or time.strftime("%Y%m%d-%H%M%S") + f"-{os.getpid()}"
+        args = {"roots": roots, "out": self.out, "base_overrides": self.base_overrides,
+                "reference_roots": list(reference_roots), "tag": self.tag}
+        self.worker = None if worker is None else Worker(
+            self.run_job, processes=args if worker == "processes" else None,
+            on_point=self._append_point)
 
     # ------------------------------------------------------------------ loading
     def load(self, scene_id: str, values: dict | None = None):
@@ -185,7 +223,8 @@ class LabSession:
     def url(self, path: Path) -> str:
         return "/out/" + path.resolve().relative_to(self.out).as_posix()
 
-    def _run(self, job: dict, ctx: JobContext) -> None:
+    def run_job(self, job: dict, ctx: JobContext) -> None:
+        """Run ``job`` (``{"scene", "overrides", "kind"}``), reporting through ``ctx``."""
         from renderlab.scene.shapes.meshfile import confine_reads
 
         with confine_reads(self.roots.folders):
@@ -199,6 +238,9 @@ class LabSession:
         ctx.step("loading")
         path = self.roots.resolve(job["scene"])
         scene = renderlab.load_scene(path, job["overrides"])
+        explain = explain_api()
+        figures_scene = explain_scene(scene) if explain is not None else None
+        check_job_memory(scene, figures_scene)
         if job.get("kind") == "reference":
             ctx.step("reference: rendering with Mitsuba")
             self._make_reference(scene)
@@ -226,16 +268,18 @@ class LabSession:
         shown.update(self._compare(scene, result, folder, ctx))
         ref_dir = shown.pop("_reference_dir", None)
         ctx.publish(shown)
-        self._add_point(ctx.id, job, result, timing, shown)
-        explain = explain_api()
+        self._add_point(ctx, job, result, timing, shown)
+        del result              # the render's buffers are not held while explain draws
         if explain is None:
             ctx.publish({"explain": {"status": "not available",
                                      "message": "figures not available"}}, final=True)
             return
         ctx.step("explain")
-        try:
-            info = explain(scene, folder / "explain",
-                           reference=_explain_reference(ref_dir, self.lab_references))
+        smaller = figures_scene is not scene
+        try:    # a smaller render has no cached reference: its stand-in, never a new one
+            info = explain(figures_scene, folder / "explain",
+                           reference=False if smaller else _explain_reference(
+                               ref_dir, self.lab_references))
         except RenderlabError as exc:
             ctx.publish({"explain": {"status": "failed", "message": str(exc)}}, final=True)
             return
@@ -246,7 +290,13 @@ class LabSession:
         figures = {name: self.url(folder / "explain" / fn)
                    for name, fn in (info or {}).get("figures", {}).items()
                    if (folder / "explain" / fn).is_file()}
-        ctx.publish({"explain": {"status": "done", "figures": figures}}, final=True)
+        done = {"status": "done", "figures": figures}
+        if smaller:
+            fi = figures_scene.image
+            done["note"] = (f"figures drawn from a {fi.width}x{fi.height} render of the scene "
+                            f"(at most {EXPLAIN_MAX_SIDE} pixels a side; this job is "
+                            f"{scene.image.width}x{scene.image.height})")
+        ctx.publish({"explain": done}, final=True)
 
     def _make_reference(self, scene) -> None:
         from renderlab.io.outputs import output_folder_name
@@ -289,10 +339,13 @@ class LabSession:
                 "heatmap_vmax": metrics.get("heatmap_vmax"),
                 "metrics": rows, "rmse": im.get("rmse"), "_reference_dir": ref_dir}
 
-    def _add_point(self, job_id: int, job: dict, result, timing, shown: dict) -> None:
+    def _add_point(self, ctx: JobContext, job: dict, result, timing, shown: dict) -> None:
         page = job["overrides"][len(self.base_overrides):]
-        point = make_point(job_id, job["scene"], result.plan, timing, shown.get("rmse"), page)
+        point = make_point(ctx.id, job["scene"], result.plan, timing, shown.get("rmse"), page)
         point["overrides"] = job["overrides"]
+        ctx.record_point(point)
+
+    def _append_point(self, point: dict) -> None:
         with self._history_lock:
             self.history.append(point)
 

@@ -2,9 +2,17 @@
 
 :meth:`Worker.submit` queues a job and returns its id at once (the request thread never
 renders). The thread runs the newest job only: a job submitted while another runs
-supersedes it; the running one is told through :meth:`JobContext.step` (checked between
-stages) and whatever it finishes is discarded, never published. The page polls
-:meth:`Worker.state` for a job's stage and, once it is ``done``, its result.
+supersedes it, and whatever the superseded one finishes is discarded, never published.
+The page polls :meth:`Worker.state` for a job's stage and, once it is ``done``, its result.
+
+Where a job runs:
+
+* in the worker's thread (``run``): the running job is told through
+  :meth:`JobContext.step`, checked between stages, so it stops at its next stage;
+* in a child process (``processes``, what ``renderlab lab`` uses;
+  :mod:`renderlab.lab.runner`): its stages, results and history points come back as
+  messages, and a superseded job's process is killed at once, wherever it is (inside a
+  kernel call, between explain's figures); the newer job starts in the warm spare.
 """
 
 from __future__ import annotations
@@ -43,6 +51,14 @@ class JobContext:
             raise Superseded()
         self.worker._update(self.id, stage=stage, **info)
 
+    def record_point(self, point: dict) -> None:
+        """Add ``point`` to the session's history (``Worker.on_point``), unless superseded."""
+        with self.worker._lock:
+            if self.superseded:
+                raise Superseded()
+        if self.worker.on_point is not None:
+            self.worker.on_point(point)
+
     def publish(self, result: dict, final: bool = False) -> None:
         """Show ``result`` (merged into what was shown); with ``final`` the job is done.
         Never for a superseded job: its result is discarded."""
@@ -64,10 +80,17 @@ class Worker:
     run : callable
         ``run(job: dict, context: JobContext) -> None``; it publishes through
         ``context.publish`` and may raise RenderlabError (shown as the job's error).
+    processes : dict, optional
+        Run each job in a child process instead (:class:`~renderlab.lab.runner.JobProcess`,
+        given these ``LabSession`` arguments); ``run`` is then not called.
+    on_point : callable, optional
+        ``on_point(point)``: a job's history point (:meth:`JobContext.record_point`).
     """
 
-    def __init__(self, run: Callable):
-        self.run = run
+    def __init__(self, run: Callable | None, processes: dict | None = None,
+                 on_point: Callable | None = None):
+        self.run, self.processes, self.on_point = run, processes, on_point
+        self._runners: list = []        # the child processes: at most one running, one spare
         self.newest = 0
         self._next = 0
         self._pending: tuple[int, dict] | None = None
@@ -134,8 +157,17 @@ class Worker:
             self._stop = True
             self._wake.notify()
         self._thread.join(timeout=5)
+        for runner in list(self._runners):
+            runner.kill()
+        self._runners.clear()
+
+    def processes_ready(self) -> int:
+        """How many job processes are warm (0 without ``processes``)."""
+        return sum(r.check_ready() for r in list(self._runners))
 
     def _loop(self) -> None:
+        if self.processes is not None:
+            self._keep_runners()
         while True:
             with self._wake:
                 while self._pending is None and not self._stop:
@@ -147,6 +179,9 @@ class Worker:
                 self._states[job_id].update(status="running", stage="starting",
                                             started=time.time())
             ctx = JobContext(self, job_id)
+            if self.processes is not None:
+                self._run_in_process(job, ctx)
+                continue
             try:
                 self.run(job, ctx)
                 with self._lock:
@@ -167,3 +202,75 @@ class Worker:
             if state is not None:
                 state["status"] = "superseded" if ctx.superseded else "failed"
                 state["error"] = None if ctx.superseded else lines
+
+    # ------------------------------------------------------------------ child processes
+    def _keep_runners(self) -> None:
+        """Replace dead job processes, so that two are there (one to run, one spare)."""
+        from renderlab.lab.runner import JobProcess
+
+        for runner in [r for r in self._runners if not r.alive]:
+            runner.kill()
+            self._runners.remove(runner)
+        while len(self._runners) < 2:
+            self._runners.append(JobProcess(self.processes))
+
+    def _ready_runner(self, ctx: JobContext):
+        """A warm job process, waiting for one (None if superseded or stopped meanwhile)."""
+        while not (ctx.superseded or self._stop):
+            for runner in self._runners:
+                if runner.check_ready():
+                    return runner
+                if not runner.alive:
+                    raise RenderlabError(f"the lab's job process could not start (exit code "
+                                         f"{runner.process.exitcode}); see the lab's log")
+            self._runners[0].check_ready(0.05)
+        return None
+
+    def _run_in_process(self, job: dict, ctx: JobContext) -> None:
+        try:
+            runner = self._ready_runner(ctx)
+        except RenderlabError as exc:
+            self._finish_failed(ctx, [str(exc)])
+            self._keep_runners()
+            return
+        if runner is None:
+            self._update(ctx.id, status="superseded")
+            return
+        self._update(ctx.id, started=time.time(), stage="starting")
+        try:
+            runner.conn.send(("job", ctx.id, job))
+            while True:
+                if ctx.superseded or self._stop:
+                    raise Superseded()
+                if not runner.conn.poll(0.05):
+                    continue
+                message = runner.conn.recv()
+                kind = message[0]
+                if kind == "step":
+                    ctx.step(message[1], **message[2])
+                elif kind == "publish":
+                    ctx.publish(message[1], message[2])
+                elif kind == "point":
+                    ctx.record_point(message[1])
+                elif kind == "failed":
+                    self._finish_failed(ctx, message[1])
+                    return
+                elif kind == "done":
+                    with self._lock:
+                        state = self._states.get(ctx.id)
+                        if state is not None and state["status"] == "running":
+                            state["status"] = "superseded" if ctx.superseded else "done"
+                    return
+        except Superseded:
+            runner.kill()           # wherever it is: the spare takes the next job
+            self._update(ctx.id, status="superseded")
+        except (EOFError, OSError):
+            code = runner.process.exitcode
+            runner.kill()
+            self._finish_failed(ctx, [
+                f"the job's process ended (exit code {code}) before the job was done"
+                + ("; out of memory? lower render.samples or the image size"
+                   if code == -9 else "")])
+        finally:
+            if not self._stop:
+                self._keep_runners()

@@ -151,3 +151,50 @@ def test_a_chunked_body_is_read_up_to_the_limit_only(lab):
     assert "sent without a length" in json.loads(data.split(b"\r\n\r\n", 1)[1])["error"]
     status, _ = _get(host, port, "/api/scenes")        # and the lab serves on
     assert status == 200 and "Traceback" not in _log_text(log)
+
+
+# --------------------------------------------------------------------------- superseded
+def _api(host, port, path, body=None):
+    data = None if body is None else json.dumps(body).encode()
+    request = urllib.request.Request(f"http://{host}:{port}{path}", data=data,
+                                     headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(request, timeout=30) as r:
+        return json.loads(r.read())
+
+
+def _until(what, check, timeout=120.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"still waiting for {what} after {timeout:.0f} s")
+
+
+def test_a_superseded_job_is_stopped_and_the_next_starts_at_once(lab):
+    host, port, log = lab
+    _until("two warm job processes",
+           lambda: _api(host, port, "/api/worker")["processes_ready"] == 2)
+    big_side = "6144"                   # each of its 4 renders is a few seconds of kernels
+    big = _api(host, port, "/api/render", {"scene": "scenes/overlap.yaml", "values": {
+        "image.width": big_side, "image.height": big_side}})["job"]
+    _until("the large job's render", lambda: (_api(host, port, f"/api/job/{big}")["stage"]
+                                              or "").startswith("rendering"))
+    asked = time.monotonic()
+    small = _api(host, port, "/api/render", {"scene": "scenes/overlap.yaml", "values": {}})
+    shown = _until("the small job's render", lambda: (lambda s: s if s["result"] or s[
+        "status"] == "failed" else None)(_api(host, port, f"/api/job/{small['job']}")), 60)
+    seconds = time.monotonic() - asked
+    assert shown["error"] is None and shown["result"]["width"] == 24
+    assert shown["started"] - shown["submitted"] < 10, "the small job waited to start"
+    assert seconds < 10, f"the small job's render came {seconds:.1f} s after it was asked"
+    state = _until("the small job", lambda: (lambda s: s if s["status"] in (
+        "done", "failed") else None)(_api(host, port, f"/api/job/{small['job']}")), 120)
+    assert state["status"] == "done" and state["result"]["explain"]["status"] == "done"
+    old = _api(host, port, f"/api/job/{big}")
+    assert old["status"] == "superseded" and old["result"] is None
+    # the large job's process was killed, not left to finish: a new spare replaces it
+    _until("a new spare", lambda: _api(host, port, "/api/worker")["processes_ready"] == 2)
+    assert [p["job"] for p in _api(host, port, "/api/history")["points"]] == [small["job"]]
+    assert "Traceback" not in _log_text(log)

@@ -256,6 +256,7 @@ function showResult(jobId, r) {
     const items = Object.entries(r.explain.figures);
     fig.replaceChildren(...(items.length ? items.map(([name, url]) =>
       el("figure", {}, el("img", { src: url + "?job=" + jobId, alt: name }), el("figcaption", { text: name }))) : [el("div", { text: "no figures for this method" })]));
+    if (r.explain.note) fig.prepend(el("div", { text: r.explain.note }));
   } else {
     fig.textContent = r.explain.status === "not available" ? "figures not available" : "figures: " + r.explain.message;
   }

@@ -1,0 +1,143 @@
+"""The lab's job processes: a job runs in a child process, killed when a newer job comes.
+
+One render call at the largest size the lab allows (8192 x 8192) spends over 15 s in a
+single compiled kernel, which no flag can interrupt; a child process can be stopped at
+once. :class:`JobProcess` is one such child: it imports renderlab, draws the explain
+figures of a tiny scene so the kernels and libraries are loaded, says it is ready, then runs the jobs it is sent one after another,
+reporting each stage, result and history point back through its pipe. The worker
+(:mod:`renderlab.lab.worker`) keeps one spare warm beside the running one, so the job that
+supersedes a running one starts in the spare at once while a new spare warms up.
+
+A child dies with the lab: it is killed on stop, and on Linux the kernel kills it when its
+parent dies (``PR_SET_PDEATHSIG``); it ignores Ctrl-C, which the lab handles.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import traceback
+
+__all__ = ["JobProcess", "ChildContext"]
+
+
+class ChildContext:
+    """The :class:`~renderlab.lab.worker.JobContext` of a job in a child: every call is a
+    message to the lab, which decides (a superseded job's process is killed there)."""
+
+    superseded = False
+
+    def __init__(self, conn, job_id: int):
+        self.conn, self.id = conn, job_id
+
+    def step(self, stage: str, **info) -> None:
+        self.conn.send(("step", stage, info))
+
+    def publish(self, result: dict, final: bool = False) -> None:
+        self.conn.send(("publish", result, final))
+
+    def record_point(self, point: dict) -> None:
+        self.conn.send(("point", point))
+
+
+def _die_with_parent() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):    # not Linux: killed by the lab's stop only
+        pass
+
+
+def _warm() -> None:
+    """Load what a first job needs: the kernels of a tiny render and, when the figures are
+    there, explain's (its renders, matplotlib and its fonts)."""
+    import tempfile
+
+    import renderlab
+    from renderlab._warmup import tiny_scene
+    from renderlab.config.loader import scene_from_dict
+    from renderlab.lab.session import explain_api
+
+    scene = scene_from_dict(tiny_scene())
+    explain = explain_api()
+    if explain is None:
+        renderlab.render(scene)
+        return
+    with tempfile.TemporaryDirectory(prefix="renderlab-lab-warm-") as folder:
+        explain(scene, folder, reference=False)
+
+
+def _child_main(conn, session_args: dict) -> None:
+    import os
+
+    from renderlab.errors import RenderlabError
+    from renderlab.lab.session import LabSession
+
+    _die_with_parent()
+    if os.getppid() != session_args.pop("parent"):   # the lab is gone already
+        return
+    session = LabSession(**session_args, worker=None)
+    try:
+        _warm()
+    except Exception:  # noqa: BLE001  a job will say what is wrong, in its own words
+        pass
+    conn.send(("ready",))
+    while True:
+        try:
+            _, job_id, job = conn.recv()
+        except (EOFError, OSError):
+            return
+        ctx = ChildContext(conn, job_id)
+        try:
+            session.run_job(job, ctx)
+            conn.send(("done",))
+        except RenderlabError as exc:
+            conn.send(("failed", str(exc).splitlines()))
+        except Exception as exc:  # noqa: BLE001  the page shows it; the process lives on
+            last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+            conn.send(("failed", [f"internal error: {last}"]))
+
+
+class JobProcess:
+    """One warm child process running lab jobs (see the module's docstring).
+
+    Parameters
+    ----------
+    session_args : dict
+        ``LabSession``'s arguments (``roots``, ``out``, ``base_overrides``,
+        ``reference_roots``, ``tag``), rebuilt in the child.
+    """
+
+    def __init__(self, session_args: dict):
+        import os
+
+        mp = multiprocessing.get_context("spawn")
+        self.conn, child = mp.Pipe()
+        self.process = mp.Process(target=_child_main, name="renderlab-lab-job", daemon=True,
+                                  args=(child, {**session_args, "parent": os.getpid()}))
+        self.process.start()
+        child.close()
+        self.ready = False
+
+    def check_ready(self, timeout: float = 0.0) -> bool:
+        """True once the child said it is ready (waits up to ``timeout`` seconds)."""
+        if not self.ready and self.conn.poll(timeout):
+            try:
+                self.ready = self.conn.recv() == ("ready",)
+            except (EOFError, OSError):
+                return False
+        return self.ready
+
+    @property
+    def alive(self) -> bool:
+        return self.process.is_alive()
+
+    def kill(self) -> None:
+        """Stop the child now (SIGKILL) and reap it."""
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(10)
+        self.conn.close()
