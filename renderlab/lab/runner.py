@@ -3,8 +3,9 @@
 One render call at the largest size the lab allows (8192 x 8192) spends over 15 s in a
 single compiled kernel, which no flag can interrupt; a child process can be stopped at
 once. :class:`JobProcess` is one such child: it imports renderlab, draws the explain
-figures of a tiny scene so the kernels and libraries are loaded, says it is ready, then runs the jobs it is sent one after another,
-reporting each stage, result and history point back through its pipe. The worker
+figures of a tiny scene so the kernels and libraries are loaded, says it is ready, then
+runs the jobs it is sent one after another, reporting each stage, result and history
+point back through its pipe. The worker
 (:mod:`renderlab.lab.worker`) keeps one spare warm beside the running one, so the job that
 supersedes a running one starts in the spare at once while a new spare warms up.
 
@@ -14,7 +15,7 @@ parent dies (``PR_SET_PDEATHSIG``); it ignores Ctrl-C, which the lab handles.
 
 from __future__ import annotations
 
-import multiprocessing
+import threading
 import traceback
 
 __all__ = ["JobProcess", "ChildContext"]
@@ -70,14 +71,18 @@ def _warm() -> None:
         explain(scene, folder, reference=False)
 
 
-def _child_main(conn, session_args: dict) -> None:
+def _child_main(fd: int) -> None:
+    """The child: ``python -m renderlab.lab.runner FD``, its pipe to the lab on ``FD``."""
     import os
+    from multiprocessing.connection import Connection
 
     from renderlab.errors import RenderlabError
     from renderlab.lab.session import LabSession
 
     _die_with_parent()
-    if os.getppid() != session_args.pop("parent"):   # the lab is gone already
+    conn = Connection(fd)
+    parent, session_args = conn.recv()
+    if os.getppid() != parent:          # the lab is gone already
         return
     session = LabSession(**session_args, worker=None)
     try:
@@ -104,6 +109,9 @@ def _child_main(conn, session_args: dict) -> None:
 class JobProcess:
     """One warm child process running lab jobs (see the module's docstring).
 
+    The child is ``python -m renderlab.lab.runner`` in a process group of its own, so a
+    Ctrl-C in the lab's terminal reaches the lab only (which then stops its children).
+
     Parameters
     ----------
     session_args : dict
@@ -113,31 +121,56 @@ class JobProcess:
 
     def __init__(self, session_args: dict):
         import os
+        import socket
+        import subprocess
+        import sys
+        from multiprocessing.connection import Connection
 
-        mp = multiprocessing.get_context("spawn")
-        self.conn, child = mp.Pipe()
-        self.process = mp.Process(target=_child_main, name="renderlab-lab-job", daemon=True,
-                                  args=(child, {**session_args, "parent": os.getpid()}))
-        self.process.start()
-        child.close()
+        ours, theirs = socket.socketpair()
+        try:
+            self.process = subprocess.Popen(
+                [sys.executable, "-m", "renderlab.lab.runner", str(theirs.fileno())],
+                pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, process_group=0)
+        finally:
+            theirs.close()
+        self.conn = Connection(ours.detach())
+        self.conn.send((os.getpid(), session_args))
         self.ready = False
+        self._asking = threading.Lock()   # the page's requests ask too, from other threads
 
     def check_ready(self, timeout: float = 0.0) -> bool:
         """True once the child said it is ready (waits up to ``timeout`` seconds)."""
-        if not self.ready and self.conn.poll(timeout):
+        with self._asking:
             try:
-                self.ready = self.conn.recv() == ("ready",)
-            except (EOFError, OSError):
+                if not self.ready and self.conn.poll(timeout):
+                    self.ready = self.conn.recv() == ("ready",)
+            except (EOFError, OSError):      # it died, or was killed and closed
                 return False
         return self.ready
 
     @property
     def alive(self) -> bool:
-        return self.process.is_alive()
+        return self.process.poll() is None
+
+    @property
+    def exitcode(self):
+        """The child's exit code (negative: the signal that ended it), None while alive."""
+        return self.process.poll()
 
     def kill(self) -> None:
         """Stop the child now (SIGKILL) and reap it."""
-        if self.process.is_alive():
+        import subprocess
+
+        if self.process.poll() is None:
             self.process.kill()
-        self.process.join(10)
+        try:
+            self.process.wait(10)
+        except subprocess.TimeoutExpired:   # stuck in the kernel: reaped when it leaves
+            pass
         self.conn.close()
+
+
+if __name__ == "__main__":
+    import sys
+
+    _child_main(int(sys.argv[1]))

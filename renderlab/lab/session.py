@@ -5,7 +5,10 @@ A job (run on the worker thread, :mod:`renderlab.lab.worker`) renders the scene,
 reference in the cache (the committed ``references/`` and the lab's own
 ``OUT/references/``; a reference is rendered only when the page asks, into the latter),
 compares (``report/compare.py``: ``metrics.json``, ``error.png``), publishes, and then asks
-``renderlab.explain`` for the chosen method's figures when that package is there.
+``renderlab.explain`` for the chosen method's figures when that package is there, drawn
+from a render at most :data:`EXPLAIN_MAX_SIDE` pixels a side (:func:`explain_scene`).
+Before any of it, the job's memory estimate, the render's and then the figures'
+(``plan.explain_memory``), is checked: a job that would not fit is refused in one line.
 
 A render is timed by :func:`renderlab.pipeline.time_render` (one untimed first call, then
 :data:`LAB_REPEAT` timed ones); each published render adds a point (the warm median, the

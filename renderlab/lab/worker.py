@@ -166,14 +166,17 @@ class Worker:
         return sum(r.check_ready() for r in list(self._runners))
 
     def _loop(self) -> None:
-        if self.processes is not None:
-            self._keep_runners()
         while True:
+            if self.processes is not None:
+                self._keep_runners()
             with self._wake:
-                while self._pending is None and not self._stop:
-                    self._wake.wait()
+                if self._pending is None and not self._stop:
+                    # with processes, wake now and then to start the spare once one is warm
+                    self._wake.wait(None if self.processes is None else 0.2)
                 if self._stop:
                     return
+                if self._pending is None:
+                    continue
                 job_id, job = self._pending
                 self._pending = None
                 self._states[job_id].update(status="running", stage="starting",
@@ -205,24 +208,26 @@ class Worker:
 
     # ------------------------------------------------------------------ child processes
     def _keep_runners(self) -> None:
-        """Replace dead job processes, so that two are there (one to run, one spare)."""
+        """Replace dead job processes, so that two are there (one to run, one spare); a new
+        one starts only once the others are warm, so that it never slows the first down."""
         from renderlab.lab.runner import JobProcess
 
         for runner in [r for r in self._runners if not r.alive]:
             runner.kill()
             self._runners.remove(runner)
-        while len(self._runners) < 2:
+        if len(self._runners) < 2 and all(r.check_ready() for r in self._runners):
             self._runners.append(JobProcess(self.processes))
 
     def _ready_runner(self, ctx: JobContext):
         """A warm job process, waiting for one (None if superseded or stopped meanwhile)."""
         while not (ctx.superseded or self._stop):
+            self._keep_runners()
             for runner in self._runners:
                 if runner.check_ready():
                     return runner
                 if not runner.alive:
                     raise RenderlabError(f"the lab's job process could not start (exit code "
-                                         f"{runner.process.exitcode}); see the lab's log")
+                                         f"{runner.exitcode}); see the lab's log")
             self._runners[0].check_ready(0.05)
         return None
 
@@ -265,7 +270,12 @@ class Worker:
             runner.kill()           # wherever it is: the spare takes the next job
             self._update(ctx.id, status="superseded")
         except (EOFError, OSError):
-            code = runner.process.exitcode
+            import subprocess
+
+            try:                # it ended by itself: its own exit code, not our kill's
+                code = runner.process.wait(5)
+            except subprocess.TimeoutExpired:   # still there (the pipe broke): killed below
+                code = None
             runner.kill()
             self._finish_failed(ctx, [
                 f"the job's process ended (exit code {code}) before the job was done"

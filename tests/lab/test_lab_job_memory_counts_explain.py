@@ -5,25 +5,16 @@ figures are drawn from a render at most 1024 pixels a side."""
 
 from __future__ import annotations
 
-import time
+import json
 
 import renderlab
 import renderlab.lab.session as session_module
 import renderlab.plan
 from renderlab.lab.session import EXPLAIN_MAX_SIDE, explain_scene
 from renderlab.plan import explain_memory, make_plan
+from tests.lab.test_lab_app import _wait
 
 OVERLAP = "scenes/overlap.yaml"
-
-
-def _wait(session, job: int, timeout: float = 300.0) -> dict:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        state = session.worker.state(job)
-        if state["status"] in ("done", "failed", "superseded"):
-            return state
-        time.sleep(0.02)
-    raise AssertionError(f"job {job} still {session.worker.state(job)['status']}")
 
 
 def _post(client, values):
@@ -62,8 +53,6 @@ def test_a_large_job_draws_its_figures_from_a_smaller_render(make_lab):
     explained = state["result"]["explain"]
     assert explained["status"] == "done" and explained["figures"]
     assert explained["note"].startswith(f"figures drawn from a {EXPLAIN_MAX_SIDE}x768 render")
-    import json
-
     doc = json.loads((session.job_dir(state["id"]) / "explain" / "explain.json").read_text())
     assert doc["image"] == [EXPLAIN_MAX_SIDE, 768]
     assert state["result"]["width"] == 2400          # the render itself is the job's size

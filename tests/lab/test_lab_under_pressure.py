@@ -1,12 +1,14 @@
-"""The real lab under pressure: half-open sockets, oversized bodies (renderlab/lab/
-connections.py, body_limit.py).
+"""The real lab under pressure: half-open sockets, oversized and slow bodies
+(renderlab/lab/connections.py, body_limit.py), a superseded job (runner.py, worker.py).
 
 The lab runs as its own process (``python -m renderlab lab``) with the common default
 limit of 1024 open files, soft and hard (so the lab cannot raise it): 1100 sockets that
 connect and send nothing, or half a request line, are more than it has descriptors for,
 and a fresh request must still be answered, with no EMFILE traceback in its log. A post
 announcing 100 MB is refused 413 after a few KB were sent, so the lab did not wait for
-(or read) the rest.
+(or read) the rest. A small job submitted while a large one renders gets its result within
+10 s (in-thread, the large job's four renders would hold it for longer), and the large
+one is superseded, its process killed.
 """
 
 from __future__ import annotations
@@ -151,6 +153,28 @@ def test_a_chunked_body_is_read_up_to_the_limit_only(lab):
     assert "sent without a length" in json.loads(data.split(b"\r\n\r\n", 1)[1])["error"]
     status, _ = _get(host, port, "/api/scenes")        # and the lab serves on
     assert status == 200 and "Traceback" not in _log_text(log)
+
+
+def test_a_slow_head_or_body_is_cut_off(lab):
+    """Half a request line is closed after the head deadline; a body that stops coming is
+    answered 408 after the body deadline (both 10 s)."""
+    from renderlab.lab.body_limit import BODY_TIMEOUT
+    from renderlab.lab.connections import HEADER_TIMEOUT
+
+    host, port, log = lab
+    start = time.monotonic()
+    with socket.create_connection((host, port), timeout=10) as head, \
+            socket.create_connection((host, port), timeout=10) as body:
+        head.sendall(b"GET /api/scen")
+        body.sendall(_post_head("Content-Length: 100\r\n") + b'{"scene": ')
+        closed, _ = _response(head, timeout=HEADER_TIMEOUT + 20)
+        head_seconds = time.monotonic() - start
+        answer, _ = _response(body, timeout=BODY_TIMEOUT + 20)
+        body_seconds = time.monotonic() - start
+    assert closed == b"" and HEADER_TIMEOUT - 1 < head_seconds < HEADER_TIMEOUT + 10
+    assert answer.startswith(b"HTTP/1.1 408 "), answer[:200]
+    assert BODY_TIMEOUT - 1 < body_seconds < BODY_TIMEOUT + 10
+    assert "not received within" in json.loads(answer.split(b"\r\n\r\n", 1)[1])["error"]
 
 
 # --------------------------------------------------------------------------- superseded
