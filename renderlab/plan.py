@@ -410,8 +410,8 @@ def explain_memory(scene) -> int:
     objects = [o.model_copy(update={"shading": None}) for o in scene.objects]
     stand_in = scene.model_copy(update={"objects": objects, "render": scene.render.model_copy(
         update={"shading": "phong", "samples": _STAND_IN_SAMPLES})})
-    run = _visibility_run(stand_in)[0] if stand_in.render.visibility in VISIBILITY else None
-    second = estimate_memory(stand_in, run, ("phong",) * len(objects)).bytes if run else 0
+    second = estimate_memory(stand_in, _visibility_run(stand_in)[0],
+                             ("phong",) * len(objects)).bytes
     shading = held + _EXPLAIN_IMAGES * P + max(render.bytes, second)
     return int(max(render.bytes, shading, held + (_EXPLAIN_IMAGES + _EXPLAIN_FIGURES) * P))
 

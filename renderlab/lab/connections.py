@@ -80,7 +80,7 @@ def guarded_protocol(inner: type, *, header_timeout: float = HEADER_TIMEOUT,
     class Guarded(asyncio.Protocol):
         def __init__(self, **kwargs):
             self.inner = inner(**kwargs)
-            self.loop = kwargs.get("_loop") or asyncio.get_event_loop()
+            self.loop = kwargs.get("_loop") or asyncio.get_running_loop()
             self.transport = None
             self.timer = None
             self.tail = b""
@@ -155,8 +155,10 @@ def raise_file_limit() -> int:
     import resource
 
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft == resource.RLIM_INFINITY:
+        return 1 << 20
     want = hard if hard != resource.RLIM_INFINITY else max(soft, 1 << 16)
-    if soft == resource.RLIM_INFINITY or (want != resource.RLIM_INFINITY and soft >= want):
+    if soft >= want:
         return soft
     try:
         resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))

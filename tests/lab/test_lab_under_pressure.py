@@ -107,6 +107,17 @@ def test_half_open_sockets_do_not_starve_a_fresh_request(lab):
     assert "Traceback" not in text, text[-3000:]
 
 
+def test_the_lab_raises_its_file_limit_to_the_hard_one():
+    code = ("import resource; from renderlab.lab.connections import raise_file_limit; "
+            "soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE); "
+            "resource.setrlimit(resource.RLIMIT_NOFILE, (256, hard)); "
+            "print(raise_file_limit(), *resource.getrlimit(resource.RLIMIT_NOFILE))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=60, check=True)
+    limit, soft, hard = map(int, r.stdout.split())
+    assert soft == limit == (hard if hard != resource.RLIM_INFINITY else 1 << 16) > 256
+
+
 def _post_head(length_header: str) -> bytes:
     return ("POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\n"
             "Content-Type: application/json\r\n" + length_header + "\r\n").encode()
