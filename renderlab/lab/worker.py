@@ -220,6 +220,7 @@ class Worker:
 
     def _ready_runner(self, ctx: JobContext):
         """A warm job process, waiting for one (None if superseded or stopped meanwhile)."""
+        said = False
         while not (ctx.superseded or self._stop):
             self._keep_runners()
             for runner in self._runners:
@@ -228,6 +229,9 @@ class Worker:
                 if not runner.alive:
                     raise RenderlabError(f"the lab's job process could not start (exit code "
                                          f"{runner.exitcode}); see the lab's log")
+            if not said:
+                self._update(ctx.id, stage="waiting for a job process to start")
+                said = True
             self._runners[0].check_ready(0.05)
         return None
 
