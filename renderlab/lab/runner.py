@@ -110,7 +110,8 @@ class JobProcess:
     """One warm child process running lab jobs (see the module's docstring).
 
     The child is ``python -m renderlab.lab.runner`` in a process group of its own, so a
-    Ctrl-C in the lab's terminal reaches the lab only (which then stops its children).
+    Ctrl-C in the lab's terminal reaches the lab only (which then stops its children); its
+    warnings and errors go to the lab's stderr.
 
     Parameters
     ----------
@@ -130,7 +131,8 @@ class JobProcess:
         try:
             self.process = subprocess.Popen(
                 [sys.executable, "-m", "renderlab.lab.runner", str(theirs.fileno())],
-                pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, process_group=0)
+                pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL, process_group=0)   # it speaks through the pipe
         finally:
             theirs.close()
         self.conn = Connection(ours.detach())
