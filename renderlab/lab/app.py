@@ -10,6 +10,7 @@ Routes
                                   422 ``{"errors": [{"line", "control"}]}``
 ``POST /api/reference``           the same, rendering the Mitsuba reference first
 ``GET /api/job/N``                a job's state (``worker.py``)
+``GET /api/worker``               ``{"processes_ready"}``: warm job processes (``runner.py``)
 ``GET /api/history``              the session's (time, error) points, and ``plot``: them
                                   grouped by scene and method (``renderlab.lab.plot``)
 ``GET /out/PATH``                 a file of the output folder
@@ -17,7 +18,8 @@ Routes
 Refused paths (absolute, ``..``, symlinks out of their folder) answer 403, unknown ones
 404, in JSON ``{"error": line}``. Only requests addressed to the loopback host are served
 (``Host`` 127.0.0.1 / localhost: a page elsewhere cannot reach the lab by DNS rebinding),
-and posts must be JSON from the lab's own origin.
+and posts must be JSON from the lab's own origin. A request body over 1 MB is refused (413)
+before it is read (``body_limit.py``).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response
 from starlette.routing import Route
 
+from renderlab.lab.body_limit import BodyLimit
 from renderlab.lab.paths import LabPathError, confined_file
 from renderlab.lab.session import LabSession
 
@@ -122,6 +125,10 @@ def create_app(session: LabSession) -> Starlette:
             return _error(404, f"job {request.path_params['job']}: unknown")
         return JSONResponse(state, headers=_NO_STORE)
 
+    def worker(request: Request) -> Response:
+        return JSONResponse({"processes_ready": session.worker.processes_ready()},
+                            headers=_NO_STORE)
+
     def history(request: Request) -> Response:
         return JSONResponse({"points": list(session.history), "plot": session.plot()},
                             headers=_NO_STORE)
@@ -138,10 +145,12 @@ def create_app(session: LabSession) -> Starlette:
               Route("/api/scene-file", scene_file),
               Route("/api/render", render, methods=["POST"]),
               Route("/api/reference", reference, methods=["POST"]),
-              Route("/api/job/{job:int}", job), Route("/api/history", history),
+              Route("/api/job/{job:int}", job), Route("/api/worker", worker),
+              Route("/api/history", history),
               Route("/out/{path:path}", out_file)]
     app = Starlette(routes=routes,
-                    middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=LOOPBACK_HOSTS)],
+                    middleware=[Middleware(BodyLimit),
+                                Middleware(TrustedHostMiddleware, allowed_hosts=LOOPBACK_HOSTS)],
                     exception_handlers={LabPathError: refused})
     app.state.session = session
     return app

@@ -10,6 +10,7 @@ import socket
 from pathlib import Path
 
 from renderlab.errors import RenderlabError
+from renderlab.lab.connections import BACKLOG
 
 __all__ = ["lab_command", "bind_loopback", "HOST"]
 
@@ -30,18 +31,20 @@ def bind_loopback(port: int) -> socket.socket:
         raise RenderlabError(f"--port {port}: cannot listen on {HOST}:{port} "
                              f"({exc.strerror or exc}); pick another with --port N, or "
                              f"--port 0 for any free one") from None
-    sock.listen(64)
+    sock.listen(BACKLOG)
     return sock
 
 
-def make_app(targets, out, overrides=(), reference_root=Path("references")):
-    """The app for ``targets`` (folders and scene files), writing into ``out``."""
+def make_app(targets, out, overrides=(), reference_root=Path("references"), worker="thread"):
+    """The app for ``targets`` (folders and scene files), writing into ``out``; its jobs
+    run as ``worker`` says (``LabSession``)."""
     from renderlab.lab.app import create_app
     from renderlab.lab.paths import SceneRoots
     from renderlab.lab.session import LabSession
 
     roots = SceneRoots(targets or [Path("configs")])
-    return create_app(LabSession(roots, out, overrides, reference_roots=[reference_root]))
+    return create_app(LabSession(roots, out, overrides, reference_roots=[reference_root],
+                                 worker=worker))
 
 
 def lab_command(targets, overrides, port: int, out, reference_root) -> int:
@@ -62,7 +65,10 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     """
     import uvicorn
 
-    app = make_app(targets, out, overrides, reference_root)
+    from renderlab.lab.connections import server_config
+
+    # a job runs in a child process, killed at once when a newer job supersedes it
+    app = make_app(targets, out, overrides, reference_root, worker="processes")
     session = app.state.session
     if not session.roots.scenes():
         raise RenderlabError(f"no scene file (*.yaml) in {', '.join(map(str, targets))}")
@@ -71,7 +77,8 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     print(f"renderlab lab: {len(session.roots.scenes())} scene(s) from "
           f"{', '.join(str(r.shown) for r in session.roots.roots.values())}; outputs in "
           f"{out}/; open {url}  (Ctrl-C stops)", flush=True)
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
+    # timeouts and a cap on connections, sized from the file limit it raises first
+    server = uvicorn.Server(server_config(app))
     try:
         server.run(sockets=[sock])
     except KeyboardInterrupt:   # uvicorn re-raises the Ctrl-C it handled, once stopped
