@@ -102,7 +102,8 @@ def explain(scene, out_dir, *, row: int | None = None, reference=None) -> dict:
     Raises
     ------
     renderlab.errors.RenderlabError
-        A bad row, an unwritable folder (``io.outputs.OutputError``), render errors.
+        A bad row, an unwritable folder (``io.outputs.OutputError``), render errors, a
+        scene whose render and figures would not fit in memory (one line, before any work).
     """
     import renderlab
     from renderlab.errors import RenderlabError
@@ -113,6 +114,10 @@ def explain(scene, out_dir, *, row: int | None = None, reference=None) -> dict:
     if row is not None and not 0 <= int(row) < h:
         raise RenderlabError(f"--row {row}: outside the image's rows 0..{h - 1}; pick a row "
                              f"in that range (default the middle, {h // 2})")
+    from renderlab.plan import check_memory, explain_memory, make_plan
+
+    # the figures' peak comes after the render's: refuse up front what would not fit
+    check_memory(make_plan(scene).memory.with_stage("explain", explain_memory(scene)))
     seed = {} if row is None else {"row": int(row)}
     result = renderlab.render(scene, record=seed)
     ctx = Context(scene=scene, result=result, row=h // 2 if row is None else int(row),
