@@ -124,17 +124,29 @@ def _methods_help() -> str:
             f"render.shading methods (also objects[i].shading):\n{SHADING.help_text()}\n")
 
 
+class _LazyEpilogParser(argparse.ArgumentParser):
+    """A subcommand's parser whose ``epilog`` may be a callable, called when its help is
+    printed: ``render``'s lists the registered methods, and reading the registries imports
+    every method's module, which no other command and no parse needs."""
+
+    def format_help(self) -> str:
+        if callable(self.epilog):
+            self.epilog = self.epilog()
+        return super().format_help()
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="renderlab", epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Render YAML scenes with the course's visible-surface, illumination and "
                     "shading methods, and measure them against Mitsuba 3.")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                           parser_class=_LazyEpilogParser)
 
     raw = argparse.RawDescriptionHelpFormatter
     r = sub.add_parser("render", help="render scenes to PNG / EXR and run.json",
                        formatter_class=raw,
-                       epilog=_methods_help() + "\n" + _EXAMPLES["render"],
+                       epilog=lambda: _methods_help() + "\n" + _EXAMPLES["render"],
                        description="Render each SCENE into DIR (default out/<name>/): "
                                    "image.png (sRGB), image.exr (linear RGB + Z) and run.json. "
                                    "Arguments containing '=' are overrides applied to every "
@@ -240,7 +252,7 @@ def _parser() -> argparse.ArgumentParser:
 
     ex = sub.add_parser("explain", help="draw the chapter's figures from a real run: back-face, "
                                         "the visibility method at work, shading vs reference",
-                        formatter_class=raw, epilog=_ex_examples(), description=_EX_DESC)
+                        formatter_class=raw, epilog=_ex_examples, description=_EX_DESC)
     _one_scene_argument(ex)
     ex.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder (default: out/<scene name>/explain)")

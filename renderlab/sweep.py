@@ -32,7 +32,6 @@ from typing import Callable, Iterable, Optional
 from renderlab.config.loader import load_scene
 from renderlab.config.sweep import SweepPoint, axes_text, sweep_points
 from renderlab.errors import RenderlabError, SceneError
-from renderlab.io.outputs import output_folder_name
 from renderlab.plan import Step, make_plan
 
 __all__ = ["run_sweep", "check_sweep", "SWEEP_FILE"]
@@ -166,6 +165,7 @@ def _run_sweep(held, path, choices, out, compare, root, dry_run, progress, repea
     from renderlab.commands import reference_folder_name
     from renderlab.io.atomic import write_text_atomic
     from renderlab.io.folder_lock import hold_folder
+    from renderlab.io.outputs import output_folder_name
     from renderlab.reference import reference_hash
     from renderlab.scene.build import build_geometry, geometry_key
 

@@ -6,13 +6,17 @@ Every conversion is colour-science's own (``colour.RGB_to_CMY``, ``CMY_to_CMYK``
 C' = (C - K) / (1 - K) (and so for M, Y), with C' = M' = Y' = 0 where K = 1 (black).
 
 An image's inks come from its sRGB-encoded values (``srgb.linear_to_srgb``: clamped to
-[0, 1], then ``colour.cctf_encoding``), the same values its PNG quantizes, never from the
-linear ones. Ink 0 is none, 1 is full coverage; 8-bit files store round(ink * 255).
+[0, 1], then the sRGB curve, ``colour.cctf_encoding``'s to the bit), the same values its
+PNG quantizes, never from the linear ones. Ink 0 is none, 1 is full coverage; 8-bit files
+store round(ink * 255).
+
+colour-science is imported by the conversions themselves, on their first call: its package
+import (SciPy, matplotlib) is most of a command's start-up, and only CMYK output and
+``renderlab color`` convert.
 """
 
 from __future__ import annotations
 
-import colour
 import numpy as np
 
 from renderlab.color.srgb import linear_to_srgb, to_uint8
@@ -35,29 +39,35 @@ CONVERSION = {
 }
 
 
+def _colour():
+    import colour
+
+    return colour
+
+
 def _f64(values) -> np.ndarray:
     return np.asarray(values, np.float64)
 
 
 def rgb_to_cmy(rgb) -> np.ndarray:
     """(..., 3) sRGB-encoded RGB in [0, 1] to CMY in [0, 1] (``colour.RGB_to_CMY``)."""
-    return np.asarray(colour.RGB_to_CMY(_f64(rgb)), np.float64)
+    return np.asarray(_colour().RGB_to_CMY(_f64(rgb)), np.float64)
 
 
 def cmy_to_rgb(cmy) -> np.ndarray:
     """(..., 3) CMY to sRGB-encoded RGB (``colour.CMY_to_RGB``)."""
-    return np.asarray(colour.CMY_to_RGB(_f64(cmy)), np.float64)
+    return np.asarray(_colour().CMY_to_RGB(_f64(cmy)), np.float64)
 
 
 def cmy_to_cmyk(cmy) -> np.ndarray:
     """(..., 3) CMY to (..., 4) CMYK (``colour.CMY_to_CMYK``; K = 1 gives C = M = Y = 0)."""
     with np.errstate(divide="ignore", invalid="ignore"):  # K = 1: 0/0, which colour zeroes
-        return np.asarray(colour.CMY_to_CMYK(_f64(cmy)), np.float64)
+        return np.asarray(_colour().CMY_to_CMYK(_f64(cmy)), np.float64)
 
 
 def cmyk_to_cmy(cmyk) -> np.ndarray:
     """(..., 4) CMYK to (..., 3) CMY (``colour.CMYK_to_CMY``: C = C'(1 - K) + K)."""
-    return np.asarray(colour.CMYK_to_CMY(_f64(cmyk)), np.float64)
+    return np.asarray(_colour().CMYK_to_CMY(_f64(cmyk)), np.float64)
 
 
 def rgb_to_cmyk(rgb) -> np.ndarray:

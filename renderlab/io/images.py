@@ -4,8 +4,8 @@ Every writer takes a path (written atomically, :mod:`renderlab.io.atomic`) or an
 binary file object (a :class:`~renderlab.io.atomic.FileSet`'s temporary), so a full disk
 or a refused folder is an ``OSError`` with its errno from every format, OpenEXR's too.
 
-Large images: the PNG's 8-bit sRGB codes are colour-science's own encoding
-(``srgb.linear_to_srgb`` then ``to_uint8``), computed exactly but without its float64
+Large images: the PNG's 8-bit sRGB codes are ``srgb.linear_to_srgb`` (colour-science's
+encoding, to the bit) then ``to_uint8``, computed exactly but without its float64
 temporaries (:func:`srgb8`); the EXR is written from the (H, W, 3) image as it is (no
 per-channel copies), ZIP-compressed by default (lossless; ``benchmarks/write_time.py``
 measures the others).
@@ -61,8 +61,8 @@ def _srgb8_thresholds() -> np.ndarray:
     """(255,) float32 ``t``: ``to_uint8(linear_to_srgb(x)) == #{k : t[k] <= x}``.
 
     ``t[k - 1]`` is the smallest float32 whose code is at least k, found by bisection over
-    the float32 bit patterns of [0, 1] with colour-science's own encoding, so the codes are
-    colour's wherever that encoding is monotone in x: clamping, the sRGB curve (its tiny
+    the float32 bit patterns of [0, 1] with ``linear_to_srgb``, so the codes are its own
+    wherever that encoding is monotone in x: clamping, the sRGB curve (its tiny
     step at the 0.0031308 break falls inside code 10), rounding to float32 and to 8 bits
     all are (``tests/io/test_outputs_hostile.py`` compares them on many values).
     """
@@ -98,7 +98,7 @@ def srgb8(rgb: np.ndarray, band_pixels: int = 1 << 18) -> np.ndarray:
     """(..., 3) linear RGB to uint8 sRGB codes: ``to_uint8(linear_to_srgb(rgb))``, exactly.
 
     float32 input (the pipeline's) goes through the 255 code thresholds (a compiled search,
-    1 byte out per value, no temporaries); other dtypes through colour-science in bands of
+    1 byte out per value, no temporaries); other dtypes through ``linear_to_srgb`` in bands of
     whole rows of about ``band_pixels`` pixels (bounded float64 temporaries).
     """
     rgb = np.asarray(rgb)
