@@ -126,8 +126,8 @@ def _methods_help() -> str:
 
 class _LazyEpilogParser(argparse.ArgumentParser):
     """A subcommand's parser whose ``epilog`` may be a callable, called when its help is
-    printed: ``render``'s lists the registered methods, and reading the registries imports
-    every method's module, which no other command and no parse needs."""
+    printed: ``render``'s and ``explain``'s list the registered methods, and reading the
+    registries imports every method's module, which no other command and no parse needs."""
 
     def format_help(self) -> str:
         if callable(self.epilog):

@@ -18,8 +18,8 @@ _KNEE = 0.0031308
 
 
 def _encode(linear: np.ndarray) -> np.ndarray:
-    """float64 sRGB encoding (colour's ``eotf_inverse_sRGB``: its ``spow`` is the plain
-    power for the non-negative values it gets here, NaN passing through)."""
+    """float64 sRGB encoding, as colour's ``eotf_inverse_sRGB`` computes it (its ``spow``
+    is ``sign(x) * |x| ** p``: the same products in the same order give the same bits)."""
     return np.where(linear <= _KNEE, linear * 12.92,
                     1.055 * (np.sign(linear) * np.abs(linear) ** (1 / 2.4)) - 0.055)
 
