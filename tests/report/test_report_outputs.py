@@ -84,9 +84,15 @@ def test_baseline_marks_regressions(report, tmp_path):
     row = base["rows"][0]
     row["metrics"]["rmse"] = row["metrics"]["rmse"] / 10     # we got much worse
     rows = json.loads(json.dumps(res["rows"]))
-    slow = [s * 3 + 0.005 for s in rows[0]["render_s"]["samples_s"]]   # and 3x slower
-    rows[0]["render_s"] = {"median_s": sorted(slow)[len(slow) // 2], "min_s": min(slow),
-                           "max_s": max(slow), "n": len(slow), "samples_s": slow}
+
+    def spread(samples):
+        return {"median_s": sorted(samples)[len(samples) // 2], "min_s": min(samples),
+                "max_s": max(samples), "n": len(samples), "samples_s": samples}
+
+    # the times set, not measured: a shared machine's spread must not hide the regression
+    fast = [0.010, 0.011, 0.012, 0.011, 0.010]
+    row["render_s"] = spread(fast)
+    rows[0]["render_s"] = spread([t * 3 + 0.005 for t in fast])      # and 3x slower
     found = compare_baseline(rows, base)
     whats = {f["what"] for f in found}
     assert "rmse" in whats and "render" in whats
