@@ -99,6 +99,12 @@ OUT/<name>/<point-id>/), makes its reference when missing (--root) and compares;
 written last, records its inputs. A job whose inputs are unchanged and whose outputs are
 complete is skipped. A failing job prints its error and the others finish; exit 1 if any
 failed. With --jobs above 1 each worker runs numba on one thread (NUMBA_NUM_THREADS=1).
+
+Stopping: the first Ctrl-C (or SIGTERM) starts no more jobs, cancels the queued ones and
+lets the running ones finish; a second Ctrl-C kills them (a killed job leaves no job.json,
+so it is never taken as done). The summary then names the jobs not run and the command
+exits 130 (143 after SIGTERM); the same command again runs only what is left. Workers die
+with the batch: after kill -9 of it nothing it started writes on.
 """,
     "lab": """examples:
   renderlab lab                                  the scenes of configs/, on port 8765
@@ -630,14 +636,23 @@ def _batch_targets(args):
 
 
 def _cmd_batch(args) -> int:
-    from renderlab.batch import run_batch
+    from renderlab.batch import BatchInterrupted, run_batch
     from renderlab.batch.progress import BatchProgress
 
     paths, choices = _batch_targets(args)
-    with BatchProgress(0, 0, args.jobs) as report:
-        summary = run_batch(paths, choices, args.out, jobs=args.jobs,
-                            executor=args.executor, scheduler=args.scheduler,
-                            root=args.root, progress=report, repeat=_repeat_count(args))
+    try:
+        with BatchProgress(0, 0, args.jobs) as report:
+            summary = run_batch(paths, choices, args.out, jobs=args.jobs,
+                                executor=args.executor, scheduler=args.scheduler,
+                                root=args.root, progress=report, repeat=_repeat_count(args))
+    except BatchInterrupted as stop:    # what was done and what was not, then 128 + signal
+        summary = stop.summary
+        not_run = len(summary["cancelled"]) + len(summary["killed"])
+        print(f"batch: interrupted: {summary['total']} job(s): {summary['done']} rendered, "
+              f"{summary['skipped']} skipped, {len(summary['failed'])} failed, {not_run} not "
+              f"run ({len(summary['killed'])} killed), {summary['seconds']:.2f} s -> "
+              f"{summary['out']}/; the same command again runs the rest")
+        return 128 + stop.signum
     failed = summary["failed"]
     print(f"batch: {summary['total']} job(s): {summary['done']} rendered, "
           f"{summary['skipped']} skipped, {len(failed)} failed, {summary['seconds']:.2f} s "

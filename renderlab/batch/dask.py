@@ -5,12 +5,26 @@ No address: a ``LocalCluster`` of ``jobs`` worker processes, one thread each. An
 (``dask scheduler`` here, ``dask worker tcp://host:8786`` on each machine); the workers need renderlab installed and the scene,
 output and reference folders at the same paths (a shared file system). Each task is
 :func:`renderlab.batch.jobs.run_job`, as for the local executor.
+
+Stopping (:mod:`renderlab.batch.interrupt`): on the first signal a Dask ``Event`` tells
+every task not yet started to return ``cancelled`` unrun; the running ones finish. On the
+second the unfinished futures are cancelled; a LocalCluster's worker processes are
+killed and the cluster closed, while on a running scheduler (whose workers are not ours
+to kill) a second ``Event`` has each running job stop before its next write, without a
+``job.json``. A LocalCluster's workers load :mod:`renderlab.batch.dask_worker` first
+(distributed's worker ``preload``): they ignore SIGINT and SIGTERM and die with the
+batch process.
 """
 
 from __future__ import annotations
 
+import os
 import socket
+import time
+import uuid
+from pathlib import Path
 
+from renderlab.batch.interrupt import NoStop
 from renderlab.batch.jobs import run_job
 from renderlab.errors import RenderlabError
 
@@ -114,15 +128,35 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT,
     return f"tcp://{host}:{port}" if ":" not in host else f"tcp://[{host}]:{port}"
 
 
+def _dask_task(job, root, key, threads, compare, repeat, names):
+    """One job on a Dask worker: ``cancelled`` unrun once the stop event is set, else its
+    start event set and the job run, stopping before its next write once the kill event
+    is set (``names``: the three events' names)."""
+    from distributed import Event
+
+    stop_name, started_name, kill_name = names
+    if Event(stop_name).is_set():
+        from renderlab.batch.worker import cancelled_result
+
+        return cancelled_result(job)
+    Event(started_name).set()
+    kill = Event(kill_name)
+    return run_job(job, root, key, threads, compare, repeat, abandon=kill.is_set)
+
+
 def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
-             scheduler: str | None = None, repeat: int | None = None):
+             scheduler: str | None = None, repeat: int | None = None, stop=None):
     """Run ``tasks`` (``(Job, key)`` pairs) on Dask; yield ``(job, result)`` as each
-    finishes."""
+    finishes. ``stop`` (a :class:`renderlab.batch.interrupt.StopSignals`) stops it: the
+    jobs cancelled are not yielded, the killed ones are, with status ``killed``."""
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, Event, LocalCluster
     except ImportError as exc:      # pragma: no cover - pinned in requirements.lock
         raise RenderlabError(f"--executor dask needs dask.distributed ({exc}); "
                              f"pip install 'dask[distributed]'") from None
+    from renderlab.batch.local import POLL_PERIOD
+
+    stop = stop or NoStop()
     tasks = list(tasks)
     cluster = None
     if scheduler:
@@ -131,31 +165,86 @@ def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
         if scheduler:
             client = Client(scheduler_address, timeout=f"{CONNECT_TIMEOUT:g}s")
         else:
+            from renderlab.batch.dask_worker import PARENT_VARIABLE
+
+            env = {PARENT_VARIABLE: str(os.getpid())}
+            if jobs > 1:
+                env["NUMBA_NUM_THREADS"] = "1"
             cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1,
-                                   processes=True, dashboard_address=None,
-                                   env={"NUMBA_NUM_THREADS": "1"} if jobs > 1 else {})
+                                   processes=True, dashboard_address=None, env=env,
+                                   preload=["renderlab.batch.dask_worker"])
             client = Client(cluster)
     except (OSError, ValueError, TypeError) as exc:   # OSError includes TimeoutError
         raise RenderlabError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
                              f"({type(exc).__name__}: {exc}); start one with "
                              f"`dask scheduler`") from None
     threads = 1 if jobs > 1 else None
+    token = uuid.uuid4().hex
+    stop_name, kill_name = f"renderlab-stop-{token}", f"renderlab-kill-{token}"
     try:
-        futures = {}
-        for job, key in tasks:
-            f = client.submit(run_job, job, str(root), key, threads, compare, repeat, pure=False,
-                              key=f"renderlab-job-{abs(hash((job.label, key)))}")
-            futures[f] = job
-        for fut in as_completed(list(futures)):
-            job = futures[fut]
-            try:
-                yield job, fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker died or the task was lost
-                yield job, {"label": job.label, "out": job.out, "status": "failed",
-                            "seconds": 0.0, "rmse": None, "reference": None,
-                            "error": f"{job.label}: the Dask task failed "
-                                     f"({type(exc).__name__}: {exc})"}
+        futures, started = {}, {}
+        for i, (job, key) in enumerate(tasks):
+            started_name = f"renderlab-started-{token}-{i}"
+            f = client.submit(_dask_task, job, str(root), key, threads, compare, repeat,
+                              (stop_name, started_name, kill_name), pure=False,
+                              key=f"renderlab-job-{token}-{i}")
+            futures[f], started[f] = job, started_name
+        waiting = set(futures)
+        stopped = False
+        while waiting:
+            time.sleep(POLL_PERIOD)            # a future's done() is local: no round trip
+            done = {f for f in waiting if f.done()}
+            waiting -= done
+            for fut in done:
+                yield futures[fut], _result(fut, futures[fut])
+            state = stop.poll()
+            if state >= 1 and not stopped:
+                stopped = True
+                Event(stop_name, client=client).set()
+            if state >= 2:
+                yield from _kill(client, cluster, futures, started, waiting, kill_name)
+                return
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _result(fut, job) -> dict:
+    try:
+        return fut.result()
+    except Exception as exc:  # noqa: BLE001 - a worker died or the task was lost
+        return {"label": job.label, "out": job.out, "status": "failed",
+                "seconds": 0.0, "rmse": None, "reference": None,
+                "error": f"{job.label}: the Dask task failed "
+                         f"({type(exc).__name__}: {exc})"}
+
+
+def _kill(client, cluster, futures, started, waiting, kill_name):
+    """The second signal: stop the unfinished jobs; yield those that had started as
+    ``killed`` (the others were only queued: cancelled)."""
+    from distributed import Event
+
+    from renderlab.batch.jobs import _remove_stale_temporaries
+    from renderlab.batch.local import killed_result
+
+    Event(kill_name, client=client).set()     # a scheduler's workers: at the next write
+    finished = [f for f in waiting if f.status == "finished"]
+    for fut in finished:                      # before their worker goes with the result
+        yield futures[fut], _result(fut, futures[fut])
+    if cluster is not None:                   # ours: killed at once
+        import signal
+
+        for pid in client.run(os.getpid).values():
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+    unfinished = [f for f in waiting if f not in finished]
+    client.cancel(unfinished)
+    for fut in unfinished:
+        if not Event(started[fut], client=client).is_set():
+            continue
+        if cluster is not None:               # a scheduler's job may still be writing
+            _remove_stale_temporaries(Path(futures[fut].out))
+        yield futures[fut], killed_result(futures[fut])

@@ -200,9 +200,18 @@ def _remove_stale_temporaries(folder: Path) -> None:
                     pass
 
 
+class _Abandoned(Exception):
+    """The batch asked this job to stop (``run_job``'s ``abandon``)."""
+
+
+def _check_abandon(abandon) -> None:
+    if abandon is not None and abandon():
+        raise _Abandoned
+
+
 def run_job(job: Job, root="references", key: str | None = None,
             numba_threads: int | None = None, compare: bool = True,
-            repeat: int | None = None) -> dict:
+            repeat: int | None = None, abandon=None) -> dict:
     """Render, write, reference when missing, compare, then ``job.json``: one job.
 
     The render is timed as every renderlab figure is (:func:`renderlab.pipeline.time_render`:
@@ -222,12 +231,15 @@ def run_job(job: Job, root="references", key: str | None = None,
         Make the reference and compare (default); False renders only.
     repeat : int, optional
         Timed renders after the first (default :data:`renderlab.timing.DEFAULT_REPEAT`).
+    abandon : callable, optional
+        Asked before each write: true stops the job there, without a ``job.json``
+        (status ``killed``; a batch stopped twice on a cluster it cannot kill).
 
     Returns
     -------
     dict
-        ``label``, ``out``, ``status`` (``ok`` / ``failed``), ``error`` (one line),
-        ``seconds``, ``rmse``, ``reference`` (``rendered`` / ``cached``).
+        ``label``, ``out``, ``status`` (``ok`` / ``failed`` / ``killed``), ``error`` (one
+        line), ``seconds``, ``rmse``, ``reference`` (``rendered`` / ``cached``).
     """
     if numba_threads and "numba" not in sys.modules:
         os.environ["NUMBA_NUM_THREADS"] = str(numba_threads)
@@ -249,6 +261,7 @@ def run_job(job: Job, root="references", key: str | None = None,
         from renderlab.pipeline import time_render
 
         result, timing = time_render(scene, repeat=_repeat(repeat))
+        _check_abandon(abandon)
         try:
             written = write_outputs(result, out, timing=timing)
         except OSError as exc:
@@ -259,7 +272,9 @@ def run_job(job: Job, root="references", key: str | None = None,
             from renderlab.report.compare import compare_result
 
             name, _ = _reference_name(job, scene, result.geometry)
+            _check_abandon(abandon)
             ref = make_reference(scene, result.geometry, root, name=name)
+            _check_abandon(abandon)
             metrics = compare_result(result, ref.images or ref.path, out / "compare")
             files += ["compare/metrics.json", "compare/error.png", "compare/side_by_side.png"]
             res.update(rmse=metrics["image"].get("rmse"), reference=ref.status)
@@ -269,8 +284,12 @@ def run_job(job: Job, root="references", key: str | None = None,
                   "version": renderlab.__version__, "rmse": res["rmse"],
                   "repeat": _repeat(repeat),
                   "seconds": round(time.perf_counter() - t0, 6)}
+        _check_abandon(abandon)
         write_text_atomic(out / JOB_FILE, json.dumps(record, indent=2) + "\n")
         res.update(status="ok", error=None)
+    except _Abandoned:
+        res.update(status="killed", error=f"{job.label}: stopped by the second signal "
+                                          f"before it wrote its job.json")
     except (RenderlabError, OSError, MemoryError) as exc:
         res["error"] = _error_text(exc, job.label)
     res["seconds"] = time.perf_counter() - t0

@@ -1,6 +1,10 @@
 """Progress of a batch: a rich display (done, running, failed, skipped, time left) on a
 terminal; one plain line per job when the output is not one. Errors go to stderr, each
-the one line ``renderlab render`` prints."""
+the one line ``renderlab render`` prints.
+
+When a stop signal comes (:mod:`renderlab.batch.interrupt`) its notice goes to stderr in
+one line (:meth:`BatchProgress.notice`), the display shows ``stopping`` and counts the
+jobs ``cancelled``, and each job not run or killed gets one stderr line naming it."""
 
 from __future__ import annotations
 
@@ -13,19 +17,22 @@ __all__ = ["BatchProgress"]
 class BatchProgress:
     def __init__(self, total: int, skipped: int, workers: int, stream=None):
         self.total, self.workers = total, max(1, workers)
-        self.done = self.failed = 0
+        self.done = self.failed = self.cancelled = 0
         self.skipped = skipped
+        self.stopping = False
         self.t0 = time.perf_counter()
         self.stream = stream or sys.stdout
         self.bar = self.task = None
 
     @property
     def running(self) -> int:
-        return min(self.workers, self.total - self.skipped - self.done - self.failed)
+        return max(0, min(self.workers, self.total - self.skipped - self.done - self.failed
+                          - self.cancelled))
 
     def _fields(self) -> str:
-        return (f"done {self.done}, running {self.running}, failed {self.failed}, "
-                f"skipped {self.skipped}")
+        more = f", cancelled {self.cancelled}" if self.stopping or self.cancelled else ""
+        return (f"{'stopping: ' if self.stopping else ''}done {self.done}, running "
+                f"{self.running}, failed {self.failed}, skipped {self.skipped}{more}")
 
     def __enter__(self):
         if getattr(self.stream, "isatty", lambda: False)():
@@ -51,6 +58,13 @@ class BatchProgress:
         else:
             print(text, file=self.stream, flush=True)
 
+    def notice(self, text: str) -> None:
+        """A stop signal's one-line notice, on stderr (above the display on a terminal)."""
+        self.stopping = True
+        print(text, file=sys.stderr, flush=True)
+        if self.bar is not None:
+            self.bar.update(self.task, counts=self._fields())
+
     def skip(self, job) -> None:
         self.line(f"{job.label}: skipped (inputs unchanged, outputs complete) -> {job.out}/")
 
@@ -61,6 +75,12 @@ class BatchProgress:
             ref = f", reference {res['reference']}" if res.get("reference") else ""
             self.line(f"{job.label}: rendered in {res['seconds']:.2f} s{ref}{extra} -> "
                       f"{job.out}/")
+        elif res["status"] in ("cancelled", "killed"):
+            self.cancelled += 1
+            print(f"renderlab: {res['status']}: {res['error']}", file=sys.stderr, flush=True)
+            if self.bar is not None:
+                self.bar.update(self.task, counts=self._fields())
+            return                   # the summary line follows: no progress line each
         else:
             self.failed += 1
             print(f"renderlab: error: {res['error']}", file=sys.stderr, flush=True)
@@ -70,7 +90,7 @@ class BatchProgress:
         else:
             left = ""
             ran = self.done + self.failed
-            if ran and finished < self.total:
+            if ran and finished < self.total and not self.stopping:
                 per = (time.perf_counter() - self.t0) / ran
                 left = f", about {per * (self.total - finished):.0f} s left"
             self.line(f"[{finished}/{self.total}] {self._fields()}{left}")
