@@ -1,10 +1,17 @@
 """One owner per output folder: a batch or a sweep holds its ``--out`` while it writes.
 
 The owner holds an exclusive ``flock`` on ``<folder>/.renderlab.lock``, a file naming its
-pid and command line. A second batch or sweep into the same folder, or into a folder
-below one that is held, is refused at once with one line naming the folder and the
-holder (refusal rather than waiting: two runs meaning to write one folder is a mistake to
-fix, not a queue). The kernel drops a ``flock`` when its process dies, so the lock of a
+pid and command line. A second batch, sweep or render into the same folder, into a folder
+below one that is held, or into a folder that contains a held one, is refused at once with
+one line naming the folder and the holder (refusal rather than waiting: two runs meaning
+to write one folder is a mistake to fix, not a queue).
+
+The rule for nested folders: a holder first takes its own lock, then looks for a held
+``.renderlab.lock`` in every folder above its folder and in the folders below it (a walk
+of at most :data:`MAX_WALK` folders, symbolic links not followed, so a huge tree costs a
+bounded time and is checked only that far); finding one, it lets its own lock go and is
+refused. Taking before looking means two runs starting at once into nested folders cannot
+both miss each other: the later one to look sees the other (at worst both are refused). The kernel drops a ``flock`` when its process dies, so the lock of a
 killed run is simply taken over; the holder removes the file when it is done (after
 checking, when taking it, that the file it locked is still the one at the path, so a
 removal racing a new owner never leaves two). A folder where no lock file can be made
@@ -22,9 +29,11 @@ from pathlib import Path
 
 from renderlab.errors import RenderlabError
 
-__all__ = ["hold_folder", "LOCK_NAME", "FolderInUse"]
+__all__ = ["hold_folder", "LOCK_NAME", "FolderInUse", "MAX_WALK"]
 
 LOCK_NAME = ".renderlab.lock"
+#: Folders below a folder being taken that are looked at for a held lock, at most.
+MAX_WALK = 10_000
 _HELD: set = set()          # real paths this process holds (re-entrant within it)
 
 
@@ -49,22 +58,56 @@ def _refuse(folder: Path, held: Path, lock: Path) -> FolderInUse:
                        f"finishes, or write into another --out folder")
 
 
-def _check_parents(folder: Path) -> None:
-    """Refuse when a folder above ``folder`` is held by another process."""
-    for parent in folder.parents:
+def _is_held(lock: Path) -> bool:
+    """Another open of ``lock`` holds its ``flock`` (a leftover of a dead run does not)."""
+    try:
+        fd = os.open(lock, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+    return False
+
+
+def _check_parents(folder: Path, real: Path) -> None:
+    """Refuse when a folder above ``real`` (``folder`` as given) is held by another
+    process."""
+    for parent in real.parents:
         lock = parent / LOCK_NAME
-        if str(parent) in _HELD or not lock.is_file():
-            continue
+        if str(parent) not in _HELD and lock.is_file() and _is_held(lock):
+            raise _refuse(folder, parent, lock)
+
+
+def _check_children(folder: Path, real: Path) -> None:
+    """Refuse when a folder below ``real`` is held by another process (the first
+    :data:`MAX_WALK` folders, breadth first, links not followed)."""
+    todo, seen = [real], 0
+    while todo and seen < MAX_WALK:
+        here = todo.pop(0)
+        seen += 1
         try:
-            fd = os.open(lock, os.O_RDONLY)
+            entries = list(os.scandir(here))
         except OSError:
             continue
-        try:
-            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise _refuse(folder, parent, lock) from None
-        finally:
-            os.close(fd)
+        for e in entries:
+            try:
+                if not e.is_dir(follow_symlinks=False):
+                    continue
+            except OSError:
+                continue
+            below = Path(e.path)
+            lock = below / LOCK_NAME
+            if str(below) not in _HELD and lock.is_file() and _is_held(lock):
+                raise FolderInUse(f"{folder}/: contains {below}/, in use by "
+                                  f"{_holder(lock)}; wait until it finishes, or write into "
+                                  f"another --out folder")
+            todo.append(below)
 
 
 def _acquire(folder: Path, lock: Path):
@@ -132,9 +175,15 @@ def _held(folder: Path):
     if str(real) in _HELD:
         yield
         return
-    _check_parents(real)
     lock = real / LOCK_NAME
     fd = _acquire(folder, lock)
+    try:                                 # taken first, then looked around (module doc)
+        _check_parents(folder, real)
+        _check_children(folder, real)
+    except FolderInUse:
+        if fd is not None:
+            _release(fd, lock)
+        raise
     if fd is None:
         yield
         return
@@ -150,8 +199,12 @@ def _held(folder: Path):
         yield
     finally:
         _HELD.discard(str(real))
-        try:
-            os.unlink(lock)              # still holding it: no one else has this file
-        except OSError:
-            pass
-        os.close(fd)
+        _release(fd, lock)
+
+
+def _release(fd: int, lock: Path) -> None:
+    try:
+        os.unlink(lock)                  # still holding it: no one else has this file
+    except OSError:
+        pass
+    os.close(fd)

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from renderlab.batch import expand_jobs, job_state, run_batch
-from renderlab.io.folder_lock import LOCK_NAME
+from renderlab.io.folder_lock import LOCK_NAME, FolderInUse, hold_folder
 from tests.helpers import ROOT
 
 TINY = ["image.width=32", "image.height=24"]
@@ -255,3 +255,26 @@ def test_a_render_into_a_held_folder_is_refused_and_writes_nothing(tmp_path):
     free = _cli_render(scene, out / "one")
     assert free.returncode == 0, free.stderr           # the holder gone, the render writes
     assert (out / "one" / "run.json").is_file() and not (out / "one" / LOCK_NAME).exists()
+
+
+def test_a_folder_containing_a_held_one_is_refused_in_one_line(tmp_path):
+    scene = _scene(tmp_path / "s")
+    out = tmp_path / "out"
+    holder = _holder(out / "a" / "inner")
+    try:
+        with pytest.raises(FolderInUse, match="contains .*inner/, in use by renderlab pid"):
+            with hold_folder(out):
+                pass
+        assert not (out / LOCK_NAME).exists()      # its own lock let go again
+        run = _cli_render(scene, out)
+    finally:
+        holder.kill()
+        holder.wait(10)
+    assert run.returncode == 1, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1, run.stderr
+    assert (f"{out}/: contains {out / 'a' / 'inner'}/, in use by renderlab pid {holder.pid}"
+            in lines[0]), lines[0]
+    assert not (out / "run.json").exists()
+    with hold_folder(out):                          # the holder gone, its leftover is free
+        assert (out / LOCK_NAME).is_file()
