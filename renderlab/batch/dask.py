@@ -7,7 +7,10 @@ output and reference folders at the same paths (a shared file system). Each task
 :func:`renderlab.batch.jobs.run_job`, as for the local executor.
 
 Stopping (:mod:`renderlab.batch.interrupt`): on the first signal a Dask ``Event`` tells
-every task not yet started to return ``cancelled`` unrun; the running ones finish. On the
+every task not yet started to return ``cancelled`` unrun; the running ones finish. (The
+event is set from the batch's poll, up to ``POLL_PERIOD`` after the signal, not from the
+signal handler as the local executor's stop byte is: a job a worker takes in that gap
+runs.) On the
 second the unfinished futures are cancelled; a LocalCluster's worker processes are
 killed and the cluster closed, while on a running scheduler (whose workers are not ours
 to kill) a second ``Event`` has each running job stop before its next write, without a
@@ -195,6 +198,7 @@ def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
             time.sleep(POLL_PERIOD)            # a future's done() is local: no round trip
             done = {f for f in waiting if f.done()}
             waiting -= done
+            stop.poll()                        # its notice before the jobs it cancelled
             for fut in done:
                 yield futures[fut], _result(fut, futures[fut])
             state = stop.poll()

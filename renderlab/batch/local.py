@@ -70,6 +70,7 @@ def _collect(futures, pending, workers, stop, started):
     while waiting:
         done, waiting = cf.wait(waiting, timeout=POLL_PERIOD,
                                 return_when=cf.FIRST_COMPLETED)
+        stop.poll()                        # its notice before the jobs it cancelled
         for fut in done:
             if fut.cancelled():
                 continue
