@@ -2,19 +2,19 @@
 
 No address: a ``LocalCluster`` of ``jobs`` worker processes, one thread each. An address
 (``tcp://host:8786``, checked first: :func:`probe_scheduler`): any running scheduler
-(``dask scheduler`` here, ``dask worker tcp://host:8786`` on each machine); the workers need renderlab installed and the scene,
-output and reference folders at the same paths (a shared file system). Each task is
+(``dask scheduler`` here, ``dask worker tcp://host:8786`` on each machine); the workers
+need renderlab installed and the scene, output and reference folders at the same paths (a
+shared file system). Each task is
 :func:`renderlab.batch.jobs.run_job`, as for the local executor.
 
 Stopping (:mod:`renderlab.batch.interrupt`): on the first signal a Dask ``Event`` tells
 every task not yet started to return ``cancelled`` unrun; the running ones finish. (The
 event is set from the batch's poll, up to ``POLL_PERIOD`` after the signal, not from the
 signal handler as the local executor's stop byte is: a job a worker takes in that gap
-runs.) On the
-second the unfinished futures are cancelled; a LocalCluster's worker processes are
-killed and the cluster closed, while on a running scheduler (whose workers are not ours
-to kill) a second ``Event`` has each running job stop before its next write, without a
-``job.json``. A LocalCluster's workers load :mod:`renderlab.batch.dask_worker` first
+runs.) On the second the unfinished futures are cancelled; a LocalCluster's worker
+processes are killed and the cluster closed, while on a running scheduler (whose workers
+are not ours to kill) a second ``Event`` has each running job stop before its next write,
+without a ``job.json``. A LocalCluster's workers load :mod:`renderlab.batch.dask_worker` first
 (distributed's worker ``preload``): they ignore SIGINT and SIGTERM and die with the
 batch process.
 """
@@ -198,13 +198,12 @@ def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
             time.sleep(POLL_PERIOD)            # a future's done() is local: no round trip
             done = {f for f in waiting if f.done()}
             waiting -= done
-            stop.poll()                        # its notice before the jobs it cancelled
-            for fut in done:
-                yield futures[fut], _result(fut, futures[fut])
-            state = stop.poll()
+            state = stop.poll()                # its notice before the jobs it cancelled
             if state >= 1 and not stopped:
                 stopped = True
                 Event(stop_name, client=client).set()
+            for fut in done:
+                yield futures[fut], _result(fut, futures[fut])
             if state >= 2:
                 yield from _kill(client, cluster, futures, started, waiting, kill_name)
                 return

@@ -17,11 +17,13 @@ terminal reaches the whole process group, and the batch process decides.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 import threading
 
-__all__ = ["StopSignals", "BatchInterrupted", "STOP_SIGNALS", "blocked_stop_signals"]
+__all__ = ["StopSignals", "NoStop", "BatchInterrupted", "STOP_SIGNALS",
+           "blocked_stop_signals"]
 
 #: The signals that stop a batch (and that its workers ignore).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -120,21 +122,19 @@ class StopSignals:
         return state
 
 
-class blocked_stop_signals:
-    """Block SIGINT and SIGTERM in this thread for the block (processes started in it
-    inherit the block until their initializer ignores the signals; a signal sent
-    meanwhile reaches this process when the block ends)."""
-
-    def __enter__(self):
-        self._old = None
-        if hasattr(signal, "pthread_sigmask"):
-            self._old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
-        return self
-
-    def __exit__(self, *exc):
-        if self._old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, self._old)
-        return False
+@contextlib.contextmanager
+def blocked_stop_signals():
+    """Block SIGINT and SIGTERM in this thread for the block (processes and threads
+    started in it inherit the block, the workers until their initializer ignores the
+    signals; a signal sent meanwhile reaches this process when the block ends)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 class NoStop:

@@ -11,11 +11,13 @@ The rule for nested folders: a holder first takes its own lock, then looks for a
 of at most :data:`MAX_WALK` folders, symbolic links not followed, so a huge tree costs a
 bounded time and is checked only that far); finding one, it lets its own lock go and is
 refused. Taking before looking means two runs starting at once into nested folders cannot
-both miss each other: the later one to look sees the other (at worst both are refused). The kernel drops a ``flock`` when its process dies, so the lock of a
-killed run is simply taken over; the holder removes the file when it is done (after
-checking, when taking it, that the file it locked is still the one at the path, so a
-removal racing a new owner never leaves two). A folder where no lock file can be made
-(read-only) is not locked: writing there fails anyway, with its own message.
+both miss each other: the later one to look sees the other (at worst both are refused).
+
+The kernel drops a ``flock`` when its process dies, so the lock of a killed run is simply
+taken over; the holder removes the file when it is done (after checking, when taking it,
+that the file it locked is still the one at the path, so a removal racing a new owner
+never leaves two). A folder where no lock file can be made (read-only) is not locked:
+writing there fails anyway, with its own message.
 """
 
 from __future__ import annotations
