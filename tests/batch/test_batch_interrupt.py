@@ -23,9 +23,11 @@ AXES = ["render.shading=flat,gouraud,phong", "render.samples=1,4,8"]
 TINY = ["image.width=32", "image.height=24", "reference.spp=4"]
 JOBS = 9
 WORKERS = 2
-#: Jobs of a few seconds each, to be caught running by a second signal.
+#: The jobs a second signal catches running (each job's first render loads numba's
+#: kernels in a fresh worker: seconds).
 LARGER = ["image.width=160", "image.height=120", "reference.spp=4"]
-SLOW = ["--repeat", "40"]
+SLOW = ["--repeat", "20"]
+SLOW_AXES = ["render.shading=flat,gouraud,phong", "render.samples=8,16"]
 
 
 @pytest.fixture(scope="module")
@@ -43,8 +45,8 @@ def _env():
     return dict(os.environ, PYTHONPATH=str(ROOT))
 
 
-def _command(base, out, *extra, size=TINY):
-    return [sys.executable, "-m", "renderlab", "batch", str(base / "a.yaml"), *size, *AXES,
+def _command(base, out, *extra, size=TINY, axes=AXES):
+    return [sys.executable, "-m", "renderlab", "batch", str(base / "a.yaml"), *size, *axes,
             "--jobs", str(WORKERS), "--out", str(out), "--root", str(base / "refs"), *extra]
 
 
@@ -57,9 +59,9 @@ def _listing(out: Path) -> list:
                   for p in out.rglob("*") if p.is_file())
 
 
-def _start(base, out, *extra, size=TINY):
-    batch = subprocess.Popen(_command(base, out, *extra, size=size), cwd=ROOT, env=_env(),
-                             start_new_session=True, stdout=subprocess.PIPE,
+def _start(base, out, *extra, size=TINY, axes=AXES):
+    batch = subprocess.Popen(_command(base, out, *extra, size=size, axes=axes), cwd=ROOT,
+                             env=_env(), start_new_session=True, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while not _records(out):                       # the first job is done
@@ -126,10 +128,20 @@ def test_the_first_signal_stops_scheduling_and_names_the_jobs_not_run(scenes, tm
 def test_a_second_signal_kills_the_running_jobs_and_the_next_run_redoes_them(scenes,
                                                                             tmp_path):
     out = tmp_path / "out"
-    batch = _start(scenes, out, *SLOW, size=LARGER)
-    time.sleep(0.5)           # a worker that finished its first job is well into its next
-    os.killpg(batch.pid, signal.SIGINT)
-    time.sleep(0.5)
+    points = [f"shading={s},samples={n}" for s in ("flat", "gouraud", "phong") for n in (8, 16)]
+    for point in points:          # a job removes its old job.json as it starts: a marker
+        (out / "a" / point).mkdir(parents=True)
+        (out / "a" / point / "job.json").write_text("{}")
+    batch = subprocess.Popen(_command(scenes, out, *SLOW, size=LARGER, axes=SLOW_AXES),
+                             cwd=ROOT, env=_env(), start_new_session=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while all((out / "a" / p / "job.json").exists() for p in points):
+        assert batch.poll() is None, batch.communicate()
+        assert time.time() < deadline, "no job started in 300 s"
+        time.sleep(0.02)
+    os.killpg(batch.pid, signal.SIGINT)           # a job is running: its first render
+    time.sleep(0.3)                               # loads numba's kernels, seconds
     os.killpg(batch.pid, signal.SIGINT)
     t0 = time.time()
     stdout, stderr = batch.communicate(timeout=300)
@@ -140,8 +152,8 @@ def test_a_second_signal_kills_the_running_jobs_and_the_next_run_redoes_them(sce
     not_run = _not_run(stderr)
     killed = [label for label, what in not_run.items() if what == "killed"]
     assert killed, stderr
-    done = _records(out)
-    assert len(done) + len(not_run) == JOBS
+    done = {p for p in points if "key" in _text(out / "a" / p / "job.json")}
+    assert len(done) + len(not_run) == len(points)
     for label in killed:                           # complete files or none; no job.json
         folder = out / "a" / label.rsplit("[", 1)[1].rstrip("]")
         assert not (folder / "job.json").exists()
@@ -149,8 +161,12 @@ def test_a_second_signal_kills_the_running_jobs_and_the_next_run_redoes_them(sce
     listing = _listing(out)
     time.sleep(2)
     assert _listing(out) == listing
-    again = subprocess.run(_command(scenes, out, *SLOW, size=LARGER), cwd=ROOT, env=_env(),
-                           capture_output=True, text=True, timeout=600)
+    again = subprocess.run(_command(scenes, out, *SLOW, size=LARGER, axes=SLOW_AXES),
+                           cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
-    assert (f"{JOBS - len(done)} rendered, {len(done)} skipped, 0 failed"
+    assert (f"{len(points) - len(done)} rendered, {len(done)} skipped, 0 failed"
             in again.stdout), again.stdout
+
+
+def _text(path: Path) -> str:
+    return path.read_text() if path.exists() else ""
