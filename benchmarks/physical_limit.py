@@ -19,7 +19,6 @@ specular sum (6): :data:`FLOPS_PER_LIGHT`.
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
 
@@ -31,13 +30,9 @@ FLOPS_PER_LIGHT = 17 + 5 + 6 + 17 + 6
 
 def _best(fn, repeat: int) -> float:
     """The shortest of ``repeat`` timed calls, in seconds (after one untimed)."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    from renderlab.timing import measure
+
+    return measure(fn, repeat=repeat)[1].min
 
 
 def machine(repeat: int = 5) -> dict:
