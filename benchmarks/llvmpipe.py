@@ -59,11 +59,11 @@ def _vec(a) -> str:
 
 def _attenuation(a0: float, a1: float, a2: float) -> str:
     """1 / (a0 + a1 d + a2 d^2) with its zero terms left out ("" where it is 1)."""
-    terms = [t for t, c in ((_num(a0), a0), (f"{_num(a1)} * d", a1),
-                            (f"{_num(a2)} * d * d", a2)) if c != 0.0]
-    terms = [t.replace("1.0 * ", "") for t in terms]
-    if terms == ["1.0"]:
+    if (a0, a1, a2) == (1.0, 0.0, 0.0):
         return ""
+    terms = [t for t, c in ((_num(a0), a0),
+                            ("d" if a1 == 1.0 else f"{_num(a1)} * d", a1),
+                            ("d * d" if a2 == 1.0 else f"{_num(a2)} * d * d", a2)) if c != 0.0]
     return f"(1.0 / ({' + '.join(terms)}))"
 
 
@@ -109,8 +109,9 @@ def fragment_shader(camera, materials, m: int, lights) -> str:
 
     for p, il, att, nrm in zip(lights.point_position, lights.point_intensity,
                                lights.point_attenuation, lights.point_normal):
+        # a light on the surface itself lights nothing there, as renderlab's model
         body.append(f"    {{ vec3 Lv = {_vec(p)} - v_pos; float d = length(Lv);"
-                    f" vec3 L = Lv / d; float nl = dot(N, L);")
+                    f" vec3 L = Lv / max(d, 1e-30); float nl = d > 0.0 ? dot(N, L) : 0.0;")
         body.append("      if (nl > 0.0) {")
         weight = _attenuation(*(float(x) for x in att))
         if np.any(np.asarray(nrm) != 0.0):
@@ -258,9 +259,21 @@ class LlvmpipeScene:
 def open_llvmpipe(geometry, camera, materials, lights, targets=tuple(TARGETS)) -> dict:
     """``{target: LlvmpipeScene}`` for each of ``targets``, in one context; raises
     :class:`LlvmpipeUnavailable` with the reason."""
-    first = LlvmpipeScene(geometry, camera, materials, lights, targets[0])
-    return {targets[0]: first, **{t: LlvmpipeScene(geometry, camera, materials, lights, t,
-                                                   ctx=first.ctx) for t in targets[1:]}}
+    import moderngl
+
+    made: dict = {}
+    try:
+        for t in targets:
+            ctx = next(iter(made.values())).ctx if made else None
+            made[t] = LlvmpipeScene(geometry, camera, materials, lights, t, ctx=ctx)
+    except moderngl.Error as e:
+        release_all(made)
+        raise LlvmpipeUnavailable(f"llvmpipe refused the scene's shader or buffers ({e})") \
+            from None
+    except BaseException:
+        release_all(made)
+        raise
+    return made
 
 
 def release_all(scenes: dict) -> None:

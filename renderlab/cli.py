@@ -687,6 +687,12 @@ def _cmd_report(args) -> int:
     except BaselineError as exc:    # bad input on the command line: a usage error's code
         print(f"renderlab: error: {exc}", file=sys.stderr)
         return 2
+    except batch.BatchInterrupted as stop:      # its batch stopped: no page written
+        s = stop.summary
+        print(f"report: interrupted: {s['done']} of {s['total']} job(s) rendered into "
+              f"{s['out']}/, no page written; the same command again runs the rest",
+              file=sys.stderr)
+        return 128 + stop.signum
     rows, gates = res["rows"], [g for r in res["rows"] for g in r["gates"]]
     print(f"report: {len(rows)} job(s), {len(res['failed_jobs'])} failed; "
           f"{len(gates)} gate(s), {len(res['gates_failed'])} failed; {res['seconds']:.2f} s "

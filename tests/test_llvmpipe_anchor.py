@@ -88,8 +88,12 @@ def test_shader_is_made_for_the_scene():
                                    0, light_table(scene.lights))
     # constants, not uniform arrays and loops: one block per light
     assert "uniform" not in src and "for (" not in src
-    assert src.count("float nl = dot(N, L);") == 3
+    assert src.count("if (nl > 0.0)") == 3
     assert "vec3(2.0, 3.0, 4.0)" in src and "(1.0 / (1.0 + 0.2 * d + 0.5 * d * d))" in src
+    # coefficients written whole (11 stays 11), unit ones and zero terms left out
+    assert llvmpipe._attenuation(1.0, 11.0, 1.0) == "(1.0 / (1.0 + 11.0 * d + d * d))"
+    assert llvmpipe._attenuation(0.0, 0.0, 1.0) == "(1.0 / (d * d))"
+    assert llvmpipe._attenuation(1.0, 0.0, 0.0) == ""
     # the default inverse-square falloff with its zero terms left out
     assert "(1.0 / (d * d))" in src.split("vec3(-3.0, 1.0, 3.0)")[1].split("} }")[0]
 

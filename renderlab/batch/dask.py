@@ -208,9 +208,23 @@ def run_dask(tasks, jobs: int = 1, root="references", compare: bool = True,
                 yield from _kill(client, cluster, futures, started, waiting, kill_name)
                 return
     finally:
+        if cluster is None:                    # a shared scheduler outlives the batch
+            _clear_events(client, [stop_name, kill_name, *started.values()])
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _clear_events(client, names) -> None:
+    """A scheduler keeps an Event until it is cleared: a shared one would keep every
+    batch's; best effort (the scheduler may be gone)."""
+    from distributed import Event
+
+    for name in names:
+        try:
+            Event(name, client=client).clear()
+        except Exception:  # noqa: BLE001 - a closing or lost scheduler: nothing to keep
+            return
 
 
 def _result(fut, job) -> dict:
@@ -238,11 +252,14 @@ def _kill(client, cluster, futures, started, waiting, kill_name):
     if cluster is not None:                   # ours: killed at once
         import signal
 
-        for pid in client.run(os.getpid).values():
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except OSError:
-                pass
+        # the nannies live in this process: asking the workers would wait for a busy one
+        for nanny in cluster.workers.values():
+            pid = getattr(nanny, "pid", None)
+            if pid:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except OSError:
+                    pass
     unfinished = [f for f in waiting if f not in finished]
     client.cancel(unfinished)
     for fut in unfinished:

@@ -111,10 +111,16 @@ def _remove_temporaries(job) -> None:
 
 
 def killed_result(job) -> dict:
-    """The result of a job killed by the second stop signal: no ``job.json``."""
+    """The result of a job killed by the second stop signal: no ``job.json``, unless the
+    job wrote it (its last file) just before the kill, when the next run skips it."""
+    from renderlab.batch.jobs import JOB_FILE
+
+    then = ("it had just written its job.json, so the next run skips it"
+            if (Path(job.out) / JOB_FILE).is_file()
+            else "it has no job.json, so the next run redoes it")
     return {"label": job.label, "out": job.out, "status": "killed", "seconds": 0.0,
-            "error": f"{job.label}: killed by the second signal; it has no job.json, so "
-                     f"the next run redoes it", "rmse": None, "reference": None}
+            "error": f"{job.label}: killed by the second signal; {then}", "rmse": None,
+            "reference": None}
 
 
 def _died(job) -> dict:

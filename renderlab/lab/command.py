@@ -70,21 +70,23 @@ def lab_command(targets, overrides, port: int, out, reference_root) -> int:
     # a job runs in a child process, killed at once when a newer job supersedes it
     app = make_app(targets, out, overrides, reference_root, worker="processes")
     session = app.state.session
-    if not session.roots.scenes():
-        raise RenderlabError(f"no scene file (*.yaml) in {', '.join(map(str, targets))}")
-    sock = bind_loopback(port)
-    url = f"http://{HOST}:{sock.getsockname()[1]}/"
-    print(f"renderlab lab: {len(session.roots.scenes())} scene(s) from "
-          f"{', '.join(str(r.shown) for r in session.roots.roots.values())}; outputs in "
-          f"{out}/; open {url}  (Ctrl-C stops)", flush=True)
-    # timeouts and a cap on connections, sized from the file limit it raises first
-    server = uvicorn.Server(server_config(app))
-    try:
+    sock = None
+    try:     # a one-line refusal below must not leave the warming job process behind
+        if not session.roots.scenes():
+            raise RenderlabError(f"no scene file (*.yaml) in {', '.join(map(str, targets))}")
+        sock = bind_loopback(port)
+        url = f"http://{HOST}:{sock.getsockname()[1]}/"
+        print(f"renderlab lab: {len(session.roots.scenes())} scene(s) from "
+              f"{', '.join(str(r.shown) for r in session.roots.roots.values())}; outputs in "
+              f"{out}/; open {url}  (Ctrl-C stops)", flush=True)
+        # timeouts and a cap on connections, sized from the file limit it raises first
+        server = uvicorn.Server(server_config(app))
         server.run(sockets=[sock])
     except KeyboardInterrupt:   # uvicorn re-raises the Ctrl-C it handled, once stopped
         pass
     finally:
         session.worker.stop()
-        sock.close()
+        if sock is not None:
+            sock.close()
     print("renderlab lab: stopped")
     return 0

@@ -89,21 +89,26 @@ def _child_main(fd: int) -> None:
         _warm()
     except Exception:  # noqa: BLE001  a job will say what is wrong, in its own words
         pass
-    conn.send(("ready",))
-    while True:
-        try:
-            _, job_id, job = conn.recv()
-        except (EOFError, OSError):
-            return
-        ctx = ChildContext(conn, job_id)
-        try:
-            session.run_job(job, ctx)
-            conn.send(("done",))
-        except RenderlabError as exc:
-            conn.send(("failed", str(exc).splitlines()))
-        except Exception as exc:  # noqa: BLE001  the page shows it; the process lives on
-            last = traceback.format_exception_only(type(exc), exc)[-1].strip()
-            conn.send(("failed", [f"internal error: {last}"]))
+    try:
+        conn.send(("ready",))
+        while True:
+            try:
+                _, job_id, job = conn.recv()
+            except (EOFError, OSError):
+                return
+            ctx = ChildContext(conn, job_id)
+            try:
+                session.run_job(job, ctx)
+                conn.send(("done",))
+            except RenderlabError as exc:
+                conn.send(("failed", str(exc).splitlines()))
+            except (BrokenPipeError, ConnectionError):
+                raise
+            except Exception as exc:  # noqa: BLE001  the page shows it; the process lives on
+                last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+                conn.send(("failed", [f"internal error: {last}"]))
+    except (BrokenPipeError, ConnectionError):      # the lab is gone: so is this process
+        return
 
 
 class JobProcess:
@@ -133,10 +138,19 @@ class JobProcess:
                 [sys.executable, "-m", "renderlab.lab.runner", str(theirs.fileno())],
                 pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL, process_group=0)   # it speaks through the pipe
+        except BaseException:
+            ours.close()
+            raise
         finally:
             theirs.close()
         self.conn = Connection(ours.detach())
-        self.conn.send((os.getpid(), session_args))
+        try:
+            self.conn.send((os.getpid(), session_args))
+        except BaseException:       # the child went at once: nothing of it is kept
+            self.process.kill()
+            self.process.wait()
+            self.conn.close()
+            raise
         self.ready = False
         self._asking = threading.Lock()   # the page's requests ask too, from other threads
 

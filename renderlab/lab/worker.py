@@ -168,7 +168,13 @@ class Worker:
     def _loop(self) -> None:
         while True:
             if self.processes is not None:
-                self._keep_runners()
+                with self._lock:
+                    idle = self._pending is None
+                try:        # a spare is started only while no job waits: never beside one
+                    self._keep_runners(start=idle)
+                except Exception:  # noqa: BLE001  (no file descriptors, no memory) retried
+                    traceback.print_exc()
+                    time.sleep(1.0)
             with self._wake:
                 if self._pending is None and not self._stop:
                     # with processes, wake now and then to start the spare once one is warm
@@ -183,7 +189,11 @@ class Worker:
                                             started=time.time())
             ctx = JobContext(self, job_id)
             if self.processes is not None:
-                self._run_in_process(job, ctx)
+                try:
+                    self._run_in_process(job, ctx)
+                except Exception as exc:  # noqa: BLE001  the page shows it; the loop lives on
+                    last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+                    self._finish_failed(ctx, [f"internal error: {last}"])
                 continue
             try:
                 self.run(job, ctx)
@@ -207,22 +217,26 @@ class Worker:
                 state["error"] = None if ctx.superseded else lines
 
     # ------------------------------------------------------------------ child processes
-    def _keep_runners(self) -> None:
-        """Replace dead job processes, so that two are there (one to run, one spare); a new
-        one starts only once the others are warm, so that it never slows the first down."""
+    def _keep_runners(self, start: bool = True) -> None:
+        """Drop dead job processes and, with ``start``, start one so that two are there (one
+        to run, one spare); a new one starts only once the others are warm, so that it
+        never slows the first down."""
         from renderlab.lab.runner import JobProcess
 
         for runner in [r for r in self._runners if not r.alive]:
             runner.kill()
             self._runners.remove(runner)
-        if len(self._runners) < 2 and all(r.check_ready() for r in self._runners):
+        if start and len(self._runners) < 2 and all(r.check_ready() for r in self._runners):
             self._runners.append(JobProcess(self.processes))
 
     def _ready_runner(self, ctx: JobContext):
         """A warm job process, waiting for one (None if superseded or stopped meanwhile)."""
         said = False
         while not (ctx.superseded or self._stop):
-            self._keep_runners()
+            ready = [r for r in self._runners if r.check_ready()]
+            if ready:
+                return ready[0]
+            self._keep_runners()            # none warm: one must start (or be waited for)
             for runner in self._runners:
                 if runner.check_ready():
                     return runner
@@ -274,17 +288,26 @@ class Worker:
             runner.kill()           # wherever it is: the spare takes the next job
             self._update(ctx.id, status="superseded")
         except (EOFError, OSError):
-            import subprocess
-
-            try:                # it ended by itself: its own exit code, not our kill's
-                code = runner.process.wait(5)
-            except subprocess.TimeoutExpired:   # still there (the pipe broke): killed below
-                code = None
+            why = self._ended(runner)       # its own exit code first, then our kill
             runner.kill()
-            self._finish_failed(ctx, [
-                f"the job's process ended (exit code {code}) before the job was done"
-                + ("; out of memory? lower render.samples or the image size"
-                   if code == -9 else "")])
+            self._finish_failed(ctx, [why])
+        except Exception as exc:  # noqa: BLE001  an unexpected message fails the job only
+            runner.kill()
+            last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+            self._finish_failed(ctx, [f"internal error: {last}"])
         finally:
             if not self._stop:
-                self._keep_runners()
+                self._keep_runners(start=False)     # the idle loop starts the spare
+
+    @staticmethod
+    def _ended(runner) -> str:
+        """Why a job process stopped answering, from its exit code."""
+        import subprocess
+
+        try:                # it ended by itself: its own exit code, not our kill's
+            code = runner.process.wait(5)
+        except subprocess.TimeoutExpired:   # still there (the pipe broke): killed by the caller
+            code = None
+        return (f"the job's process ended (exit code {code}) before the job was done"
+                + ("; out of memory? lower render.samples or the image size"
+                   if code == -9 else ""))

@@ -97,7 +97,8 @@ def _labels(base) -> set:
 def test_the_first_signal_stops_scheduling_and_names_the_jobs_not_run(scenes, tmp_path, how,
                                                                         executor, code):
     out = tmp_path / "out"
-    batch = _start(scenes, out, "--repeat", "0", "--executor", executor)
+    # ten timed renders a job: the jobs left at the signal cannot all finish before it lands
+    batch = _start(scenes, out, "--repeat", "10", "--executor", executor)
     done_at_signal = len(_records(out))
     _send(batch, how)
     stdout, stderr = batch.communicate(timeout=300)
