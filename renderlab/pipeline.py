@@ -135,6 +135,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     from renderlab.scene.camera import camera_from_config, fit_to_geometry
     from renderlab.scene.lights import light_table, material_table
     from renderlab.shading.stage import shade
+    from renderlab.shadows import prepare_shadows
     from renderlab.visibility.backface import front_facing
 
     timer = _Timer()
@@ -231,12 +232,18 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
             f"dropped {len(dropped)} of {n_direct} direct light(s) (no pixel changes): "
             + "; ".join(f"lights[{i}] ({t}): {why}" for i, t, why in dropped))
             if dropped else f"all {n_direct} direct light(s) may reach a visible face")
+    shadows, ran, why = prepare_shadows(scene, geometry, materials, keep)
+    plan = _set_step(plan, "shadows", ran, why)
     with timer("shading"):
         stats["shading"] = {}
         rgb, alpha = shade(fragments, geometry, camera, materials, lights, plan.specular,
                            plan.object_shading, stats["shading"],
                            {name: getattr(scene.render, name) for name in plan.shading_methods
-                            if SHADING[name].options is not None})
+                            if SHADING[name].options is not None}, shadows)
+    if shadows is not None:  # the fractions' own time, apart from the shading they cause
+        timer.times["shading"] -= shadows.seconds
+        timer.times["shadows"] = shadows.seconds
+        stats["shadows"] = shadows.stats
     with timer("composite"):
         image, coverage, depth, object_id = resolve(
             fragments, rgb, geometry.face_object, scene.image.background, alpha)

@@ -165,6 +165,19 @@ def _visibility_run(scene) -> tuple[str, str]:
         ", transparent surfaces composited in depth order" if transparent else "")
 
 
+def _shadow_step(scene) -> Step:
+    """Which lights cast shadows, and how (settled after visibility: see
+    :func:`renderlab.shadows.prepare_shadows`)."""
+    modes = [(f"lights[{i}]", light.shadows or scene.render.shadows)
+             for i, light in enumerate(scene.lights) if light.type != "ambient"]
+    shadowed = [f"{label} by {'shadow rays' if mode == 'ray' else 'shadow maps'}"
+                for label, mode in modes if mode != "none"]
+    if not shadowed:
+        return Step("shadows", False, "none: the course's local model casts no shadows")
+    return Step("shadows", True, ", ".join(shadowed) + " (lights that cannot be shadowed "
+                                                      "are skipped after visibility)")
+
+
 def make_plan(scene) -> Plan:
     """Decide the stages of a render of ``scene``.
 
@@ -219,6 +232,7 @@ def make_plan(scene) -> Plan:
     if kinds & {"point", "directional", "area"}:
         steps.append(Step("lights", True, "each direct light tested against the faces "
                                           "the image sees (decided after visibility)"))
+    steps.append(_shadow_step(scene))
     used = sorted({o.material for o in scene.objects})
     flat = tuple(m for m in used if max(scene.materials[m].ks) == 0)
     if used and len(flat) == len(used):

@@ -127,6 +127,13 @@ class Tolerances:
     #: and is far below a wrong term (a dropped Taylor coefficient changes highlights by
     #: percents).
     fast_phong_reference: float = 1e-6
+    #: Shadow rays: a ray leaves its surface point this fraction of the scene's size along
+    #: the face normal, towards the light. The point lies on its face's plane only to
+    #: rounding (float32 barycentrics, ~6e-8 of the face's size), so a ray started on the
+    #: plane can hit its own or a neighbouring face at t ~ 0 ("shadow acne"); 1e-6 of the
+    #: scene is ten times that rounding on a face a tenth of the scene, and far below any
+    #: gap between an occluder and its receiver that a scene draws.
+    shadow_offset: float = 1e-6
 
 
 TOL = Tolerances()

@@ -134,7 +134,12 @@ EXAMPLES: dict[str, Any] = {
     "RenderSettings.shading": "gouraud",
     "RenderSettings.specular": "blinn",
     "RenderSettings.samples": 4,
-    "RenderSettings.shadows": False,
+    "RenderSettings.shadows": "ray",
+    "ShadowMapSettings.size": 2048,
+    "ShadowMapSettings.pcf": 5,
+    "PointLight.shadows": "shadow_map",
+    "DirectionalLight.shadows": "none",
+    "AreaLight.shadows": "ray",
     "Output.formats": ["png", "tiff_cmyk"],
     "Output.color_model": "cmyk",
     "Reference.kind": "analytic",
@@ -437,6 +442,9 @@ class _Types:
         if before is not None and before.func is schema._scale_to_vec:
             return "[x, y, z] or one number", \
                 f"none zero or below {_flow(TOL.zero_scale)} in magnitude"
+        if before is not None and before.func is schema._shadow_mode:
+            values = ", ".join(f"`{_flow(v)}`" for v in _literal_values(tp))
+            return "choice", f"{values} (`false` is `none`)"
         if before is not None:
             raise DocsError(f"{where}: unknown BeforeValidator {before.func.__name__}; "
                             f"teach renderlab/config/docs.py what it accepts")
@@ -921,8 +929,10 @@ def _units() -> list[str]:
         "1 / d^2), and kd I under a directional light. An area light of radiance L and "
         "area A = |u x v| becomes N = `samples` point sub-lights at the centres of a grid "
         "of nearly square cells, each of intensity L (A / N) cos(theta_light), shining "
-        "only to the side u x v points to. Surfaces are lit on the side the eye sees, "
-        "and nothing casts shadows.",
+        "only to the side u x v points to. Surfaces are lit on the side the eye sees. "
+        "With `render.shadows: none` (the course's local model) nothing casts shadows; "
+        "`ray` and `shadow_map` take out of each light's term the part that other "
+        "surfaces hide from the point (see render).",
         "",
         "**References.** The Mitsuba 3 reference (`reference:`) computes the same "
         "quantities: the `textbook` kind evaluates this model itself at each ray's first "
@@ -1007,6 +1017,7 @@ def _plan_sections(w: _Writer) -> None:
         w.plan(m, f"light type: {_tag(m)}")
     w.plan(schema.RenderSettings, "render")
     w.plan(schema.DepthCue, "render.depth_cue")
+    w.plan(schema.ShadowMapSettings, "render.shadow_map")
     for name, model in _option_models().items():
         w.plan(model, f"render.{name}")
     w.plan(_methods_key(VISIBILITY), "Visibility methods")
@@ -1079,7 +1090,7 @@ def generate() -> str:
     out = _intro() + _complete_example() + _not_in_format()
 
     # the nested blocks' examples first: their parents' examples are made of them
-    for cls in (schema.Rotation, schema.Transform, schema.DepthCue):
+    for cls in (schema.Rotation, schema.Transform, schema.DepthCue, schema.ShadowMapSettings):
         w.composite(cls)
     options = {name: w.composite(model) for name, model in _option_models().items()}
 
@@ -1127,6 +1138,8 @@ def generate() -> str:
                   ["render:"] + _yaml_lines(render, 2))
     out += _block(w, 3, schema.DepthCue, "render.depth_cue", "depth cue",
                   [f"depth_cue: {_flow(w.composites[schema.DepthCue])}"])
+    out += _block(w, 3, schema.ShadowMapSettings, "render.shadow_map", "shadow maps",
+                  [f"shadow_map: {_flow(w.composites[schema.ShadowMapSettings])}"])
     for name, model in _option_models().items():
         method = VISIBILITY[name] if name in VISIBILITY else SHADING[name]
         more = _docstring(model)

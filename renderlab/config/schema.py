@@ -447,6 +447,32 @@ class SceneObject(_Model):
     transform: Transform = Field(default_factory=Transform)
 
 
+# --------------------------------------------------------------------------- shadows
+def _shadow_mode(value):
+    # A boolean is what the key held before it was a choice; say which choice fits.
+    if value is False:
+        return "none"
+    if value is True:
+        raise ValueError("shadows is a choice, not a switch: give shadow_map (the depth "
+                         "buffer seen from each light) or ray (exact shadow rays)")
+    return value
+
+
+#: How shadows are found: ``none`` (the course's local model), ``shadow_map`` (the depth
+#: buffer rendered from each light) or ``ray`` (a shadow ray per sample and light).
+ShadowMode = Annotated[Literal["none", "shadow_map", "ray"], BeforeValidator(_shadow_mode)]
+
+
+class ShadowMapSettings(_Model):
+    """The shadow maps of ``render.shadows: shadow_map``."""
+
+    #: Texels along each side of a map (each of a point light's six cube faces).
+    size: int = Field(1024, ge=16, le=8192)
+    #: Percentage-closer filtering: the visible fraction is averaged over pcf x pcf texels
+    #: around the lookup (1: one texel, hard edges).
+    pcf: int = Field(3, ge=1, le=15)
+
+
 # --------------------------------------------------------------------------- lights
 class AmbientLight(_Model):
     """The course's ambient term Ia: light from everywhere, added as Ia Ka to every
@@ -466,6 +492,8 @@ class PointLight(_Model):
     position: Vec3
     #: IL, per channel.
     intensity: Color
+    #: This light's shadows, instead of ``render.shadows``.
+    shadows: Optional[ShadowMode] = Field(None, description="overrides render.shadows for this light")
     #: [a0, a1, a2] of fatt = 1 / (a0 + a1 d + a2 d^2), d the distance to the light: the
     #: default is the inverse square law, [1, 0, 0] no falloff. Not all zero.
     attenuation: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = (0.0, 0.0, 1.0)
@@ -489,6 +517,8 @@ class DirectionalLight(_Model):
     direction: Vec3 = Field(description="the direction the light travels")
     #: IL, per channel.
     intensity: Color
+    #: This light's shadows, instead of ``render.shadows``.
+    shadows: Optional[ShadowMode] = Field(None, description="overrides render.shadows for this light")
 
     @field_validator("direction")
     @classmethod
@@ -513,6 +543,9 @@ class AreaLight(_Model):
     samples: int = Field(16, ge=1, le=65536, description=(
         "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
         "closest to square (sqrt(N) x sqrt(N) for a square light and a square N)"))
+    #: This light's shadows, instead of ``render.shadows``; an area light is shadowed per
+    #: sub-light, so its shadows have penumbrae.
+    shadows: Optional[ShadowMode] = Field(None, description="overrides render.shadows for this light")
 
     @model_validator(mode="after")
     def _area(self):
@@ -584,9 +617,14 @@ class RenderSettings(_Model):
     samples: int = Field(1, ge=1, le=64)
     #: Fade distant surfaces toward the background (see depth cue); unset, none.
     depth_cue: Optional[DepthCue] = None
-    #: Always false: the course's local illumination model casts no shadows (a
-    #: ``reference.kind: physical`` reference shows them).
-    shadows: bool = False
+    #: Shadows of every light that does not name its own: ``none``, the course's local
+    #: model, where nothing casts shadows; ``ray``, a shadow ray from every visible sample
+    #: to every light through the scene's BVH (exact; an area light per sub-light, so
+    #: penumbrae come out); ``shadow_map``, the depth buffer rendered from each light and
+    #: looked up per sample (see ``shadow_map``).
+    shadows: ShadowMode = "none"
+    #: The maps of ``shadows: shadow_map``.
+    shadow_map: ShadowMapSettings = Field(default_factory=ShadowMapSettings)
 
     @classmethod
     def extra_fields(cls) -> dict:
@@ -628,13 +666,14 @@ class RenderSettings(_Model):
             raise ValueError(f"samples must be one of {list(SUPPORTED_SAMPLES)}")
         return v
 
-    @field_validator("shadows")
-    @classmethod
-    def _shadows(cls, v):
-        if v:
-            raise ValueError("the course's local illumination model has no shadows; "
-                             "use reference.kind: physical to see them")
-        return v
+    @model_validator(mode="after")
+    def _shadows_need_depth(self):
+        if self.shadows != "none" and self.visibility == "backface_only":
+            raise ValueError(f"shadows: {self.shadows} needs a visible-surface method; "
+                             f"backface_only only removes back faces, so which surface a "
+                             f"sample sees (and what shadows it) is undecided: pick "
+                             f"another render.visibility or shadows: none")
+        return self
 
 
 def _init_errors(exc: ValidationError, prefix: tuple = ()) -> list:
@@ -747,6 +786,13 @@ class Scene(_Model):
                     hint = f" (did you mean {close[0]!r}?)" if close else ""
                     bad.append(f"camera.fit: unknown object {name!r}{hint}; named objects "
                                f"are: {', '.join(names) or 'none (give objects a name)'}")
+        if self.render.visibility == "backface_only":
+            for i, light in enumerate(self.lights):
+                mode = getattr(light, "shadows", None)
+                if mode not in (None, "none"):
+                    bad.append(f"lights[{i}].shadows: {mode} needs a visible-surface method; "
+                               f"render.visibility backface_only only removes back faces: "
+                               f"pick another render.visibility or shadows: none")
         if bad:
             raise ValueError("\n".join(bad))
         return self

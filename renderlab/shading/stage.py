@@ -42,7 +42,7 @@ def _shade_by_object(fragments, geometry, camera, materials, lights, specular, f
 
 
 def shade(fragments, geometry, camera, materials, lights, specular, object_methods,
-          stats=None, options=None):
+          stats=None, options=None, shadows=None):
     """Shade the visible fragments, compositing fragment lists where there are any.
 
     Parameters
@@ -62,6 +62,10 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
     options : dict, optional
         {method name: its options model (``render.<method>``)} for the shading methods that
         declare one; absent methods run with their defaults.
+    shadows : renderlab.shadows.Shadows, optional
+        The render's shadowed lights: each buffer (each fragment-list layer too) is
+        shaded, then every light's hidden share is taken out
+        (:mod:`renderlab.shadows.stage`). None: no shadows.
 
     Returns
     -------
@@ -81,6 +85,8 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
         return _shade_by_object(frags, geometry, camera, materials, lights, specular,
                                 face_method, methods, options, stats)
 
+    if shadows is not None:
+        shade_buffer = shadows.wrap(shade_buffer)
     if fragments.lists is None:
         return shade_buffer(fragments, geometry, camera, materials, lights, specular,
                             stats=stats), None

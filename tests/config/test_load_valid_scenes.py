@@ -75,7 +75,7 @@ render:
   specular: phong              # phong (R.V) | blinn (N.H)
   samples: 1                   # sub-pixel samples per pixel (anti-aliasing; A-buffer coverage)
   depth_cue: {near: 2, far: 12, min: 0.25, max: 1.0}   # optional
-  shadows: false               # the course model has none
+  shadows: false               # the course model has none (false reads as none)
 output:
   formats: [png, exr]          # png | exr | tiff_cmyk
   color_model: rgb             # rgb | cmyk (CMYK separations via colour-science)
@@ -165,7 +165,7 @@ def test_doc_example_every_key_parses(tmp_path, write):
     assert scene.lights[1].attenuation == (0, 0, 1) and scene.lights[3].samples == 16
     r = scene.render
     assert (r.visibility, r.backface_culling, r.shading, r.specular, r.samples, r.shadows) == (
-        "zbuffer", "auto", "phong", "phong", 1, False)
+        "zbuffer", "auto", "phong", "phong", 1, "none")
     assert (r.depth_cue.near, r.depth_cue.far, r.depth_cue.min, r.depth_cue.max) == (2, 12, 0.25, 1)
     assert scene.output.formats == ["png", "exr"] and scene.output.color_model == "rgb"
     assert (scene.reference.kind, scene.reference.spp) == ("textbook", 256)

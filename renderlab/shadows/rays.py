@@ -1,0 +1,200 @@
+"""Shadow rays: how much of each light reaches a surface point, through the scene's BVH.
+
+From a visible point P a ray goes towards each light (a point light's position; for a
+parallel source, against the way its light travels, without end). Every face the ray
+crosses before the light lets through ``1 - opacity`` of what reaches it, so an opaque
+face stops the light and a see-through one dims it; the point's own face is not tested.
+The ray leaves from P moved ``TOL.shadow_offset`` of the scene's size along the face
+normal, to the side the light is on, so that rounding on P cannot hit the point's own
+neighbours at t ~ 0 (shadow acne), and ends the same distance short of a point light.
+
+A light made of many sources (an area light's sub-lights) is one *group*: the point's
+visible fraction of the group is the average over its sources of what gets through,
+weighted by what each source would add to the diffuse term there (intensity x
+attenuation x emitter cosine x N.L, N the face normal turned to the eye). For one point or
+parallel light that is simply whether (or how much of) it gets through. A source behind
+the face's plane (N.L <= 0) adds nothing and weighs nothing; where every source does, the
+fraction is 1 (nothing to take away).
+
+The walk is :mod:`renderlab.visibility.ray_casting`'s (the same boxes and slab test,
+:func:`~renderlab.visibility.ray_casting.bvh.slab`), stopping at the first opaque face;
+the triangle test is Moller-Trumbore in float64 with closed inequalities, so a ray through
+an edge two occluder faces share is stopped by both, never slipping between.
+:mod:`renderlab.shadows.reference` is the same decision written plainly, over every face.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from renderlab.visibility.ray_casting.bvh import slab
+
+__all__ = ["group_visibility", "ray_hits_face", "CHUNK"]
+
+#: Points per parallel task: each task allocates one BVH walk stack.
+CHUNK = 256
+
+
+@njit(cache=True, inline="always")
+def ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
+    """Whether the ray ``o + t d``, 0 < t < tmax, crosses face ``f`` (Moller-Trumbore,
+    edges and corners included)."""
+    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    ax, ay, az = verts[i0, 0], verts[i0, 1], verts[i0, 2]
+    e1x, e1y, e1z = verts[i1, 0] - ax, verts[i1, 1] - ay, verts[i1, 2] - az
+    e2x, e2y, e2z = verts[i2, 0] - ax, verts[i2, 1] - ay, verts[i2, 2] - az
+    px = dy * e2z - dz * e2y
+    py = dz * e2x - dx * e2z
+    pz = dx * e2y - dy * e2x
+    det = e1x * px + e1y * py + e1z * pz
+    if det == 0.0:
+        return False  # the ray runs in the face's plane: it crosses no area
+    inv = 1.0 / det
+    sx, sy, sz = ox - ax, oy - ay, oz - az
+    u = (sx * px + sy * py + sz * pz) * inv
+    if u < 0.0 or u > 1.0:
+        return False
+    qx = sy * e1z - sz * e1y
+    qy = sz * e1x - sx * e1z
+    qz = sx * e1y - sy * e1x
+    v = (dx * qx + dy * qy + dz * qz) * inv
+    if v < 0.0 or u + v > 1.0:
+        return False
+    t = (e2x * qx + e2y * qy + e2z * qz) * inv
+    return 0.0 < t < tmax
+
+
+@njit(cache=True, inline="always")
+def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, verts, faces, passes, lo, hi, left,
+                 right, start, count, order, stack):
+    """The fraction of light the faces between ``o`` and ``o + tmax d`` let through."""
+    ix = 1.0 / dx if dx != 0.0 else np.inf
+    iy = 1.0 / dy if dy != 0.0 else np.inf
+    iz = 1.0 / dz if dz != 0.0 else np.inf
+    through = 1.0
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = stack[top]
+        if slab(lo, hi, node, ox, oy, oz, ix, iy, iz) >= tmax:
+            continue
+        if left[node] < 0:
+            for k in range(start[node], start[node] + count[node]):
+                f = order[k]
+                if f == own:
+                    continue
+                if ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
+                    through *= passes[f]
+                    if through == 0.0:
+                        return 0.0
+        else:
+            stack[top] = left[node]
+            stack[top + 1] = right[node]
+            top += 2
+    return through
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, left, right,
+                     start, count, order, stack_size, offset, out):
+    """The visible fraction of one light group at each point.
+
+    Parameters
+    ----------
+    pts : (n, 3) float64
+        The points.
+    nrm : (n, 3) float64
+        Unit face normals, turned to the side the eye sees.
+    own : (n,) int32
+        Each point's face (not tested against its own rays).
+    points : (np, 12) float64
+    dirs : (nd, 6) float64
+        The group's lights, packed (:func:`renderlab.shading.illumination.pack_lights`).
+    verts : (nv, 3) float64
+    faces : (nf, 3) int32
+    passes : (nf,) float64
+        ``1 - opacity`` of each face.
+    lo, hi, left, right, start, count, order :
+        The BVH (:class:`~renderlab.visibility.ray_casting.bvh.Bvh`).
+    stack_size : int
+        The BVH's depth plus two.
+    offset : float
+        How far a ray starts from its point along the normal (world units).
+    out : (n,) float64
+        Receives the fractions, in [0, 1].
+
+    Returns
+    -------
+    int
+        Rays cast (sources with a positive weight, summed over the points).
+    """
+    n = pts.shape[0]
+    nchunks = (n + CHUNK - 1) // CHUNK
+    rays = np.zeros(nchunks, np.int64)
+    for c in prange(nchunks):
+        stack = np.empty(stack_size, np.int32)
+        cast = 0
+        for u in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            nx, ny, nz = nrm[u, 0], nrm[u, 1], nrm[u, 2]
+            px, py, pz = pts[u, 0], pts[u, 1], pts[u, 2]
+            total = 0.0
+            lit = 0.0
+            for k in range(points.shape[0]):
+                lx, ly, lz = points[k, 0] - px, points[k, 1] - py, points[k, 2] - pz
+                d2 = lx * lx + ly * ly + lz * lz
+                if d2 <= 0.0:
+                    continue
+                d = math.sqrt(d2)
+                lx, ly, lz = lx / d, ly / d, lz / d
+                ndl = nx * lx + ny * ly + nz * lz
+                if ndl <= 0.0:
+                    continue
+                w = ndl / (points[k, 6] + points[k, 7] * d + points[k, 8] * d2)
+                ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
+                if ex * ex + ey * ey + ez * ez > 0.0:
+                    ce = -(ex * lx + ey * ly + ez * lz)
+                    if ce <= 0.0:
+                        continue
+                    w *= ce
+                w *= points[k, 3] + points[k, 4] + points[k, 5]
+                if w <= 0.0:
+                    continue
+                ox, oy, oz = px + offset * nx, py + offset * ny, pz + offset * nz
+                # the light's distance from the moved origin, shortened by the move
+                tx, ty, tz = points[k, 0] - ox, points[k, 1] - oy, points[k, 2] - oz
+                dist = math.sqrt(tx * tx + ty * ty + tz * tz)
+                # stop short of the light by the same margin, so that a face the light
+                # lies on (an emitter's own polygon) does not shadow it
+                tmax = dist - offset
+                if tmax <= 0.0:
+                    continue
+                t = _transmitted(ox, oy, oz, tx / dist, ty / dist, tz / dist, tmax, own[u],
+                                 verts, faces, passes, lo, hi, left, right, start, count,
+                                 order, stack)
+                cast += 1
+                total += w
+                lit += w * t
+            for k in range(dirs.shape[0]):
+                lx, ly, lz = -dirs[k, 0], -dirs[k, 1], -dirs[k, 2]
+                ndl = nx * lx + ny * ly + nz * lz
+                w = ndl * (dirs[k, 3] + dirs[k, 4] + dirs[k, 5])
+                if ndl <= 0.0 or w <= 0.0:
+                    continue
+                t = _transmitted(px + offset * nx, py + offset * ny, pz + offset * nz, lx, ly,
+                                 lz, np.inf, own[u], verts, faces, passes, lo, hi, left,
+                                 right, start, count, order, stack)
+                cast += 1
+                total += w
+                lit += w * t
+            out[u] = lit / total if total > 0.0 else 1.0
+        rays[c] = cast
+    return rays.sum()
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -1,0 +1,325 @@
+"""Shadows in the shading stage: each light's visible fraction taken out of the shaded image.
+
+For a pixel of S samples, the shading method gives ``C = (1/S) sum_s c_s`` with every
+light; the shadowed pixel is ::
+
+    C - (1/S) sum_s sum_g (1 - v_g(s)) c_g(s)
+
+where ``g`` runs over the shadowed lights (an area light is one, all its sub-lights
+together), ``v_g(s)`` is the fraction of light ``g`` that reaches sample ``s`` (:mod:`.rays`
+or :mod:`.shadow_map`), and ``c_g(s)`` is the colour the same shading method gives the
+sample with light ``g`` alone, no ambient. ``c_g`` is shaded only for the samples with
+``v_g < 1``, one sample position at a time (a buffer of one sample per pixel, at that
+position), so the method's own interpolation and lighting decide it. Where every light
+reaches a sample the correction is exactly zero: the pixel is bit for bit the unshadowed
+one.
+
+A sample's point is its face's vertices weighted by its barycentrics, the shading
+methods' own point; its normal for the weights and the ray's start is the face normal,
+turned to the side the eye sees (the shading methods' two-sided rule).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["ShadowGroup", "Shadows", "prepare_shadows", "sample_frames"]
+
+
+@dataclass(frozen=True)
+class ShadowGroup:
+    """One shadowed light.
+
+    Attributes
+    ----------
+    label : str
+        ``lights[i]``, its place in the scene file.
+    kind : str
+        The light's type.
+    mode : {"ray", "shadow_map"}
+    lights : LightTable
+        The light alone (an area light: its sub-lights), no ambient.
+    """
+
+    label: str
+    kind: str
+    mode: str
+    lights: object
+
+
+@dataclass
+class Shadows:
+    """What one render needs to shadow its lights; built by :func:`prepare_shadows`.
+
+    Attributes
+    ----------
+    groups : list of ShadowGroup
+    geometry : Geometry
+    opacity : (nf,) float64
+        Each face's material opacity (a face lets ``1 - opacity`` through).
+    map_settings : ShadowMapSettings
+    stats : dict
+        Filled while shading: per light, samples tested, rays cast, samples shadowed.
+    seconds : float
+        Time spent finding visible fractions (not shading).
+    """
+
+    groups: list
+    geometry: object
+    opacity: np.ndarray
+    map_settings: object
+    stats: dict = field(default_factory=dict)
+    seconds: float = 0.0
+    _bvh: object = None
+    _maps: object = None
+
+    # ------------------------------------------------------------------ the fractions
+    @property
+    def offset(self) -> float:
+        """How far a shadow ray starts off its face (world units)."""
+        from renderlab.tolerances import TOL
+
+        v = np.asarray(self.geometry.vertices)
+        if not len(v):
+            return 0.0
+        scale = max(float(np.abs(v).max()), float(np.linalg.norm(np.ptp(v, axis=0))))
+        return TOL.shadow_offset * scale
+
+    def visibility(self, group: ShadowGroup, pts, nrm, own) -> tuple[np.ndarray, int]:
+        """(n,) float64 visible fraction of ``group`` at the points, and the rays cast
+        (0 for shadow maps)."""
+        if group.mode == "ray":
+            return self._rays(group, pts, nrm, own)
+        return self._from_maps(group, pts, nrm), 0
+
+    def _rays(self, group, pts, nrm, own):
+        from renderlab.shading.illumination import pack_lights
+        from renderlab.shadows.rays import group_visibility
+        from renderlab.visibility.ray_casting.bvh import scene_bvh
+
+        if self._bvh is None:
+            self._bvh = scene_bvh(self.geometry)
+            self.stats["bvh"] = {"nodes": self._bvh.n_nodes, "depth": self._bvh.depth,
+                                 "seconds": round(self._bvh.seconds, 6)}
+        b = self._bvh
+        _, points, dirs = pack_lights(group.lights)
+        out = np.empty(len(pts))
+        rays = group_visibility(pts, nrm, own, points, dirs,
+                                np.ascontiguousarray(self.geometry.vertices, np.float64),
+                                np.ascontiguousarray(self.geometry.faces, np.int32),
+                                np.ascontiguousarray(1.0 - self.opacity, np.float64),
+                                b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
+                                b.depth + 2, self.offset, out)
+        return out, int(rays)
+
+    def _from_maps(self, group, pts, nrm):
+        from renderlab.shadows.shadow_map import ShadowMaps
+
+        if self._maps is None:
+            self._maps = ShadowMaps(self.geometry, self.map_settings.size,
+                                    self.map_settings.pcf)
+        lights = group.lights
+        total = np.zeros(len(pts))
+        lit = np.zeros(len(pts))
+        for k in range(lights.n_point):
+            w = _point_weight(lights, k, pts, nrm)
+            on = w > 0
+            if on.any():
+                v = np.ones(len(pts))
+                v[on] = self._maps.point(lights.point_position[k], pts[on], nrm[on])
+                total += w
+                lit += w * v
+        for k in range(lights.n_directional):
+            d = np.asarray(lights.dir_direction[k], np.float64)
+            w = np.maximum(nrm @ -d, 0.0) * float(np.sum(lights.dir_intensity[k]))
+            on = w > 0
+            if on.any():
+                v = np.ones(len(pts))
+                v[on] = self._maps.directional(d, pts[on], nrm[on])
+                total += w
+                lit += w * v
+        out = np.ones(len(pts))
+        has = total > 0
+        out[has] = lit[has] / total[has]
+        self.stats["shadow_maps"] = dict(self._maps.stats)
+        return out
+
+    # ------------------------------------------------------------------ the correction
+    def wrap(self, shade_buffer):
+        """``shade_buffer`` (the shading stage's per-buffer function) with this render's
+        shadows taken out of what it returns."""
+        def shade_shadowed(frags, geometry, camera, materials, lights, specular, *, stats):
+            rgb = shade_buffer(frags, geometry, camera, materials, lights, specular,
+                               stats=stats)
+            return self._take_out(rgb, frags, geometry, camera, materials, specular,
+                                  shade_buffer)
+        return shade_shadowed
+
+    def _take_out(self, rgb, frags, geometry, camera, materials, specular, shade_buffer):
+        from renderlab.raster.fragments import FragmentBuffer
+
+        h, w, ns = frags.prim.shape
+        flat = np.flatnonzero(frags.prim.reshape(-1) >= 0)
+        if not len(flat):
+            return rgb
+        t0 = time.perf_counter()
+        pts, nrm, own = sample_frames(frags, geometry, camera, flat)
+        self.seconds += time.perf_counter() - t0
+        taken = np.zeros((h * w, 3))
+        for group in self.groups:
+            t0 = time.perf_counter()
+            vis, rays = self.visibility(group, pts, nrm, own)
+            self.seconds += time.perf_counter() - t0
+            need = vis < 1.0
+            st = self.stats.setdefault(group.label, {"type": group.kind, "mode": group.mode,
+                                                     "samples_tested": 0, "rays": 0,
+                                                     "samples_shadowed": 0,
+                                                     "samples_in_umbra": 0})
+            st["samples_tested"] += int(len(flat))
+            st["rays"] += rays
+            st["samples_shadowed"] += int(need.sum())
+            st["samples_in_umbra"] += int((vis <= 0.0).sum())
+            if not need.any():
+                continue
+            idx = flat[need]
+            dim = 1.0 - vis[need]
+            pixel, which = np.divmod(idx, ns)
+            for s in np.unique(which):
+                mine = which == s
+                prim = np.full(h * w, -1, np.int32)
+                prim[pixel[mine]] = frags.prim.reshape(-1)[idx[mine]]
+                one = FragmentBuffer(prim=prim.reshape(h, w, 1),
+                                     depth=np.ascontiguousarray(frags.depth[:, :, s:s + 1]),
+                                     bary=np.ascontiguousarray(frags.bary[:, :, s:s + 1]),
+                                     offsets=frags.offsets[s:s + 1])
+                alone = shade_buffer(one, geometry, camera, materials, group.lights,
+                                     specular, stats={})
+                np.add.at(taken, pixel[mine],
+                          dim[mine, None] * alone.reshape(-1, 3)[pixel[mine]])
+        out = rgb.reshape(-1, 3).astype(np.float64) - taken / ns
+        # rounding may leave -1 ulp where a light was the whole of the colour
+        return np.maximum(out, 0.0).astype(np.float32).reshape(h, w, 3) \
+            if taken.any() else rgb
+
+
+def _point_weight(lights, k, pts, nrm):
+    """(n,) float64: what point source ``k`` adds to the diffuse term at the points
+    (intensity x attenuation x emitter cosine x N.L), the ray kernel's weight."""
+    to = lights.point_position[k] - pts
+    d = np.linalg.norm(to, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        l = to / d[:, None]
+        a0, a1, a2 = lights.point_attenuation[k]
+        w = np.einsum("ij,ij->i", nrm, l) / (a0 + a1 * d + a2 * d * d)
+        e = lights.point_normal[k]
+        if e @ e > 0:
+            w = w * np.maximum(-(l @ e), 0.0)
+    w = np.where((d > 0) & (w > 0), w, 0.0)
+    return w * float(np.sum(lights.point_intensity[k]))
+
+
+def sample_frames(frags, geometry, camera, flat):
+    """The world point, the eye-side face normal and the face of the given samples.
+
+    Parameters
+    ----------
+    frags : FragmentBuffer
+    geometry : Geometry
+    camera : CameraModel
+    flat : (n,) int
+        Covered samples, as indices into ``frags.prim.reshape(-1)``.
+
+    Returns
+    -------
+    pts : (n, 3) float64
+    nrm : (n, 3) float64
+        Unit face normals, negated where the eye is behind the face's plane.
+    own : (n,) int32
+    """
+    own = np.ascontiguousarray(frags.prim.reshape(-1)[flat], np.int32)
+    b = frags.bary.reshape(-1, 2)[flat].astype(np.float64)
+    v = np.asarray(geometry.vertices, np.float64)
+    tri = np.asarray(geometry.faces, np.int64)[own]
+    p0 = v[tri[:, 0]]
+    pts = p0 + b[:, :1] * (v[tri[:, 1]] - p0) + b[:, 1:] * (v[tri[:, 2]] - p0)
+    nrm = np.asarray(geometry.face_normals, np.float64)[own]
+    if camera.perspective:
+        toward = np.asarray(camera.eye, np.float64) - p0
+    else:
+        toward = -np.asarray(camera.forward, np.float64)[None, :]
+    flip = np.einsum("ij,ij->i", nrm, np.broadcast_to(toward, nrm.shape)) < 0
+    nrm[flip] *= -1.0
+    return np.ascontiguousarray(pts), np.ascontiguousarray(nrm), own
+
+
+# --------------------------------------------------------------------------- the plan
+_CONVEX = {"sphere", "uv_sphere", "cube", "plane"}
+
+
+def _convex(obj) -> bool:
+    """The object's surface is convex (so never shadows itself where a light faces it)."""
+    shape = obj.shape
+    if shape.type in _CONVEX:
+        return True
+    if shape.type == "cylinder":
+        return bool(shape.caps)
+    if shape.type == "cone":
+        return bool(shape.cap)
+    return False
+
+
+def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, bool, str]:
+    """The render's shadowed lights, or None, and the plan's words for the shadow step.
+
+    Parameters
+    ----------
+    scene : Scene
+    geometry : Geometry
+    materials : MaterialTable
+    kept : sequence of bool
+        Per ``scene.lights``: the light may light a visible face
+        (:func:`renderlab.culling.reachable_lights`).
+
+    Returns
+    -------
+    shadows : Shadows or None
+        None where no light is shadowed.
+    ran : bool
+    why : str
+    """
+    from renderlab.scene.lights import light_table
+
+    asked, skipped, groups = [], [], []
+    for i, (light, keep) in enumerate(zip(scene.lights, kept)):
+        if light.type == "ambient":
+            continue
+        mode = light.shadows if light.shadows is not None else scene.render.shadows
+        if mode == "none":
+            continue
+        label = f"lights[{i}]"
+        asked.append(label)
+        if not keep:
+            skipped.append(f"{label}: lights no visible face")
+            continue
+        groups.append(ShadowGroup(label, light.type, mode, light_table([light])))
+    if not asked:
+        return None, False, "none: the course's local model casts no shadows"
+    if groups and len(scene.objects) == 1 and _convex(scene.objects[0]):
+        name = geometry.object_names[0]
+        skipped += [f"{g.label}: the scene's one object ({name}, a "
+                    f"{scene.objects[0].shape.type}) is convex, and a convex surface "
+                    f"shadows none of itself that a light faces" for g in groups]
+        groups = []
+    words = [f"{g.label} ({g.kind}): {'shadow rays' if g.mode == 'ray' else 'shadow maps'}"
+             for g in groups]
+    if skipped:
+        words.append("skipped " + "; ".join(skipped))
+    if not groups:
+        return None, False, "; ".join(words)
+    face_opacity = np.asarray(materials.opacity, np.float64)[
+        np.asarray(geometry.face_material, np.int64)]
+    return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map), True,
+            "; ".join(words))
