@@ -127,6 +127,17 @@ class Tolerances:
     #: and is far below a wrong term (a dropped Taylor coefficient changes highlights by
     #: percents).
     fast_phong_reference: float = 1e-6
+    #: Shadow maps: the slope-scaled bias grows with the receiver's depth gradient over the
+    #: map (tan of the angle between N and L on the map's axis), which is infinite at
+    #: grazing light. Capped at tan(85 deg): past it the bias would lift shadows off their
+    #: contact lines by tens of texels, while N.L < cos(85 deg) = 0.087 lights the point
+    #: at under a tenth of full strength anyway.
+    shadow_max_slope: float = 11.43
+    #: Shadow cube maps: the near plane as a fraction of the far one (when no geometry
+    #: bounds it from below). Geometry nearer the light than this is clipped and casts
+    #: nothing; far / near = 1e6 is far inside ``max_far_near`` (the depth test's
+    #: resolution), so depths at the far plane stay resolved to ~1e-10 relative.
+    shadow_near_fraction: float = 1e-6
 
 
 TOL = Tolerances()
