@@ -256,13 +256,18 @@ class ShadowMaps:
 
     @property
     def stats(self) -> dict:
-        """For run.json: the maps rendered, their size, filter and the bias of each."""
+        """For run.json: the maps rendered, their size, the bytes they hold, the filter and
+        the bias of each light's maps."""
         return {"size": self.size, "pcf": self.pcf, "filter": _FILTER,
                 "maps_rendered": sum(r["maps"] for r in self._records),
+                "bytes": sum(entry[0].nbytes for entry in self._maps.values()),
                 "bias_rule": _BIAS_RULE, "lights": [dict(r) for r in self._records]}
 
 
-@njit(cache=True)
+# inlined at numba-IR level: an out-of-line call per point costs as much as the lookup;
+# no division can be by zero (each divisor is checked or a positive constant), so
+# error_model="numpy" drops numba's per-division checks
+@njit(cache=True, inline="always", error_model="numpy")
 def _fraction(depth, frames, eye, cube, half, p, n, pcf, max_slope):
     """Visible fraction at point ``p`` with normal ``n`` (see the module docstring)."""
     size = depth.shape[1]
@@ -314,7 +319,7 @@ def _fraction(depth, frames, eye, cube, half, p, n, pcf, max_slope):
     return lit / (pcf * pcf)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _visible(depth, frames, eye, cube, half, points, normals, pcf, max_slope, out):
     for k in prange(points.shape[0]):
         out[k] = _fraction(depth, frames, eye, cube, half, points[k], normals[k], pcf,

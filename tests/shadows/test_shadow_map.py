@@ -18,7 +18,7 @@ from renderlab.errors import RenderlabError
 from renderlab.scene.build import build_geometry
 from renderlab.shadows import shadow_map
 from renderlab.shadows.shadow_map import ShadowMaps
-from tests.helpers import make_scene
+from tests.helpers import _triangle_hits, make_scene
 
 R_SPHERE, H_CENTRE, H_LIGHT = 1.0, 2.0, 3.0   # radius, centre height, light above centre
 PLANE = 24.0
@@ -179,6 +179,50 @@ def test_a_tessellated_sphere_does_not_shadow_its_lit_side(pcf):
     assert (sm.directional(d, pts[far], -face_n[far]) == 0).all()
 
 
+def _occluded(geometry, points, to_light):
+    """(n,) bool: the segment from each point along ``to_light`` ((n, 3), its length the
+    distance to the light) meets a triangle, brute force (Moller-Trumbore, numpy)."""
+    hit = np.zeros(len(points), bool)
+    v = geometry.vertices
+    for a, b, c in geometry.faces:
+        det, u, w, t = _triangle_hits(points, to_light, v[a], v[b], v[c])
+        hit |= (det != 0) & (u >= 0) & (w >= 0) & (u + w <= 1) & (t > 1e-9) & (t < 1)
+    return hit
+
+
+@pytest.mark.parametrize("light", ["point", "directional"])
+def test_shadows_of_a_tilted_torus_and_a_box_match_shadow_rays(light):
+    """Away from shadow edges (shadow rays from four points a few texels around agree)
+    the map's answer is the brute-force shadow ray's."""
+    g = build_geometry(make_scene([
+        {"name": "floor", "shape": {"type": "plane", "size": [12, 12]}},
+        {"name": "ring", "shape": {"type": "torus", "major": 1.5, "minor": 0.4,
+                                   "segments": 32, "rings": 12},
+         "transform": {"rotate": {"axis": [1, 0, 0], "angle": 30}, "translate": [0, 2, 0]}},
+        {"name": "box", "shape": {"type": "cube"},
+         "transform": {"scale": 0.5, "translate": [2, 1, 1]}}]))
+    size = 256
+    sm = ShadowMaps(g, size, 1)
+    pts = _floor_points(3000, 4.0, seed=3)
+    normals = np.tile(UP, (len(pts), 1))
+    if light == "point":
+        position = np.array([0.5, 5.0, 0.3])
+        vis = sm.point(position, pts, normals)
+        step = 4 * 2.0 * position[1] / size      # 4 texels of the -y face on the floor
+        rays = lambda q: position - q             # noqa: E731
+    else:
+        d = np.array([0.3, -1.0, 0.2])
+        vis = sm.directional(d, pts, normals)
+        d /= np.linalg.norm(d)
+        step = 4 * sm.stats["lights"][0]["bias"]["texel"] / -d[1]
+        rays = lambda q: np.tile(-d * 20.0, (len(q), 1))   # noqa: E731
+    shots = [_occluded(g, pts + off, rays(pts + off)) for off in
+             ([0, 0, 0], [step, 0, 0], [-step, 0, 0], [0, 0, step], [0, 0, -step])]
+    dark, bright = np.logical_and.reduce(shots), ~np.logical_or.reduce(shots)
+    assert dark.sum() > 100 and bright.sum() > 1000
+    assert (vis[dark] == 0).all() and (vis[bright] == 1).all()
+
+
 def test_maps_are_kept_per_light_and_reported(ball_over_floor):
     sm = ShadowMaps(ball_over_floor, 64, 2)
     pts = _floor_points(100, 3.0)
@@ -191,6 +235,7 @@ def test_maps_are_kept_per_light_and_reported(ball_over_floor):
     assert (first == again).all()
     stats = sm.stats
     assert stats["maps_rendered"] == 6 + 6 + 1
+    assert stats["bytes"] == 13 * 64 * 64 * 4
     assert [r["light"] for r in stats["lights"]] == ["point", "point", "directional"]
     assert stats["lights"][0]["bias"]["texel_per_unit_depth"] == 2.0 / 64
     # pcf 2: lit fractions come in quarters
