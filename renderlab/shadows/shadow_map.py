@@ -25,7 +25,9 @@ depth's rounding and rasterization, plus the receiver's slope across the distanc
 actually looked across. A convex mesh seen from a light lies behind each facet facing
 it, so with geometric normals its lit facets never shadow themselves; smooth shading
 normals deviate from the facets by up to the tessellation's angle and make the bound
-approximate near the terminator.
+approximate near the terminator. The price of a bias: an occluder less than the bias in
+front of a receiver (a thin wall at grazing light, the far side of a sphere near its
+terminator) does not shadow it.
 
 Percentage-closer filtering: a box of ``pcf x pcf`` texels, the block whose centre is
 nearest the point's projection (pcf = 1: the texel it falls in), each comparison weighted
@@ -33,8 +35,10 @@ equally; the visible fraction is the share of lit comparisons (multiples of 1 / 
 On a cube face the box is clamped to the face: within pcf / 2 texels of a cube edge it
 reads the edge texels again instead of the neighbouring face.
 
-Points whose N.L <= 0 (a light behind the surface, or a zero normal, or a point at the
-light) get visibility 1: the illumination model adds nothing from that light there, so no
+Geometry nearer a point light than its cube map's near plane (``TOL.shadow_near_fraction``
+of the far one) casts nothing; points outside the orthographic map (which covers every
+triangle) get visibility 1. Points whose N.L <= 0 (a light behind the surface, or a zero
+normal, or a point at the light) get visibility 1: the illumination model adds nothing from that light there, so no
 map is read for them.
 """
 
@@ -83,6 +87,10 @@ def _up_hint(direction):
     return hint
 
 
+def _whole(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
 def _check_points(points, normals, where: str):
     points = np.ascontiguousarray(points, np.float64)
     normals = np.ascontiguousarray(normals, np.float64)
@@ -106,12 +114,13 @@ class ShadowMaps:
     """
 
     def __init__(self, geometry, size: int, pcf: int):
-        if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
+        if not _whole(size) or size < 1:
             raise RenderlabError(f"shadow_map.size: a whole number of texels >= 1, not "
                                  f"{size!r}; 1024 is a common choice")
-        if isinstance(pcf, bool) or not isinstance(pcf, (int, np.integer)) or not 1 <= pcf <= size:
-            raise RenderlabError(f"shadow_map.pcf: a whole number of texels from 1 to the map's "
-                                 f"size {size}, not {pcf!r}; 1 is a single lookup, 3 a 3 x 3 box")
+        if not _whole(pcf) or not 1 <= pcf <= size:
+            raise RenderlabError(f"shadow_map.pcf: a whole number of texels from 1 to the "
+                                 f"map's size {size}, not {pcf!r}; 1 is a single lookup, 3 a "
+                                 f"3 x 3 box")
         self.geometry = geometry
         self.size = int(size)
         self.pcf = int(pcf)
