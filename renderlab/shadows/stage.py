@@ -271,6 +271,30 @@ def _convex(obj) -> bool:
     return False
 
 
+def _check_map_memory(groups, size: int) -> None:
+    """Refuse, before any map is drawn, shadow maps that would not fit: a render keeps
+    every map it draws (six float32 cube faces per point source), and an area light has
+    one cube per sub-light."""
+    from renderlab.errors import RenderlabError
+    from renderlab.plan import MEMORY_HEADROOM, _gb, available_memory
+
+    maps = [(g, 6 * g.lights.n_point + g.lights.n_directional) for g in groups
+            if g.mode == "shadow_map"]
+    need = sum(n for _, n in maps) * size * size * 4
+    if not maps or need == 0:
+        return
+    free, what = available_memory()
+    if need <= MEMORY_HEADROOM * free:
+        return
+    worst = max(maps, key=lambda gn: gn[1])[0]
+    raise RenderlabError(
+        f"render.shadow_map.size: {sum(n for _, n in maps)} shadow maps of {size}x{size} "
+        f"need about {_gb(need)}, more than {MEMORY_HEADROOM:.0%} of the {_gb(free)} "
+        f"available ({what}); {worst.label} ({worst.kind}, {worst.lights.n_point} "
+        f"source(s)) needs the most: give it shadows: ray, fewer samples, or a smaller "
+        f"render.shadow_map.size")
+
+
 def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, bool, str]:
     """The render's shadowed lights, or None, and the plan's words for the shadow step.
 
@@ -319,6 +343,7 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
         words.append("skipped " + "; ".join(skipped))
     if not groups:
         return None, False, "; ".join(words)
+    _check_map_memory(groups, scene.render.shadow_map.size)
     face_opacity = np.asarray(materials.opacity, np.float64)[
         np.asarray(geometry.face_material, np.int64)]
     return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map), True,
