@@ -16,8 +16,13 @@ parallel light that is simply whether (or how much of) it gets through. A source
 the face's plane (N.L <= 0) adds nothing and weighs nothing; where every source does, the
 fraction is 1 (nothing to take away).
 
-The walk is :mod:`renderlab.visibility.ray_casting`'s (the same boxes and slab test,
-:func:`~renderlab.visibility.ray_casting.bvh.slab`), stopping at the first opaque face;
+A ray is first held against the objects' boxes: one that enters none is unblocked with
+no walk of the tree (on a floor beside a few objects, most rays). The point's own object
+is left out where it cannot shadow the point: a plane never shadows itself, and a closed
+convex shape never shadows its outside (the segment between two points of its surface
+stays inside it). Otherwise the walk is :mod:`renderlab.visibility.ray_casting`'s (the
+same boxes and slab test, :func:`~renderlab.visibility.ray_casting.bvh.slab`), stopping
+at the first opaque face;
 the triangle test is Moller-Trumbore in float64 with closed inequalities, so a ray through
 an edge two occluder faces share is stopped by both, never slipping between.
 :mod:`renderlab.shadows.reference` is the same decision written plainly, over every face.
@@ -32,7 +37,7 @@ from numba import njit, prange
 
 from renderlab.visibility.ray_casting.bvh import slab
 
-__all__ = ["group_visibility", "ray_hits_face", "CHUNK"]
+__all__ = ["group_visibility", "ray_hits_face", "sample_frames_kernel", "CHUNK"]
 
 #: Points per parallel task: each task allocates one BVH walk stack.
 CHUNK = 256
@@ -68,12 +73,25 @@ def ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
 
 
 @njit(cache=True, inline="always")
-def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, verts, faces, passes, lo, hi, left,
-                 right, start, count, order, stack):
-    """The fraction of light the faces between ``o`` and ``o + tmax d`` let through."""
+def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, own_obj, safe, verts, faces, passes,
+                 face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count, order, stack):
+    """The fraction of light the faces between ``o`` and ``o + tmax d`` let through.
+
+    First the objects' boxes: a ray that enters none of them (its own object's left out
+    where that cannot shadow it, ``safe``) is unblocked without a walk of the tree; on a
+    floor beside a few objects that is most rays."""
     ix = 1.0 / dx if dx != 0.0 else np.inf
     iy = 1.0 / dy if dy != 0.0 else np.inf
     iz = 1.0 / dz if dz != 0.0 else np.inf
+    near = False
+    for o in range(obj_lo.shape[0]):
+        if safe and o == own_obj:
+            continue
+        if slab(obj_lo, obj_hi, o, ox, oy, oz, ix, iy, iz) < tmax:
+            near = True
+            break
+    if not near:
+        return 1.0
     through = 1.0
     stack[0] = 0
     top = 1
@@ -85,7 +103,7 @@ def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, verts, faces, passes, lo, hi
         if left[node] < 0:
             for k in range(start[node], start[node] + count[node]):
                 f = order[k]
-                if f == own:
+                if f == own or (safe and face_obj[f] == own_obj):
                     continue
                 if ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
                     through *= passes[f]
@@ -99,8 +117,9 @@ def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, verts, faces, passes, lo, hi
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, left, right,
-                     start, count, order, stack_size, offset, out):
+def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, passes,
+                     face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count, order,
+                     stack_size, offset, out):
     """The visible fraction of one light group at each point.
 
     Parameters
@@ -111,6 +130,11 @@ def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, 
         Unit face normals, turned to the side the eye sees.
     own : (n,) int32
         Each point's face (not tested against its own rays).
+    own_obj : (n,) int32
+        Each point's object.
+    safe : (n,) bool
+        The point's own object cannot shadow it (:func:`self_shadow_free`): its faces
+        are not tested either.
     points : (np, 12) float64
     dirs : (nd, 6) float64
         The group's lights, packed (:func:`renderlab.shading.illumination.pack_lights`).
@@ -118,6 +142,9 @@ def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, 
     faces : (nf, 3) int32
     passes : (nf,) float64
         ``1 - opacity`` of each face.
+    face_obj : (nf,) int32
+    obj_lo, obj_hi : (nobj, 3) float64
+        Each object's bounding box, grown by the BVH's pad.
     lo, hi, left, right, start, count, order :
         The BVH (:class:`~renderlab.visibility.ray_casting.bvh.Bvh`).
     stack_size : int
@@ -173,8 +200,8 @@ def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, 
                 if tmax <= 0.0:
                     continue
                 t = _transmitted(ox, oy, oz, tx / dist, ty / dist, tz / dist, tmax, own[u],
-                                 verts, faces, passes, lo, hi, left, right, start, count,
-                                 order, stack)
+                                 own_obj[u], safe[u], verts, faces, passes, face_obj, obj_lo,
+                                 obj_hi, lo, hi, left, right, start, count, order, stack)
                 cast += 1
                 total += w
                 lit += w * t
@@ -185,14 +212,53 @@ def group_visibility(pts, nrm, own, points, dirs, verts, faces, passes, lo, hi, 
                 if ndl <= 0.0 or w <= 0.0:
                     continue
                 t = _transmitted(px + offset * nx, py + offset * ny, pz + offset * nz, lx, ly,
-                                 lz, np.inf, own[u], verts, faces, passes, lo, hi, left,
-                                 right, start, count, order, stack)
+                                 lz, np.inf, own[u], own_obj[u], safe[u], verts, faces,
+                                 passes, face_obj, obj_lo, obj_hi, lo, hi, left, right,
+                                 start, count, order, stack)
                 cast += 1
                 total += w
                 lit += w * t
             out[u] = lit / total if total > 0.0 else 1.0
         rays[c] = cast
     return rays.sum()
+
+
+@njit(cache=True, parallel=True)
+def sample_frames_kernel(prim, bary, flat, verts, faces, fnorm, face_obj, obj_kind,
+                         perspective, eye, forward, pts, nrm, own, own_obj, safe):
+    """Each covered sample's point, eye-side face normal, face, object, and whether its
+    own object can shadow it.
+
+    ``prim`` (m,) int32 and ``bary`` (m, 2) float32 are the fragment buffer's, flattened;
+    ``flat`` (n,) int64 the covered samples; ``obj_kind`` (nobj,) int8 is 2 for a planar
+    object (it never shadows itself), 1 for a closed convex one (it never shadows its
+    outside), 0 otherwise. Outputs are (n, 3) float64, (n, 3) float64, (n,) int32,
+    (n,) int32, (n,) bool.
+    """
+    n = flat.shape[0]
+    for u in prange(n):
+        t = flat[u]
+        f = prim[t]
+        i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+        b1 = np.float64(bary[t, 0])
+        b2 = np.float64(bary[t, 1])
+        for c in range(3):
+            o = verts[i0, c]
+            pts[u, c] = o + b1 * (verts[i1, c] - o) + b2 * (verts[i2, c] - o)
+        nx, ny, nz = fnorm[f, 0], fnorm[f, 1], fnorm[f, 2]
+        if perspective:
+            side = (nx * (eye[0] - verts[i0, 0]) + ny * (eye[1] - verts[i0, 1])
+                    + nz * (eye[2] - verts[i0, 2]))
+        else:
+            side = -(nx * forward[0] + ny * forward[1] + nz * forward[2])
+        flip = side < 0.0
+        s = -1.0 if flip else 1.0
+        nrm[u, 0], nrm[u, 1], nrm[u, 2] = s * nx, s * ny, s * nz
+        own[u] = f
+        ob = face_obj[f]
+        own_obj[u] = ob
+        kind = obj_kind[ob]
+        safe[u] = kind == 2 or (kind == 1 and not flip)
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

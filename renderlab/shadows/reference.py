@@ -30,7 +30,8 @@ def _crossings(origin, direction, tmax, verts, faces):
     return (det != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < tmax)
 
 
-def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, offset):
+def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, offset,
+                               own_obj=None, safe=None, face_obj=None):
     """The visible fraction of one light group at each point, face by face.
 
     Parameters
@@ -46,6 +47,9 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
     opacity : (nf,) float
     offset : float
         The ray's start off the face, along the normal (world units).
+    own_obj, safe : (n,) int and (n,) bool, optional
+        Each point's object, and whether that object cannot shadow it: its faces are
+        then not tested (``face_obj`` (nf,) int: each face's object).
 
     Returns
     -------
@@ -88,7 +92,10 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
                     continue
                 direction, tmax = l, np.inf
             hit = _crossings(o, direction, tmax, verts, faces)
-            hit[own[i]] = False
+            if own[i] >= 0:
+                hit[own[i]] = False
+            if safe is not None and safe[i]:
+                hit[np.asarray(face_obj) == own_obj[i]] = False
             total += w
             lit += w * np.prod(passes[hit])
         out[i] = lit / total if total > 0 else 1.0

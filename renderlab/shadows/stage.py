@@ -21,12 +21,13 @@ turned to the side the eye sees (the shading methods' two-sided rule).
 
 from __future__ import annotations
 
+import hashlib
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ShadowGroup", "Shadows", "prepare_shadows", "sample_frames"]
+__all__ = ["ShadowGroup", "Shadows", "prepare_shadows", "sample_frames", "object_kinds"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,9 @@ class Shadows:
     opacity : (nf,) float64
         Each face's material opacity (a face lets ``1 - opacity`` through).
     map_settings : ShadowMapSettings
+    object_kind : (nobj,) int8
+        2 for a planar object, 1 for a closed convex one, 0 for any other
+        (:func:`object_kinds`): what a ray from the object's own points may skip.
     stats : dict
         Filled while shading: per light, samples tested, rays cast, samples shadowed.
     seconds : float
@@ -71,9 +75,11 @@ class Shadows:
     geometry: object
     opacity: np.ndarray
     map_settings: object
+    object_kind: np.ndarray = None
     stats: dict = field(default_factory=dict)
     seconds: float = 0.0
     _bvh: object = None
+    _boxes: tuple = None
     _maps: object = None
 
     # ------------------------------------------------------------------ the fractions
@@ -88,29 +94,55 @@ class Shadows:
         scale = max(float(np.abs(v).max()), float(np.linalg.norm(np.ptp(v, axis=0))))
         return TOL.shadow_offset * scale
 
-    def visibility(self, group: ShadowGroup, pts, nrm, own) -> tuple[np.ndarray, int]:
-        """(n,) float64 visible fraction of ``group`` at the points, and the rays cast
-        (0 for shadow maps)."""
+    def visibility(self, group: ShadowGroup, frames) -> tuple[np.ndarray, int]:
+        """(n,) float64 visible fraction of ``group`` at the points of ``frames``
+        (:func:`sample_frames`), and the rays cast (0 for shadow maps)."""
         if group.mode == "ray":
-            return self._rays(group, pts, nrm, own)
-        return self._from_maps(group, pts, nrm), 0
+            return self._rays(group, *frames)
+        return self._from_maps(group, frames[0], frames[1]), 0
 
-    def _rays(self, group, pts, nrm, own):
+    def _object_boxes(self):
+        """(nobj, 3) float64 lower and upper corners of each object's faces' box, grown
+        as the BVH's boxes are."""
+        from renderlab.visibility.ray_casting.bvh import PAD
+
+        g = self.geometry
+        nobj = len(g.object_names)
+        lo = np.full((nobj, 3), np.inf)
+        hi = np.full((nobj, 3), -np.inf)
+        corners = np.asarray(g.vertices, np.float64)[np.asarray(g.faces, np.int64)]
+        obj = np.asarray(g.face_object, np.int64)
+        np.minimum.at(lo, obj, corners.min(axis=1))
+        np.maximum.at(hi, obj, corners.max(axis=1))
+        v = np.asarray(g.vertices, np.float64)
+        pad = PAD * max(float(np.abs(v).max() + np.ptp(v, axis=0).max()), 1e-300)
+        return np.ascontiguousarray(lo - pad), np.ascontiguousarray(hi + pad)
+
+    def _rays(self, group, pts, nrm, own, own_obj, safe):
         from renderlab.shading.illumination import pack_lights
         from renderlab.shadows.rays import group_visibility
         from renderlab.visibility.ray_casting.bvh import scene_bvh
 
         if self._bvh is None:
             self._bvh = scene_bvh(self.geometry)
+            from renderlab.scene.derived import derived
+
+            # the boxes depend on which object each face is in, too
+            split = hashlib.blake2b(np.ascontiguousarray(self.geometry.face_object, np.int32),
+                                    digest_size=12).hexdigest()
+            self._boxes = derived(self.geometry, f"object_boxes {split}",
+                                  lambda g: self._object_boxes())
             self.stats["bvh"] = {"nodes": self._bvh.n_nodes, "depth": self._bvh.depth,
                                  "seconds": round(self._bvh.seconds, 6)}
         b = self._bvh
+        g = self.geometry
         _, points, dirs = pack_lights(group.lights)
         out = np.empty(len(pts))
-        rays = group_visibility(pts, nrm, own, points, dirs,
-                                np.ascontiguousarray(self.geometry.vertices, np.float64),
-                                np.ascontiguousarray(self.geometry.faces, np.int32),
+        rays = group_visibility(pts, nrm, own, own_obj, safe, points, dirs,
+                                np.ascontiguousarray(g.vertices, np.float64),
+                                np.ascontiguousarray(g.faces, np.int32),
                                 np.ascontiguousarray(1.0 - self.opacity, np.float64),
+                                np.ascontiguousarray(g.face_object, np.int32), *self._boxes,
                                 b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
                                 b.depth + 2, self.offset, out)
         return out, int(rays)
@@ -166,12 +198,13 @@ class Shadows:
         if not len(flat):
             return rgb
         t0 = time.perf_counter()
-        pts, nrm, own = sample_frames(frags, geometry, camera, flat)
+        frames = sample_frames(frags, geometry, camera, flat, self.object_kind)
         self.seconds += time.perf_counter() - t0
         taken = np.zeros((h * w, 3))
+        touched = np.zeros(h * w, np.bool_)
         for group in self.groups:
             t0 = time.perf_counter()
-            vis, rays = self.visibility(group, pts, nrm, own)
+            vis, rays = self.visibility(group, frames)
             self.seconds += time.perf_counter() - t0
             need = vis < 1.0
             st = self.stats.setdefault(group.label, {"type": group.kind, "mode": group.mode,
@@ -197,12 +230,15 @@ class Shadows:
                                      offsets=frags.offsets[s:s + 1])
                 alone = shade_buffer(one, geometry, camera, materials, group.lights,
                                      specular, stats={})
-                np.add.at(taken, pixel[mine],
-                          dim[mine, None] * alone.reshape(-1, 3)[pixel[mine]])
-        out = rgb.reshape(-1, 3).astype(np.float64) - taken / ns
+                at = pixel[mine]  # one sample position: each pixel at most once
+                taken[at] += dim[mine, None] * alone.reshape(-1, 3)[at]
+                touched[at] = True
+        if not touched.any():
+            return rgb
+        out = rgb.reshape(-1, 3).copy()
         # rounding may leave -1 ulp where a light was the whole of the colour
-        return np.maximum(out, 0.0).astype(np.float32).reshape(h, w, 3) \
-            if taken.any() else rgb
+        out[touched] = np.maximum(out[touched] - taken[touched] / ns, 0.0)
+        return out.reshape(h, w, 3)
 
 
 def _point_weight(lights, k, pts, nrm):
@@ -221,8 +257,8 @@ def _point_weight(lights, k, pts, nrm):
     return w * float(np.sum(lights.point_intensity[k]))
 
 
-def sample_frames(frags, geometry, camera, flat):
-    """The world point, the eye-side face normal and the face of the given samples.
+def sample_frames(frags, geometry, camera, flat, object_kind=None):
+    """The world point, the eye-side face normal, the face and object of given samples.
 
     Parameters
     ----------
@@ -231,28 +267,38 @@ def sample_frames(frags, geometry, camera, flat):
     camera : CameraModel
     flat : (n,) int
         Covered samples, as indices into ``frags.prim.reshape(-1)``.
+    object_kind : (nobj,) int8, optional
+        :func:`object_kinds`; None: every object may shadow itself.
 
     Returns
     -------
     pts : (n, 3) float64
+        The face's corners weighted by the sample's barycentrics.
     nrm : (n, 3) float64
         Unit face normals, negated where the eye is behind the face's plane.
     own : (n,) int32
+    own_obj : (n,) int32
+    safe : (n,) bool
+        The sample's own object cannot shadow it.
     """
-    own = np.ascontiguousarray(frags.prim.reshape(-1)[flat], np.int32)
-    b = frags.bary.reshape(-1, 2)[flat].astype(np.float64)
-    v = np.asarray(geometry.vertices, np.float64)
-    tri = np.asarray(geometry.faces, np.int64)[own]
-    p0 = v[tri[:, 0]]
-    pts = p0 + b[:, :1] * (v[tri[:, 1]] - p0) + b[:, 1:] * (v[tri[:, 2]] - p0)
-    nrm = np.asarray(geometry.face_normals, np.float64)[own]
-    if camera.perspective:
-        toward = np.asarray(camera.eye, np.float64) - p0
-    else:
-        toward = -np.asarray(camera.forward, np.float64)[None, :]
-    flip = np.einsum("ij,ij->i", nrm, np.broadcast_to(toward, nrm.shape)) < 0
-    nrm[flip] *= -1.0
-    return np.ascontiguousarray(pts), np.ascontiguousarray(nrm), own
+    from renderlab.shading.illumination import pack_camera
+    from renderlab.shadows.rays import sample_frames_kernel
+
+    n = len(flat)
+    perspective, eye, forward = pack_camera(camera)
+    kind = (np.zeros(len(geometry.object_names), np.int8) if object_kind is None
+            else np.ascontiguousarray(object_kind, np.int8))
+    out = (np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int32), np.empty(n, np.int32),
+           np.empty(n, np.bool_))
+    sample_frames_kernel(np.ascontiguousarray(frags.prim, np.int32).reshape(-1),
+                         np.ascontiguousarray(frags.bary, np.float32).reshape(-1, 2),
+                         np.ascontiguousarray(flat, np.int64),
+                         np.ascontiguousarray(geometry.vertices, np.float64),
+                         np.ascontiguousarray(geometry.faces, np.int32),
+                         np.ascontiguousarray(geometry.face_normals, np.float64),
+                         np.ascontiguousarray(geometry.face_object, np.int32), kind,
+                         perspective, eye, forward, *out)
+    return out
 
 
 # --------------------------------------------------------------------------- the plan
@@ -269,6 +315,19 @@ def _convex(obj) -> bool:
     if shape.type == "cone":
         return bool(shape.cap)
     return False
+
+
+def object_kinds(scene, geometry) -> np.ndarray:
+    """(nobj,) int8: 2 for a plane, which shadows nothing of itself; 1 for a closed convex
+    shape, whose outside it does not shadow (a segment between two points of a convex
+    body's surface stays inside the body); 0 for every other object, which may."""
+    kinds = np.zeros(len(scene.objects), np.int8)
+    for i, obj in enumerate(scene.objects):
+        if obj.shape.type == "plane":
+            kinds[i] = 2
+        elif _convex(obj) and bool(geometry.object_closed[i]):
+            kinds[i] = 1
+    return kinds
 
 
 def _check_map_memory(groups, size: int) -> None:
@@ -346,5 +405,5 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
     _check_map_memory(groups, scene.render.shadow_map.size)
     face_opacity = np.asarray(materials.opacity, np.float64)[
         np.asarray(geometry.face_material, np.int64)]
-    return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map), True,
-            "; ".join(words))
+    return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map,
+                    object_kinds(scene, geometry)), True, "; ".join(words))

@@ -33,16 +33,23 @@ def _ball_scene(lights, shadows="ray", subdivisions=4, **render):
         64, 48, render={"shadows": shadows, **render})
 
 
-def _visibility(geometry, lights, pts, nrm, own=None, opacity=None):
+def _visibility(geometry, lights, pts, nrm, own=None, opacity=None, own_obj=None, safe=None):
+    from renderlab.shadows.stage import Shadows
+
     b = build_bvh(geometry.vertices, geometry.faces)
     _, points, dirs = pack_lights(light_table(lights))
-    nf = len(geometry.faces)
+    nf, n = len(geometry.faces), len(pts)
     passes = np.zeros(nf) if opacity is None else 1.0 - np.asarray(opacity, np.float64)
-    own = np.full(len(pts), -1, np.int32) if own is None else own
-    out = np.empty(len(pts))
+    own = np.full(n, -1, np.int32) if own is None else own
+    own_obj = np.full(n, -1, np.int32) if own_obj is None else own_obj
+    safe = np.zeros(n, np.bool_) if safe is None else safe
+    boxes = Shadows([], geometry, np.ones(nf), None)._object_boxes()
+    out = np.empty(n)
     group_visibility(np.ascontiguousarray(pts, np.float64), np.ascontiguousarray(nrm, np.float64),
-                     own, points, dirs, np.ascontiguousarray(geometry.vertices, np.float64),
-                     np.ascontiguousarray(geometry.faces, np.int32), passes, b.lo, b.hi,
+                     own, own_obj, safe, points, dirs,
+                     np.ascontiguousarray(geometry.vertices, np.float64),
+                     np.ascontiguousarray(geometry.faces, np.int32), passes,
+                     np.ascontiguousarray(geometry.face_object, np.int32), *boxes, b.lo, b.hi,
                      b.left, b.right, b.start, b.count, b.order, b.depth + 2, 1e-6, out)
     return out
 
@@ -100,11 +107,14 @@ def test_the_kernel_equals_the_face_by_face_reference():
     nrm = rng.normal(size=(400, 3))
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     own = rng.integers(-1, len(geometry.faces), 400).astype(np.int32)
+    own_obj = rng.integers(0, 2, 400).astype(np.int32)
+    safe = rng.random(400) < 0.5
     opacity = rng.choice([1.0, 0.5, 0.25], len(geometry.faces))
     for light in scene.lights:
-        got = _visibility(geometry, [light], pts, nrm, own, opacity)
+        got = _visibility(geometry, [light], pts, nrm, own, opacity, own_obj, safe)
         want = group_visibility_reference(pts, nrm, own, light_table([light]),
-                                          geometry.vertices, geometry.faces, opacity, 1e-6)
+                                          geometry.vertices, geometry.faces, opacity, 1e-6,
+                                          own_obj, safe, geometry.face_object)
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
         assert 0.0 < got.mean() < 1.0  # some points shadowed, some lit: the test can fail
 
