@@ -5,7 +5,8 @@ The hash covers everything that changes the reference image: the geometry's arra
 rectangle), objects (shapes and transforms: ``analytic`` reads them), camera, image size
 and background, the specular model, ``scene.reference`` (kind, spp, variant, max_depth),
 ``render.depth_cue`` when it is set (the reference applies the same
-blend to its own depth; an unset cue adds nothing, so older hashes stay valid),
+blend to its own depth; an unset cue adds nothing, so older hashes stay valid), the lights
+that cast shadows when any does (the textbook reference casts shadow rays to them),
 :data:`CONVENTIONS_VERSION` and the mitsuba / drjit versions. It leaves out what only
 renderlab's own render reads (visibility method, shading method, samples, outputs).
 
@@ -147,6 +148,7 @@ def _light(light) -> dict:
     d = _dump(light)
     if d.get("type") == "area":
         d.pop("samples", None)
+    d.pop("shadows", None)  # how renderlab finds shadows; whether: see _hash_inputs
     return d
 
 
@@ -171,6 +173,12 @@ def _hash_inputs(scene) -> dict:
               "specular": scene.render.specular, "reference": _dump(scene.reference)}
     if scene.render.depth_cue is not None:  # only when set: unset scenes keep their hash
         inputs["depth_cue"] = _dump(scene.render.depth_cue)
+    from renderlab.reference.convert import shadow_mode
+
+    shadowed = [i for i, light in enumerate(scene.lights)
+                if light.type != "ambient" and shadow_mode(scene, light) != "none"]
+    if shadowed:  # the textbook reference casts shadow rays to these lights
+        inputs["shadowed_lights"] = shadowed
     return inputs
 
 

@@ -210,16 +210,19 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
     mats = [scene.materials[o.material] for o in scene.objects]
     amb = np.zeros(3)
     pts, dirs, areas = [], [], []
+    shadowed = {"point": [], "directional": [], "area": []}
     for light in scene.lights:
         if light.type == "ambient":
             amb += light.intensity
-        elif light.type == "point":
+            continue
+        if light.type == "point":
             pts.append((light.position, light.intensity, light.attenuation, (0.0, 0.0, 0.0)))
         elif light.type == "directional":
             d = np.asarray(light.direction, float)
             dirs.append((d / np.linalg.norm(d), light.intensity))
         elif light.type == "area":
             areas.append((light.center, light.u, light.v, light.radiance))
+        shadowed[light.type].append(shadow_mode(scene, light) != "none")
 
     def cols(rows, k):
         return [np.asarray([r[j] for r in rows], float).reshape(-1, 3) for j in range(k)]
@@ -237,7 +240,16 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
         specular=scene.render.specular,
         point_position=pp, point_intensity=pi_, point_attenuation=pa, point_normal=pn,
         dir_direction=dd, dir_intensity=di,
-        area_center=ac, area_u=au, area_v=av, area_radiance=ar)
+        area_center=ac, area_u=au, area_v=av, area_radiance=ar,
+        point_shadowed=np.asarray(shadowed["point"], bool),
+        dir_shadowed=np.asarray(shadowed["directional"], bool),
+        area_shadowed=np.asarray(shadowed["area"], bool))
+
+
+def shadow_mode(scene, light) -> str:
+    """The light's shadow mode: its own ``shadows``, else ``render.shadows``."""
+    own = getattr(light, "shadows", None)
+    return own if own is not None else scene.render.shadows
 
 
 # --------------------------------------------------------------------------- scene

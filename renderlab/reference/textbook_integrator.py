@@ -1,4 +1,5 @@
-"""The course's local illumination model as an unshadowed Mitsuba integrator.
+"""The course's local illumination model as a Mitsuba integrator, with shadow rays where
+the scene asks for shadows.
 
 At the first hit of each camera ray::
 
@@ -10,8 +11,11 @@ the viewer sees the back of the geometric surface (two-sided lighting decided pe
 renderlab's Gouraud / Phong shading do: a smooth normal tilting away from the eye near a
 silhouette is not flipped on its own), spec = 1 where N.L > 0 for shininess 0, and
 V from the point to the eye (``-ray.d``: the constant view direction for orthographic
-cameras). There are no shadow rays and no Mitsuba emitters: the integrator evaluates the
-lights itself from plain tables, so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
+cameras). Lights the scene shadows (``render.shadows`` or a light's own, either mode)
+count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``; every
+surface is opaque to it, and an area light's ray goes to its own sample point); the
+others are unshadowed, the course's local model. There are no Mitsuba emitters: the
+integrator evaluates the lights itself from plain tables, so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
 is exact and no pi conversion is involved. Area lights are integrated by Monte Carlo over
 the rectangle (``L A cos_light / d^2`` per sample), i.e. the limit of the course's
 sub-light grid. Surfaces with opacity a < 1 composite ``a F + (1 - a) B`` over the surfaces
@@ -55,6 +59,9 @@ class TextbookSetup:
         Unit direction the light travels; IL.
     area_center, area_u, area_v, area_radiance : (na, 3) float
         Rectangles centre +- u/2 +- v/2 emitting radiance L toward u x v.
+    point_shadowed, dir_shadowed, area_shadowed : (np,), (nd,), (na,) bool
+        The lights a shadow ray is cast to (the scene's ``shadows``, whichever mode):
+        each one's term counts only where the ray reaches it. Empty: none.
     """
 
     ambient: np.ndarray
@@ -74,6 +81,9 @@ class TextbookSetup:
     area_u: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     area_v: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     area_radiance: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    point_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    dir_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    area_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
     @property
     def layers(self) -> int:
@@ -160,9 +170,18 @@ def _make_class(mi, dr):
                              dr.power(dr.maximum(x, 1e-30), shin), mi.Float(0.0))
             return kd * dr.maximum(ndl, 0.0) + ks * spec
 
-        def _illuminate(self, si, ray, sampler, valid, mat):
-            """I at one hit: ambient + every light, unshadowed."""
+        def _reaches(self, scene, si, target, valid, directional=False):
+            """1 where a shadow ray from the hit reaches ``target`` (a point, or for a
+            parallel source the direction towards it), else 0."""
+            ray = si.spawn_ray(target) if directional else si.spawn_ray_to(target)
+            return dr.select(scene.ray_test(ray, valid), mi.Float(0.0), mi.Float(1.0))
+
+        def _illuminate(self, si, ray, sampler, valid, mat, scene=None):
+            """I at one hit: ambient + every light, shadowed where the setup says."""
             st = self.setup
+            shadowed_p = list(st.point_shadowed) or [False] * len(st.point_position)
+            shadowed_d = list(st.dir_shadowed) or [False] * len(st.dir_direction)
+            shadowed_a = list(st.area_shadowed) or [False] * len(st.area_center)
             ka, kd, ks, shin = mat[:4]
             v = -mi.Vector3f(ray.d)
             n = mi.Vector3f(si.sh_frame.n)
@@ -172,8 +191,8 @@ def _make_class(mi, dr):
             n = dr.select(dr.dot(mi.Vector3f(si.n), v) < 0, -n, n)
             p = mi.Point3f(si.p)
             result = _c(st.ambient) * ka
-            for pos, il, att, nl in zip(st.point_position, st.point_intensity,
-                                        st.point_attenuation, st.point_normal):
+            for pos, il, att, nl, sh in zip(st.point_position, st.point_intensity,
+                                            st.point_attenuation, st.point_normal, shadowed_p):
                 lv = _v(pos) - p
                 d2 = dr.squared_norm(lv)
                 d = dr.sqrt(d2)
@@ -183,10 +202,16 @@ def _make_class(mi, dr):
                                                 + float(att[2]) * d2), mi.Float(0.0))
                 if np.any(nl != 0):
                     fatt = fatt * dr.maximum(dr.dot(dr.normalize(_v(nl)), -l), 0.0)
+                if sh:
+                    fatt = fatt * self._reaches(scene, si, mi.Point3f(_v(pos)), valid)
                 result += _c(il) * fatt * self._shade(n, l, v, kd, ks, shin)
-            for dirn, il in zip(st.dir_direction, st.dir_intensity):
-                result += _c(il) * self._shade(n, -_v(dirn), v, kd, ks, shin)
-            for c, u, w, rad in zip(st.area_center, st.area_u, st.area_v, st.area_radiance):
+            for dirn, il, sh in zip(st.dir_direction, st.dir_intensity, shadowed_d):
+                term = _c(il) * self._shade(n, -_v(dirn), v, kd, ks, shin)
+                if sh:
+                    term = term * self._reaches(scene, si, -_v(dirn), valid, True)
+                result += term
+            for c, u, w, rad, sh in zip(st.area_center, st.area_u, st.area_v,
+                                        st.area_radiance, shadowed_a):
                 normal = np.cross(u, w)
                 area = float(np.linalg.norm(normal))
                 s2 = sampler.next_2d(valid)
@@ -195,6 +220,8 @@ def _make_class(mi, dr):
                 d2 = dr.squared_norm(lv)
                 l = lv / dr.sqrt(d2)
                 cos_l = dr.maximum(dr.dot(_v(normal / area), -l), 0.0)
+                if sh:
+                    cos_l = cos_l * self._reaches(scene, si, mi.Point3f(x), valid)
                 result += _c(rad) * (area * cos_l / d2) * self._shade(n, l, v, kd, ks, shin)
             return result
 
@@ -212,7 +239,7 @@ def _make_class(mi, dr):
                     break
                 mat = self._material(si, hit)
                 a = mat[4]
-                shade = self._illuminate(si, ray, sampler, hit, mat)
+                shade = self._illuminate(si, ray, sampler, hit, mat, scene)
                 result += dr.select(hit, trans * a * shade, mi.Color3f(0.0))
                 trans = dr.select(hit, trans * (1.0 - a), trans)
                 alive = hit & (a < 1.0)
