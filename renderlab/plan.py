@@ -172,6 +172,9 @@ def _shadow_step(scene) -> Step:
              for i, light in enumerate(scene.lights) if light.type != "ambient"]
     shadowed = [f"{label} by {'shadow rays' if mode == 'ray' else 'shadow maps'}"
                 for label, mode in modes if mode != "none"]
+    ao = scene.render.ambient_occlusion
+    if ao is not None:
+        shadowed.append(f"the ambient term by {ao.rays} hemisphere ray(s) a sample")
     if not shadowed:
         return Step("shadows", False, "none: the course's local model casts no shadows")
     return Step("shadows", True, ", ".join(shadowed) + " (lights that cannot be shadowed "

@@ -136,6 +136,8 @@ EXAMPLES: dict[str, Any] = {
     "RenderSettings.samples": 4,
     "RenderSettings.shadows": "ray",
     "ShadowMapSettings.size": 2048,
+    "AmbientOcclusion.rays": 64,
+    "AmbientOcclusion.distance": 2.0,
     "ShadowMapSettings.pcf": 5,
     "PointLight.shadows": "shadow_map",
     "DirectionalLight.shadows": "none",
@@ -1018,6 +1020,7 @@ def _plan_sections(w: _Writer) -> None:
     w.plan(schema.RenderSettings, "render")
     w.plan(schema.DepthCue, "render.depth_cue")
     w.plan(schema.ShadowMapSettings, "render.shadow_map")
+    w.plan(schema.AmbientOcclusion, "render.ambient_occlusion")
     for name, model in _option_models().items():
         w.plan(model, f"render.{name}")
     w.plan(_methods_key(VISIBILITY), "Visibility methods")
@@ -1090,7 +1093,8 @@ def generate() -> str:
     out = _intro() + _complete_example() + _not_in_format()
 
     # the nested blocks' examples first: their parents' examples are made of them
-    for cls in (schema.Rotation, schema.Transform, schema.DepthCue, schema.ShadowMapSettings):
+    for cls in (schema.Rotation, schema.Transform, schema.DepthCue, schema.ShadowMapSettings,
+                schema.AmbientOcclusion):
         w.composite(cls)
     options = {name: w.composite(model) for name, model in _option_models().items()}
 
@@ -1140,6 +1144,9 @@ def generate() -> str:
                   [f"depth_cue: {_flow(w.composites[schema.DepthCue])}"])
     out += _block(w, 3, schema.ShadowMapSettings, "render.shadow_map", "shadow maps",
                   [f"shadow_map: {_flow(w.composites[schema.ShadowMapSettings])}"])
+    out += _block(w, 3, schema.AmbientOcclusion, "render.ambient_occlusion",
+                  "ambient occlusion",
+                  [f"ambient_occlusion: {_flow(w.composites[schema.AmbientOcclusion])}"])
     for name, model in _option_models().items():
         method = VISIBILITY[name] if name in VISIBILITY else SHADING[name]
         more = _docstring(model)

@@ -473,6 +473,17 @@ class ShadowMapSettings(_Model):
     pcf: int = Field(3, ge=1, le=15)
 
 
+class AmbientOcclusion(_Model):
+    """Ambient occlusion: the ambient term Ia Ka at a point is scaled by the fraction of its
+    hemisphere that no surface hides, so creases and contact regions darken and the ambient
+    light behaves as a constant sky would."""
+
+    #: Hemisphere rays per sample, cosine-weighted and stratified.
+    rays: int = Field(16, ge=1, le=4096)
+    #: How far a surface may be and still hide the sky (world units); unset, any distance.
+    distance: Optional[float] = Field(None, gt=0, allow_inf_nan=False)
+
+
 # --------------------------------------------------------------------------- lights
 class AmbientLight(_Model):
     """The course's ambient term Ia: light from everywhere, added as Ia Ka to every
@@ -625,6 +636,9 @@ class RenderSettings(_Model):
     shadows: ShadowMode = "none"
     #: The maps of ``shadows: shadow_map``.
     shadow_map: ShadowMapSettings = Field(default_factory=ShadowMapSettings)
+    #: Occlude the ambient term by hemisphere rays through the scene's BVH (see ambient
+    #: occlusion); unset, the course's constant ambient term.
+    ambient_occlusion: Optional[AmbientOcclusion] = None
 
     @classmethod
     def extra_fields(cls) -> dict:
@@ -668,6 +682,10 @@ class RenderSettings(_Model):
 
     @model_validator(mode="after")
     def _shadows_need_depth(self):
+        if self.ambient_occlusion is not None and self.visibility == "backface_only":
+            raise ValueError("ambient_occlusion needs a visible-surface method; "
+                             "backface_only only removes back faces: pick another "
+                             "render.visibility or leave ambient_occlusion unset")
         if self.shadows != "none" and self.visibility == "backface_only":
             raise ValueError(f"shadows: {self.shadows} needs a visible-surface method; "
                              f"backface_only only removes back faces, so which surface a "

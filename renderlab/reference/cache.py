@@ -179,6 +179,8 @@ def _hash_inputs(scene) -> dict:
                 if light.type != "ambient" and shadow_mode(scene, light) != "none"]
     if shadowed:  # the textbook reference casts shadow rays to these lights
         inputs["shadowed_lights"] = shadowed
+    if scene.render.ambient_occlusion is not None:  # and hides the ambient term
+        inputs["ambient_occlusion_distance"] = scene.render.ambient_occlusion.distance
     return inputs
 
 

@@ -243,7 +243,15 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
         area_center=ac, area_u=au, area_v=av, area_radiance=ar,
         point_shadowed=np.asarray(shadowed["point"], bool),
         dir_shadowed=np.asarray(shadowed["directional"], bool),
-        area_shadowed=np.asarray(shadowed["area"], bool))
+        area_shadowed=np.asarray(shadowed["area"], bool),
+        occlusion_distance=_occlusion_distance(scene))
+
+
+def _occlusion_distance(scene):
+    ao = scene.render.ambient_occlusion
+    if ao is None:
+        return None
+    return float("inf") if ao.distance is None else float(ao.distance)
 
 
 def shadow_mode(scene, light) -> str:

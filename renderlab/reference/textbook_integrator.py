@@ -15,7 +15,8 @@ cameras). Lights the scene shadows (``render.shadows`` or a light's own, either 
 count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``; every
 surface is opaque to it, and an area light's ray goes to its own sample point); the
 others are unshadowed, the course's local model. There are no Mitsuba emitters: the
-integrator evaluates the lights itself from plain tables, so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
+integrator evaluates the lights itself from plain tables (and, with ambient occlusion, hides
+the ambient term where a cosine-weighted ray meets a surface), so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
 is exact and no pi conversion is involved. Area lights are integrated by Monte Carlo over
 the rectangle (``L A cos_light / d^2`` per sample), i.e. the limit of the course's
 sub-light grid. Surfaces with opacity a < 1 composite ``a F + (1 - a) B`` over the surfaces
@@ -62,6 +63,11 @@ class TextbookSetup:
     point_shadowed, dir_shadowed, area_shadowed : (np,), (nd,), (na,) bool
         The lights a shadow ray is cast to (the scene's ``shadows``, whichever mode):
         each one's term counts only where the ray reaches it. Empty: none.
+    occlusion_distance : float or None
+        With ``render.ambient_occlusion``: the ambient term counts only where a
+        cosine-weighted ray about the (eye-side) geometric normal meets nothing this near
+        (inf: nothing at all); one ray per sample, so the spp average is the occlusion.
+        None: the course's constant ambient term.
     """
 
     ambient: np.ndarray
@@ -84,6 +90,7 @@ class TextbookSetup:
     point_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     dir_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     area_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    occlusion_distance: float | None = None
 
     @property
     def layers(self) -> int:
@@ -191,6 +198,15 @@ def _make_class(mi, dr):
             n = dr.select(dr.dot(mi.Vector3f(si.n), v) < 0, -n, n)
             p = mi.Point3f(si.p)
             result = _c(st.ambient) * ka
+            if st.occlusion_distance is not None:
+                ng = mi.Vector3f(si.n)
+                ng = dr.select(dr.dot(ng, v) < 0, -ng, ng)
+                local = mi.warp.square_to_cosine_hemisphere(sampler.next_2d(valid))
+                ray_ao = si.spawn_ray(mi.Frame3f(ng).to_world(local))
+                if np.isfinite(st.occlusion_distance):
+                    ray_ao.maxt = float(st.occlusion_distance)
+                result = result * dr.select(scene.ray_test(ray_ao, valid), mi.Float(0.0),
+                                            mi.Float(1.0))
             for pos, il, att, nl, sh in zip(st.point_position, st.point_intensity,
                                             st.point_attenuation, st.point_normal, shadowed_p):
                 lv = _v(pos) - p

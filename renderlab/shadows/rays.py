@@ -37,7 +37,8 @@ from numba import njit, prange
 
 from renderlab.visibility.ray_casting.bvh import slab
 
-__all__ = ["group_visibility", "ray_hits_face", "sample_frames_kernel", "CHUNK"]
+__all__ = ["group_visibility", "ambient_visibility", "ray_hits_face", "sample_frames_kernel",
+           "CHUNK"]
 
 #: Points per parallel task: each task allocates one BVH walk stack.
 CHUNK = 256
@@ -221,6 +222,67 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
             out[u] = lit / total if total > 0.0 else 1.0
         rays[c] = cast
     return rays.sum()
+
+
+@njit(cache=True, inline="always")
+def _hash01(a, b):
+    """A number in [0, 1) from two integers (a fixed integer hash: the same every run)."""
+    h = (np.uint64(a) * np.uint64(0x9E3779B97F4A7C15)) ^ (np.uint64(b) + np.uint64(0x632BE59BD9B4E019))
+    h ^= h >> np.uint64(31)
+    h *= np.uint64(0xBF58476D1CE4E5B9)
+    h ^= h >> np.uint64(27)
+    return np.float64(h >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def ambient_visibility(pts, nrm, own, own_obj, safe, n_rays, distance, verts, faces, passes,
+                       face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count, order,
+                       stack_size, offset, out):
+    """The unoccluded fraction of each point's hemisphere, cosine-weighted, within
+    ``distance``: ambient occlusion.
+
+    Ray k of a point goes through the k-th of ``n_rays`` strata of the unit square
+    ((k + 1/2) / n across, the golden-ratio sequence along), both shifted by the point's
+    own fixed random offset (so neighbouring points' patterns differ and the result is
+    the same every run), mapped to the hemisphere about the normal by Malley's method
+    (uniform on the disc, lifted): cosine-weighted, so the plain mean of what gets
+    through is the cosine-weighted fraction. Parameters as :func:`group_visibility`;
+    ``distance`` inf: the whole scene. Returns the rays cast.
+    """
+    n = pts.shape[0]
+    nchunks = (n + CHUNK - 1) // CHUNK
+    golden = 0.6180339887498949
+    for c in prange(nchunks):
+        stack = np.empty(stack_size, np.int32)
+        for u in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            nx, ny, nz = nrm[u, 0], nrm[u, 1], nrm[u, 2]
+            # an orthonormal frame about N (Duff et al.'s branchless construction)
+            sg = 1.0 if nz >= 0.0 else -1.0
+            a = -1.0 / (sg + nz)
+            b = nx * ny * a
+            tx, ty, tz = 1.0 + sg * nx * nx * a, sg * b, -sg * nx
+            bx, by, bz = b, sg + ny * ny * a, -ny
+            ox = pts[u, 0] + offset * nx
+            oy = pts[u, 1] + offset * ny
+            oz = pts[u, 2] + offset * nz
+            j1 = _hash01(u, 1)
+            j2 = _hash01(u, 2)
+            seen = 0.0
+            for k in range(n_rays):
+                u1 = ((k + 0.5) / n_rays + j1) % 1.0
+                u2 = (k * golden + j2) % 1.0
+                r = math.sqrt(u1)
+                phi = 2.0 * math.pi * u2
+                x, y = r * math.cos(phi), r * math.sin(phi)
+                zc = math.sqrt(max(0.0, 1.0 - u1))
+                dx = x * tx + y * bx + zc * nx
+                dy = x * ty + y * by + zc * ny
+                dz = x * tz + y * bz + zc * nz
+                seen += _transmitted(ox, oy, oz, dx, dy, dz, distance, own[u], own_obj[u],
+                                     safe[u], verts, faces, passes, face_obj, obj_lo, obj_hi,
+                                     lo, hi, left, right, start, count, order, stack)
+            out[u] = seen / n_rays
+    return n * n_rays
 
 
 @njit(cache=True, parallel=True)

@@ -65,6 +65,8 @@ class Shadows:
     object_kind : (nobj,) int8
         2 for a planar object, 1 for a closed convex one, 0 for any other
         (:func:`object_kinds`): what a ray from the object's own points may skip.
+    occlusion : AmbientOcclusion or None
+        ``render.ambient_occlusion``: the ambient term is then a group of its own.
     stats : dict
         Filled while shading: per light, samples tested, rays cast, samples shadowed.
     seconds : float
@@ -76,6 +78,7 @@ class Shadows:
     opacity: np.ndarray
     map_settings: object
     object_kind: np.ndarray = None
+    occlusion: object = None
     stats: dict = field(default_factory=dict)
     seconds: float = 0.0
     _bvh: object = None
@@ -99,6 +102,8 @@ class Shadows:
         (:func:`sample_frames`), and the rays cast (0 for shadow maps)."""
         if group.mode == "ray":
             return self._rays(group, *frames)
+        if group.mode == "ambient_occlusion":
+            return self._occlusion(*frames)
         return self._from_maps(group, frames[0], frames[1]), 0
 
     def _object_boxes(self):
@@ -118,9 +123,8 @@ class Shadows:
         pad = PAD * max(float(np.abs(v).max() + np.ptp(v, axis=0).max()), 1e-300)
         return np.ascontiguousarray(lo - pad), np.ascontiguousarray(hi + pad)
 
-    def _rays(self, group, pts, nrm, own, own_obj, safe):
-        from renderlab.shading.illumination import pack_lights
-        from renderlab.shadows.rays import group_visibility
+    def _tree(self):
+        """The scene's BVH and the objects' boxes, built (or found) once per render."""
         from renderlab.visibility.ray_casting.bvh import scene_bvh
 
         if self._bvh is None:
@@ -134,7 +138,30 @@ class Shadows:
                                   lambda g: self._object_boxes())
             self.stats["bvh"] = {"nodes": self._bvh.n_nodes, "depth": self._bvh.depth,
                                  "seconds": round(self._bvh.seconds, 6)}
-        b = self._bvh
+        return self._bvh, self._boxes
+
+    def _occlusion(self, pts, nrm, own, own_obj, safe):
+        from renderlab.shadows.rays import ambient_visibility
+
+        b, boxes = self._tree()
+        g = self.geometry
+        ao = self.occlusion
+        out = np.empty(len(pts))
+        rays = ambient_visibility(pts, nrm, own, own_obj, safe, int(ao.rays),
+                                  np.inf if ao.distance is None else float(ao.distance),
+                                  np.ascontiguousarray(g.vertices, np.float64),
+                                  np.ascontiguousarray(g.faces, np.int32),
+                                  np.ascontiguousarray(1.0 - self.opacity, np.float64),
+                                  np.ascontiguousarray(g.face_object, np.int32), *boxes,
+                                  b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
+                                  b.depth + 2, self.offset, out)
+        return out, int(rays)
+
+    def _rays(self, group, pts, nrm, own, own_obj, safe):
+        from renderlab.shading.illumination import pack_lights
+        from renderlab.shadows.rays import group_visibility
+
+        b, boxes = self._tree()
         g = self.geometry
         _, points, dirs = pack_lights(group.lights)
         out = np.empty(len(pts))
@@ -142,7 +169,7 @@ class Shadows:
                                 np.ascontiguousarray(g.vertices, np.float64),
                                 np.ascontiguousarray(g.faces, np.int32),
                                 np.ascontiguousarray(1.0 - self.opacity, np.float64),
-                                np.ascontiguousarray(g.face_object, np.int32), *self._boxes,
+                                np.ascontiguousarray(g.face_object, np.int32), *boxes,
                                 b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
                                 b.depth + 2, self.offset, out)
         return out, int(rays)
@@ -388,7 +415,10 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
             skipped.append(f"{label}: lights no visible face")
             continue
         groups.append(ShadowGroup(label, light.type, mode, light_table([light])))
-    if not asked:
+    ao = scene.render.ambient_occlusion
+    ambient = sum((np.asarray(light.intensity, np.float64) for light in scene.lights
+                   if light.type == "ambient"), np.zeros(3))
+    if not asked and ao is None:
         return None, False, "none: the course's local model casts no shadows"
     if groups and len(scene.objects) == 1 and _convex(scene.objects[0]):
         name = geometry.object_names[0]
@@ -398,6 +428,18 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
         groups = []
     words = [f"{g.label} ({g.kind}): {'shadow rays' if g.mode == 'ray' else 'shadow maps'}"
              for g in groups]
+    if ao is not None:
+        reach = "any distance" if ao.distance is None else f"{ao.distance:g}"
+        if not ambient.any():
+            skipped.append("ambient occlusion: the scene has no ambient light")
+        elif len(scene.objects) == 1 and _convex(scene.objects[0]):
+            skipped.append("ambient occlusion: the scene's one object is convex, and "
+                           "nothing hides any of its outside's sky")
+        else:
+            table = light_table([light for light in scene.lights if light.type == "ambient"])
+            groups.append(ShadowGroup("ambient", "ambient", "ambient_occlusion", table))
+            words.append(f"ambient: occluded by {ao.rays} hemisphere ray(s) a sample, "
+                         f"within {reach}")
     if skipped:
         words.append("skipped " + "; ".join(skipped))
     if not groups:
@@ -406,4 +448,4 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
     face_opacity = np.asarray(materials.opacity, np.float64)[
         np.asarray(geometry.face_material, np.int64)]
     return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map,
-                    object_kinds(scene, geometry)), True, "; ".join(words))
+                    object_kinds(scene, geometry), ao), True, "; ".join(words))
