@@ -136,6 +136,7 @@ EXAMPLES: dict[str, Any] = {
     "RenderSettings.samples": 4,
     "RenderSettings.shadows": "ray",
     "ShadowMapSettings.size": 2048,
+    "Material.emission": [4, 3.6, 3],
     "AmbientOcclusion.rays": 64,
     "AmbientOcclusion.distance": 2.0,
     "ShadowMapSettings.pcf": 5,

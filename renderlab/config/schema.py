@@ -244,6 +244,9 @@ class Material(_Model):
     #: 1 is opaque; below 1 the surface is see-through, which only the A-buffer
     #: (``render.visibility: abuffer``) renders.
     opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
+    #: Light the surface itself sends to the eye, per channel, added to what it reflects
+    #: (a lamp's shade, a screen): the camera sees it, but it lights nothing else.
+    emission: Color = (0.0, 0.0, 0.0)
 
     @property
     def ambient(self) -> tuple[float, float, float]:

@@ -152,6 +152,15 @@ def _light(light) -> dict:
     return d
 
 
+def _material(material) -> dict:
+    """A material as the reference sees it; no emission is no key (scenes without any
+    keep their hash)."""
+    d = _dump(material)
+    if not any(d.get("emission") or ()):
+        d.pop("emission", None)
+    return d
+
+
 def _hash_inputs(scene) -> dict:
     from renderlab.reference.variant import versions
 
@@ -168,7 +177,7 @@ def _hash_inputs(scene) -> dict:
         camera.pop("fit", None)
     inputs = {"conventions": CONVENTIONS_VERSION, "versions": versions(), "image": image,
               "camera": camera,
-              "materials": {k: _dump(v) for k, v in sorted(scene.materials.items())},
+              "materials": {k: _material(v) for k, v in sorted(scene.materials.items())},
               "objects": objects, "lights": [_light(x) for x in scene.lights],
               "specular": scene.render.specular, "reference": _dump(scene.reference)}
     if scene.render.depth_cue is not None:  # only when set: unset scenes keep their hash

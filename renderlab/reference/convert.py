@@ -244,7 +244,9 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
         point_shadowed=np.asarray(shadowed["point"], bool),
         dir_shadowed=np.asarray(shadowed["directional"], bool),
         area_shadowed=np.asarray(shadowed["area"], bool),
-        occlusion_distance=_occlusion_distance(scene))
+        occlusion_distance=_occlusion_distance(scene),
+        emission=(np.asarray([m.emission for m in mats], float).reshape(-1, 3)
+                  if any(max(m.emission) > 0 for m in mats) else None))
 
 
 def _occlusion_distance(scene):

@@ -68,6 +68,8 @@ class TextbookSetup:
         cosine-weighted ray about the (eye-side) geometric normal meets nothing this near
         (inf: nothing at all); one ray per sample, so the spp average is the occlusion.
         None: the course's constant ambient term.
+    emission : (nobj, 3) float or None
+        Per object, what its surface sends to the eye itself (added at the hit).
     """
 
     ambient: np.ndarray
@@ -91,6 +93,7 @@ class TextbookSetup:
     dir_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     area_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     occlusion_distance: float | None = None
+    emission: np.ndarray | None = None
 
     @property
     def layers(self) -> int:
@@ -147,9 +150,19 @@ def _make_class(mi, dr):
                 self._ks = mi.Float(np.ravel(setup.ks).astype(np.float32))
                 self._n = mi.Float(np.ravel(setup.shininess).astype(np.float32))
                 self._a = mi.Float(self._opacity.astype(np.float32))
+                if setup.emission is not None:
+                    self._e = mi.Float(np.ravel(setup.emission).astype(np.float32))
             else:
                 self._by_id = {s.id(): max(o, 0) for s, o in zip(shapes, objs)}
             return self
+
+        def _emitted(self, si, valid):
+            """The hit object's own emission."""
+            if jit:
+                rid = dr.reinterpret_array(mi.UInt32, si.shape)
+                obj = dr.gather(mi.UInt32, self._table, rid, valid)
+                return dr.gather(mi.Color3f, self._e, obj, valid)
+            return _c(self.setup.emission[self._by_id[si.shape.id()]])
 
         def _material(self, si, valid):
             st = self.setup
@@ -256,6 +269,8 @@ def _make_class(mi, dr):
                 mat = self._material(si, hit)
                 a = mat[4]
                 shade = self._illuminate(si, ray, sampler, hit, mat, scene)
+                if self.setup.emission is not None:
+                    shade = shade + self._emitted(si, hit)
                 result += dr.select(hit, trans * a * shade, mi.Color3f(0.0))
                 trans = dr.select(hit, trans * (1.0 - a), trans)
                 alive = hit & (a < 1.0)

@@ -59,6 +59,8 @@ class MaterialTable:
     shininess : (nm,) float64
     opacity : (nm,) float64
     names : tuple of str
+    emission : (nm, 3) float64 or None
+        What each material sends to the eye itself; None: nothing.
     """
 
     ka: np.ndarray
@@ -67,6 +69,7 @@ class MaterialTable:
     shininess: np.ndarray
     opacity: np.ndarray
     names: tuple
+    emission: np.ndarray | None = None
 
 
 def area_grid(u, v, samples: int) -> tuple[int, int]:
@@ -167,4 +170,6 @@ def material_table(materials: dict, names: tuple) -> MaterialTable:
         shininess=np.asarray([m.shininess for m in mats], np.float64),
         opacity=np.asarray([m.opacity for m in mats], np.float64),
         names=tuple(names),
+        emission=(np.asarray([m.emission for m in mats], np.float64).reshape(-1, 3)
+                  if any(max(getattr(m, "emission", (0, 0, 0))) > 0 for m in mats) else None),
     )

@@ -41,6 +41,19 @@ def _shade_by_object(fragments, geometry, camera, materials, lights, specular, f
     return rgb
 
 
+def _with_emission(shade_buffer):
+    """``shade_buffer`` plus each covered sample's material emission (pixel means, as the
+    shading methods return them)."""
+    def shade_emitting(frags, geometry, camera, materials, lights, specular, *, stats):
+        rgb = shade_buffer(frags, geometry, camera, materials, lights, specular, stats=stats)
+        prim = frags.prim
+        seen = prim >= 0
+        own = np.zeros(prim.shape + (3,))
+        own[seen] = materials.emission[np.asarray(geometry.face_material)[prim[seen]]]
+        return (rgb + own.mean(axis=2)).astype(np.float32)
+    return shade_emitting
+
+
 def shade(fragments, geometry, camera, materials, lights, specular, object_methods,
           stats=None, options=None, shadows=None):
     """Shade the visible fragments, compositing fragment lists where there are any.
@@ -87,6 +100,9 @@ def shade(fragments, geometry, camera, materials, lights, specular, object_metho
 
     if shadows is not None:
         shade_buffer = shadows.wrap(shade_buffer)
+    if getattr(materials, "emission", None) is not None:
+        # after the shadows: a surface's own light is never in shadow
+        shade_buffer = _with_emission(shade_buffer)
     if fragments.lists is None:
         return shade_buffer(fragments, geometry, camera, materials, lights, specular,
                             stats=stats), None
