@@ -7,7 +7,8 @@ than the point itself, less a bias:
 
 * point lights (and an area light's sub-lights): a cube map, six 90-degree perspective
   depth maps around the light, one per axis direction; a point is looked up in the face
-  of its direction's largest component;
+  of its direction's largest component, and a face is drawn only when a lookup first
+  falls in it;
 * directional lights: one orthographic map along the light's travel direction, fitted to
   the bounding box of the scene's triangles.
 
@@ -131,6 +132,7 @@ class ShadowMaps:
         else:
             self._box = None
         self._maps: dict = {}
+        self._pending: dict = {}
         self._records: list = []
 
     # ------------------------------------------------------------------ the maps
@@ -166,17 +168,35 @@ class ShadowMaps:
             far = far if far > 0 else 1.0
             near = max(far * TOL.shadow_near_fraction, 0.5 * gap)
             frames = np.stack([_frame(f, u) for f, u in CUBE_FACES])
-            depth = self._render([self._camera("perspective", eye, fr, 1.0, near, far)
-                                  for fr in frames])
+            # faces are drawn when a lookup first falls in them (a light above a floor
+            # needs one or two of the six): +inf until then
+            depth = np.full((6, self.size, self.size), np.inf, np.float32)
             self._maps[key] = (depth, frames, eye, True, 1.0)
+            self._pending[key] = (np.zeros(6, np.bool_), near, far)
             texel = 2.0 / self.size
             self._records.append({
-                "light": "point", "position": [float(x) for x in eye], "maps": 6,
+                "light": "point", "position": [float(x) for x in eye], "maps": 0,
                 "near": near, "far": far,
                 "bias": {"texel_per_unit_depth": texel, "constant_texels": 1.0,
                          "max_slope": _MAX_SLOPE,
                          "max_at_unit_depth": texel * (1.0 + self._reach() * _MAX_SLOPE)}})
         return self._maps[key]
+
+    def _draw_faces(self, position, points):
+        """Draw the cube faces of the light at ``position`` that ``points`` fall in."""
+        key = ("point",) + tuple(float(x) for x in position)
+        depth, frames, eye, _, _ = self._maps[key]
+        drawn, near, far = self._pending[key]
+        rel = np.asarray(points, np.float64) - eye
+        axis = np.abs(rel).argmax(axis=1)
+        face = 2 * axis + (rel[np.arange(len(rel)), axis] < 0)
+        need = [f for f in np.unique(face) if not drawn[f]]
+        if need:
+            depth[need] = self._render([self._camera("perspective", eye, frames[f], 1.0,
+                                                     near, far) for f in need])
+            drawn[need] = True
+            record = next(r for r in self._records if r.get("position") == list(eye))
+            record["maps"] = int(drawn.sum())
 
     def _directional(self, direction):
         d = np.asarray(direction, np.float64)
@@ -237,7 +257,9 @@ class ShadowMaps:
         position = np.asarray(position, np.float64).reshape(3)
         if self._box is None:
             return np.ones(len(points))
-        return self._lookup(self._cube(position), points, normals)
+        entry = self._cube(position)
+        self._draw_faces(position, points)
+        return self._lookup(entry, points, normals)
 
     def directional(self, direction, points, normals) -> np.ndarray:
         """Visible fraction of a directional light at each point.

@@ -137,6 +137,7 @@ def test_without_the_slope_term_the_grazing_plane_has_acne():
     pts = pts[np.hypot(pts[:, 0], pts[:, 2]) > math.tan(math.radians(60))]
     normals = np.tile(UP, (len(pts), 1))
     entry = sm._cube(np.array([0.0, 1.0, 0.0]))
+    sm._draw_faces(np.array([0.0, 1.0, 0.0]), pts)
     out = np.ones(len(pts))
     shadow_map._visible(*entry, pts, normals, 1, 0.0, out)
     assert (out < 1).mean() > 0.05
@@ -234,8 +235,14 @@ def test_maps_are_kept_per_light_and_reported(ball_over_floor):
     sm.directional([0.0, -2.0, 0.0], pts, normals)      # the same direction
     assert (first == again).all()
     stats = sm.stats
-    assert stats["maps_rendered"] == 6 + 6 + 1
-    assert stats["bytes"] == 13 * 64 * 64 * 4
+    # floor points within 3 of the axis, lights 5 above: only the -y face is read, and
+    # only it is drawn; the directional light has its one map
+    assert stats["maps_rendered"] == 1 + 1 + 1
+    assert stats["bytes"] == 13 * 64 * 64 * 4      # six faces held per cube
+    around = np.array([[9, 5, 0], [-9, 5, 0], [0, 14, 0], [0, -4, 0], [0, 5, 9], [0, 5, -9]],
+                      np.float64)
+    sm.point([0.0, 5.0, 0.0], around, np.tile(UP, (6, 1)))
+    assert sm.stats["maps_rendered"] == 6 + 1 + 1
     assert [r["light"] for r in stats["lights"]] == ["point", "point", "directional"]
     assert stats["lights"][0]["bias"]["texel_per_unit_depth"] == 2.0 / 64
     # pcf 2: lit fractions come in quarters
