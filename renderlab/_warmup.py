@@ -4,7 +4,8 @@
 once after installing: it renders a tiny scene (16x12 pixels: a sphere, a cube, a
 transparent quad, point, directional, area and ambient light) through every registered
 visibility method x every shading method, with 1 and 4 samples per pixel, with and without
-transparency (A-buffer), with depth cueing, and writes PNG, EXR and CMYK TIFF, then calls
+transparency (A-buffer), with depth cueing, with shadow rays, shadow maps, ambient
+occlusion and emission, and writes PNG, EXR and CMYK TIFF, then calls
 the few kernels such a scene never reaches (chosen by mesh size) through the functions that
 choose them, so every kernel is compiled for the argument types real renders pass it and
 its machine code lands in numba's cache (``cache=True``: ``__pycache__`` beside each module,
@@ -24,7 +25,8 @@ __all__ = ["tiny_scene", "main"]
 
 
 def tiny_scene(visibility="zbuffer", shading="phong", samples=1, *, transparent=False,
-               depth_cue=False, outputs=None, width=16, height=12) -> dict:
+               depth_cue=False, outputs=None, width=16, height=12, shadows="none",
+               occlusion=False, emission=False) -> dict:
     """The warm-up's scene as a dict for :func:`renderlab.config.loader.scene_from_dict`."""
     objects = [
         {"name": "ball", "shape": {"type": "sphere", "subdivisions": 1}, "material": "red",
@@ -42,6 +44,11 @@ def tiny_scene(visibility="zbuffer", shading="phong", samples=1, *, transparent=
     render = {"visibility": visibility, "shading": shading, "samples": samples}
     if depth_cue:
         render["depth_cue"] = {"near": 3, "far": 9, "min": 0.2, "max": 1.0}
+    if shadows != "none":
+        render["shadows"] = shadows
+        render["shadow_map"] = {"size": 64, "pcf": 3}
+    if occlusion:
+        render["ambient_occlusion"] = {"rays": 4}
     data = {
         "image": {"width": width, "height": height, "background": [0.1, 0.1, 0.15]},
         "camera": {"type": "perspective", "origin": [0, 2, 5], "target": [0, 0.4, 0],
@@ -65,6 +72,8 @@ def tiny_scene(visibility="zbuffer", shading="phong", samples=1, *, transparent=
     }
     if outputs is not None:
         data["output"] = outputs
+    if emission:
+        data["materials"]["blue"]["emission"] = [0.5, 0.5, 1.0]
     return data
 
 
@@ -107,6 +116,12 @@ def _cases():
             yield f"abuffer x {sh}, transparent, samples {samples}", dict(
                 visibility="abuffer", shading=sh, samples=samples, transparent=True)
     yield "zbuffer x phong, depth cue", dict(depth_cue=True)
+    for mode in ("ray", "shadow_map"):
+        for samples in (1, 4):
+            yield f"zbuffer x phong, {mode} shadows, ambient occlusion, samples {samples}", \
+                dict(shadows=mode, occlusion=True, emission=True, samples=samples)
+        yield f"abuffer x phong, transparent, {mode} shadows", dict(
+            visibility="abuffer", transparent=True, shadows=mode, samples=4)
     yield "abuffer x phong, transparent, depth cue", dict(
         visibility="abuffer", transparent=True, depth_cue=True)
 
