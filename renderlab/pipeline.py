@@ -77,6 +77,10 @@ def _method_inputs(method, plan, face_opacity) -> dict:
         kwargs.update(dict(plan.visibility_options))
     if "face_opacity" in method.needs:
         kwargs["opacity"] = face_opacity if (face_opacity < 1).any() else None
+    if "sample_pattern" in method.needs:
+        kwargs["pattern"] = plan.sample_pattern
+    if "coverage" in method.needs:
+        kwargs["coverage"] = plan.coverage
     return kwargs
 
 

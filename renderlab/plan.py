@@ -56,6 +56,10 @@ class Plan:
         Materials in use with ks = 0: the shading kernels skip the specular term (the
         reflection vector and the power) for their faces.
     samples : int
+    sample_pattern : str
+        ``render.sample_pattern`` (grid, stratified, halton).
+    coverage : str
+        ``render.coverage`` (samples, exact).
     formats : tuple of str
     steps : list of Step
         Stages in order, each ran or skipped with its reason.
@@ -75,6 +79,8 @@ class Plan:
     transparent: bool = False
     vertex_normals: bool = True
     diffuse_only: tuple = ()
+    sample_pattern: str = "grid"
+    coverage: str = "samples"
     memory: object = None  # MemoryEstimate: the image buffers' peak (the "memory" step)
 
     def as_dict(self) -> dict:
@@ -83,6 +89,7 @@ class Plan:
             "shading": self.shading,
             "shading_methods": list(self.shading_methods), "specular": self.specular,
             "backface_culling": self.culling, "samples": self.samples,
+            "sample_pattern": self.sample_pattern, "coverage": self.coverage,
             "formats": list(self.formats), "vertex_normals": self.vertex_normals,
             "diffuse_only": list(self.diffuse_only),
             "steps": [s.as_dict() for s in self.steps],
@@ -120,7 +127,15 @@ def _check_available(scene) -> None:
             f"sweep: the scene is a sweep ({axes}); render every point with `renderlab "
             f"sweep {where}`, or one point with overrides, e.g. `renderlab render {where} "
             f"sweep=null {next(iter(scene.sweep))}=...`")
-    if "face_opacity" not in VISIBILITY[r.visibility].needs and _transparent(scene):
+    needs = VISIBILITY[r.visibility].needs
+    if r.coverage != "samples" and "coverage" not in needs:
+        able = " or ".join(m.name for m in VISIBILITY.values() if "coverage" in m.needs)
+        raise RenderlabError(f"render.coverage: {r.coverage} needs render.visibility: {able} "
+                             f"(it is {r.visibility}); set it, or coverage: samples")
+    if r.sample_pattern != "grid" and "sample_pattern" not in needs:
+        raise RenderlabError(f"render.sample_pattern: {r.sample_pattern}: render.visibility: "
+                             f"{r.visibility} samples the grid only; set sample_pattern: grid")
+    if "face_opacity" not in needs and _transparent(scene):
         able = [m.name for m in VISIBILITY.values() if "face_opacity" in m.needs]
         used = {o.material for o in scene.objects}
         for name in sorted(used):
@@ -157,12 +172,14 @@ def _visibility_run(scene) -> tuple[str, str]:
     if "fragment_lists" not in method.produces:
         return method.name, method.describe(options)
     transparent = _transparent(scene)
-    if method.equivalent and not transparent and r.samples == 1:
+    exact = r.coverage == "exact"
+    if method.equivalent and not transparent and r.samples == 1 and not exact:
         return method.equivalent, (
             f"{method.name}: no transparency and samples 1, so it reduces to the "
             f"{VISIBILITY[method.equivalent].title} (identical image)")
     return method.name, f"{method.name}: {r.samples} sample(s) per pixel" + (
-        ", transparent surfaces composited in depth order" if transparent else "")
+        ", transparent surfaces composited in depth order" if transparent else "") + (
+        ", coverage: exact (each fragment's area clipped to its pixel)" if exact else "")
 
 
 def make_plan(scene) -> Plan:
@@ -241,6 +258,7 @@ def make_plan(scene) -> Plan:
                           "requested" if fmt in scene.output.formats else "not in output.formats"))
     return Plan(visibility=r.visibility, shading=r.shading, shading_methods=methods,
                 specular=r.specular, culling=culling, samples=r.samples,
+                sample_pattern=r.sample_pattern, coverage=r.coverage,
                 formats=tuple(scene.output.formats), steps=steps, visibility_run=run,
                 visibility_options=(getattr(r, r.visibility)
                                     if VISIBILITY[r.visibility].options is not None else None),

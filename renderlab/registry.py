@@ -43,6 +43,11 @@ INPUTS = {
                       "shading stage",
     "culling": "back-face detection on every object whatever render.backface_culling says "
                "(culling is the method)",
+    "sample_pattern": "render.sample_pattern (keyword ``pattern``): where the sub-pixel "
+                      "samples lie, :func:`renderlab.raster.samples.sample_offsets`; a method "
+                      "without it samples the grid only",
+    "coverage": "render.coverage (keyword ``coverage``): ``exact``, each fragment's coverage "
+                "is its triangle's area clipped to the pixel, not a count of samples",
     "record": "what the method did, for renderlab explain: with render(record=True) the "
               "pipeline passes keyword ``record`` (a dict the method fills, returned as "
               "Result.record); plain renders pass nothing and the method does no extra work",

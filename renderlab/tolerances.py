@@ -127,6 +127,12 @@ class Tolerances:
     #: and is far below a wrong term (a dropped Taylor coefficient changes highlights by
     #: percents).
     fast_phong_reference: float = 1e-6
+    #: A-buffer, ``render.coverage: exact``: two fragments of a pixel whose clipped
+    #: polygons overlap by less than this area (in pixels) do not overlap. Triangles that
+    #: share an edge meet along a line, whose clipped "overlap" is round-off of ~1e-16 of
+    #: the pixel; counting it would only add inclusion-exclusion terms of that size, while
+    #: a real overlap this small changes no 8-bit colour (1/255 = 4e-3).
+    coverage_overlap: float = 1e-12
 
 
 TOL = Tolerances()

@@ -134,6 +134,8 @@ EXAMPLES: dict[str, Any] = {
     "RenderSettings.shading": "gouraud",
     "RenderSettings.specular": "blinn",
     "RenderSettings.samples": 4,
+    "RenderSettings.sample_pattern": "halton",
+    "RenderSettings.coverage": "exact",
     "RenderSettings.shadows": False,
     "Output.formats": ["png", "tiff_cmyk"],
     "Output.color_model": "cmyk",
@@ -696,6 +698,9 @@ _NEEDS_TEXT = {
     "culling": "removes back faces of every object, whatever `render.backface_culling` says "
                "(back-face detection is the method)",
     "vertex_normals": "reads vertex normals: smooth on objects with `smooth: true`",
+    "sample_pattern": "samples where `render.sample_pattern` puts them",
+    "coverage": "with `render.coverage: exact` weighs each surface by its area clipped to "
+                "the pixel",
     "fragment_lists": "keeps every surface that covers a pixel",
     "record": "`renderlab explain` draws what it did",
 }
@@ -709,7 +714,7 @@ def _methods_key(registry) -> str:
 def _method_notes(method, anchors: dict) -> str:
     notes = [_NEEDS_TEXT.get(k, INPUTS[k]) for k in sorted(method.needs | method.produces)]
     if method.equivalent:
-        notes.append(f"with no transparent material and 1 sample it runs as "
+        notes.append(f"with no transparent material, 1 sample and `coverage: samples` it runs as "
                      f"`{method.equivalent}`, which gives the same image")
     if method.options is not None:
         title, anchor = anchors[method.options]

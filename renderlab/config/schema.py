@@ -579,9 +579,17 @@ class RenderSettings(_Model):
     shading: Shading = "phong"
     #: The specular term: ``phong`` is max(R.V, 0)^n, ``blinn`` max(N.H, 0)^n.
     specular: Literal["phong", "blinn"] = "phong"
-    #: Samples per pixel on a stratified grid, averaged (anti-aliasing; the A-buffer's
-    #: coverage masks).
+    #: Samples per pixel, averaged (anti-aliasing; the A-buffer's coverage masks).
     samples: int = Field(1, ge=1, le=64)
+    #: Where the samples lie in the pixel, the same in every pixel and for every
+    #: visibility method: ``grid``, a regular grid (one sample at the centre of each cell);
+    #: ``stratified``, one point per cell jittered from a fixed seed (reproducible);
+    #: ``halton``, the first ``samples`` points of the (2, 3) Halton sequence.
+    sample_pattern: Literal["grid", "stratified", "halton"] = "grid"
+    #: How much of a pixel a surface covers: ``samples``, the fraction of its samples;
+    #: ``exact`` (``visibility: abuffer`` only), the area of each triangle clipped to the
+    #: pixel square, the samples deciding only which surface hides which.
+    coverage: Literal["samples", "exact"] = "samples"
     #: Fade distant surfaces toward the background (see depth cue); unset, none.
     depth_cue: Optional[DepthCue] = None
     #: Always false: the course's local illumination model casts no shadows (a

@@ -52,6 +52,10 @@ class FragmentLists:
     opacity : (nf,) float64 or None
         Per-face opacity the lists were pruned with; None: every face opaque.
     width, height, samples : int
+    frag_area : (n,) float64 or None
+        ``render.coverage: exact``: the area of each fragment's triangle inside its pixel
+        (:mod:`renderlab.raster.pixel_area`), which the compositing weighs it by
+        (:mod:`renderlab.shading.exact_coverage`); None: coverage is the mask's samples.
     """
 
     pixel_start: np.ndarray
@@ -66,6 +70,7 @@ class FragmentLists:
     width: int
     height: int
     samples: int
+    frag_area: np.ndarray | None = None
 
     @property
     def n_fragments(self) -> int:

@@ -448,7 +448,7 @@ def rasterize(tris: ScreenTriangles, depth_test: bool = True) -> FragmentBuffer:
 
 
 def draw_faces(geometry, camera, front_mask, samples: int, *, depth_test: bool,
-               method: str) -> FragmentBuffer:
+               method: str, pattern: str = "grid") -> FragmentBuffer:
     """Set up and rasterize a scene: :func:`renderlab.raster.setup.prepare`, then
     :func:`rasterize`, with ``stats["method"] = method``.
 
@@ -456,7 +456,8 @@ def draw_faces(geometry, camera, front_mask, samples: int, *, depth_test: bool,
     (``depth_test=False``); the arguments are a visible-surface method's
     (:mod:`renderlab.visibility`).
     """
-    frags = rasterize(prepare(geometry, camera, front_mask, samples), depth_test=depth_test)
+    frags = rasterize(prepare(geometry, camera, front_mask, samples, pattern),
+                      depth_test=depth_test)
     return dataclasses.replace(frags, stats={**frags.stats, "method": method})
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

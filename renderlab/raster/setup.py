@@ -411,7 +411,8 @@ def band_height(width: int, height: int, samples: int) -> int:
     return int(max(1, min(height, _BAND_SAMPLES // max(1, width * samples))))
 
 
-def prepare(geometry, camera, front_mask=None, samples: int = 1) -> ScreenTriangles:
+def prepare(geometry, camera, front_mask=None, samples: int = 1,
+            pattern: str = "grid") -> ScreenTriangles:
     """Project, cull, classify, clip and bin a Geometry for one camera.
 
     Parameters
@@ -423,6 +424,8 @@ def prepare(geometry, camera, front_mask=None, samples: int = 1) -> ScreenTriang
         Faces to keep (True); None keeps all (no culling).
     samples : int
         Samples per pixel (see :func:`renderlab.raster.samples.sample_offsets`).
+    pattern : {"grid", "stratified", "halton"}
+        Where they lie in the pixel (``render.sample_pattern``).
 
     Returns
     -------
@@ -430,12 +433,12 @@ def prepare(geometry, camera, front_mask=None, samples: int = 1) -> ScreenTriang
     """
     nv, nf = len(geometry.vertices), len(geometry.faces)
     with threads_for(max(nv, nf)):  # one thread for small meshes (no pause per kernel)
-        return _prepare(geometry, camera, front_mask, samples)
+        return _prepare(geometry, camera, front_mask, samples, pattern)
 
 
-def _prepare(geometry, camera, front_mask, samples) -> ScreenTriangles:
+def _prepare(geometry, camera, front_mask, samples, pattern) -> ScreenTriangles:
     width, height = int(camera.width), int(camera.height)
-    offsets = sample_offsets(samples)
+    offsets = sample_offsets(samples, pattern)
     obounds = np.array([offsets[:, 0].min(), offsets[:, 0].max(),
                         offsets[:, 1].min(), offsets[:, 1].max()])
     vertices = np.ascontiguousarray(geometry.vertices, np.float64)

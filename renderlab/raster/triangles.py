@@ -62,7 +62,8 @@ class TriangleList:
         return len(self.face)
 
 
-def triangle_list(geometry, camera, front_mask=None, samples: int = 1) -> TriangleList:
+def triangle_list(geometry, camera, front_mask=None, samples: int = 1,
+                  pattern: str = "grid") -> TriangleList:
     """Project, cull and clip ``geometry`` (the depth buffer's own setup) into a flat list.
 
     Parameters
@@ -72,12 +73,14 @@ def triangle_list(geometry, camera, front_mask=None, samples: int = 1) -> Triang
     front_mask : (nf,) bool or None
         Faces kept by back-face detection; None keeps all.
     samples : int
+    pattern : {"grid", "stratified", "halton"}
+        :func:`renderlab.raster.samples.sample_offsets`.
 
     Returns
     -------
     TriangleList
     """
-    st = prepare(geometry, camera, front_mask, samples)
+    st = prepare(geometry, camera, front_mask, samples, pattern)
     drawn = np.flatnonzero(st.status == DRAW).astype(np.int32)
     sub = np.flatnonzero(st.sub_status == DRAW)
     face = np.concatenate([drawn, st.sub_face[sub]]).astype(np.int32)

@@ -12,6 +12,9 @@ clipped to [0, 1]) and ``c_k`` its shaded colour at the sample. The pixel's colo
 alpha are the averages over its S samples (the course's "summing up all of its
 sub-pixels"); uncovered samples add 0, so the result is premultiplied and the background
 goes under it as ``rgb + (1 - alpha) * background``, like every other shading result.
+Lists built with ``render.coverage: exact`` (``FragmentLists.frag_area``) have the weights
+of their edge pixels scaled to each fragment's exact visible area before the averages
+(:mod:`renderlab.shading.exact_coverage`).
 
 Shading reuses the ordinary shading methods: layer ``k`` of every sample (its k-th
 fragment in depth order) becomes a FragmentBuffer with exact per-sample depth and
@@ -34,12 +37,14 @@ __all__ = ["composite", "layer_ids"]
 
 @njit(cache=True, parallel=True)
 def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width, height,
-                 maxlen, nl, ids, weight):
+                 maxlen, between, nl, ids, weight):
     """Walk every sample's fragments front to back, up to and including the first opaque.
 
     With an empty ``ids`` (L = 0) only count them into ``nl`` (H, W, S); else write each
     walked fragment's triangle into ``ids`` (L, H, W, S) and its weight ``T_k * a_k`` into
-    ``weight``, padding with -1 and 0 past the last.
+    ``weight``, padding with -1 and 0 past the last. ``between`` (exact coverage): the
+    fragments that cover no sample (mask 0) follow sample 0's, weight 1, to be shaded there
+    and weighed by their exact share (:mod:`renderlab.shading.exact_coverage`).
     """
     S = offsets.shape[0]
     L = ids.shape[0]
@@ -63,6 +68,13 @@ def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, wid
                     if a >= 1.0:
                         break
                     trans *= 1.0 - a
+                if between and s == 0:
+                    for q in range(pixel_start[p], pixel_start[p + 1]):
+                        if frag_mask[q] == 0:
+                            if L:
+                                ids[k, i, j, s] = frag_tri[q]
+                                weight[k, i, j, s] = 1.0
+                            k += 1
                 if L == 0:
                     nl[i, j, s] = k
                 while k < L:
@@ -116,6 +128,23 @@ def _face_alpha(lists: FragmentLists, geometry, materials) -> np.ndarray:
     return alpha
 
 
+def _exact(lists: FragmentLists, tri_alpha, ids, weight) -> dict:
+    """Scale ``weight`` in place to exact coverage; the counters of
+    :func:`renderlab.shading.exact_coverage.exact_weights`."""
+    from renderlab.shading.exact_coverage import exact_weights
+
+    S = lists.samples
+    full = np.uint64((1 << S) - 1) if S < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+    counts = np.zeros((lists.height, 3), np.int64)
+    exact_weights(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.frag_area,
+                  np.ascontiguousarray(lists.tris.xy, np.float64),
+                  np.ascontiguousarray(tri_alpha, np.float64), full, lists.width,
+                  lists.height, ids, weight, counts)
+    c = counts.sum(axis=0)
+    return {"exact_pixels": int(c[0]), "exact_fragments_sample_share": int(c[1]),
+            "exact_fragments_lost": int(c[2])}
+
+
 def layer_ids(fragments, tri_alpha: np.ndarray):
     """Front-to-back layers of every sample, up to the first opaque fragment.
 
@@ -139,7 +168,7 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     maxlen = int(np.diff(lists.pixel_start).max()) if h * w else 0
     tri_alpha = np.ascontiguousarray(tri_alpha, np.float64)
     args = (lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef, tri_alpha,
-            offsets, w, h, maxlen)
+            offsets, w, h, maxlen, lists.frag_area is not None)
     nl = np.zeros((h, w, S), np.int32)
     if maxlen:  # first pass: how many layers
         _walk_layers(*args, nl, np.empty((0, 1, 1, 1), np.int32), np.empty((0, 1, 1, 1)))
@@ -172,7 +201,10 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     stats : dict, optional
         Filled with ``composite_layers`` (L, the most fragments any sample walks),
         ``samples_composited`` (walked (fragment, sample) pairs) and the shading method's
-        own counters.
+        own counters; with exact coverage also ``exact_pixels`` (pixels whose weights were
+        scaled), ``exact_fragments_sample_share`` (overlapped by too many nearer fragments,
+        left at their sample share) and ``exact_fragments_lost`` (a visible area but no
+        walked sample).
 
     Returns
     -------
@@ -191,6 +223,9 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     ids, weight = layer_ids(fragments, tri_alpha)
     L = ids.shape[0]
     h, w, S = lists.height, lists.width, lists.samples
+    exact = None
+    if lists.frag_area is not None and L:
+        exact = _exact(lists, tri_alpha, ids, weight)
     rgb = np.zeros((h, w, 3), np.float32)
     alpha = np.zeros((h, w), np.float32)
     if L:
@@ -210,6 +245,8 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
         _accumulate(col, weight, rgb, alpha)
         if stats is not None:
             stats.update(shade_stats)
+    if stats is not None and exact is not None:
+        stats.update(exact)
     if stats is not None:
         stats["composite_layers"] = int(L)
         stats["samples_composited"] = int(np.count_nonzero(ids >= 0))

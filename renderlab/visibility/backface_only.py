@@ -16,7 +16,8 @@ from renderlab.registry import Method
 __all__ = ["backface_only", "METHOD"]
 
 
-def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
+def backface_only(geometry, camera, front_mask=None, samples: int = 1, *,
+                  pattern: str = "grid") -> FragmentBuffer:
     """Draw the faces kept by ``front_mask`` in order, without a depth test.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -29,9 +30,10 @@ def backface_only(geometry, camera, front_mask=None, samples: int = 1) -> Fragme
         and perspective-correct ``bary`` (H, W, S, 2).
     """
     return draw_faces(geometry, camera, front_mask, samples, depth_test=False,
-                      method="backface_only")
+                      method="backface_only", pattern=pattern)
 
 
 METHOD = Method("backface_only", "visibility", backface_only,
                 "back-face detection alone, faces drawn in order, no depth test "
-                "(section 5.1, method 1)", needs=frozenset({"culling"}), scratch_bytes=0)
+                "(section 5.1, method 1)", needs=frozenset({"culling", "sample_pattern"}),
+                scratch_bytes=0)

@@ -78,6 +78,28 @@ def list_table(E, TL, inva, valid, z):
     return np.ascontiguousarray(coef), flags | (valid.astype(np.int8) << 3)
 
 
+def _pixel_boxes(xy, valid, w, h):
+    """(m, 4) int32: rows i0, i1 and columns j0, j1 (inclusive) of every pixel each
+    triangle's bounding box touches; empty where not valid."""
+    lo = np.floor(xy.min(axis=1))
+    hi = np.ceil(xy.max(axis=1)) - 1
+    box = np.stack([np.clip(lo[:, 1], 0, h - 1), np.clip(hi[:, 1], -1, h - 1),
+                    np.clip(lo[:, 0], 0, w - 1), np.clip(hi[:, 0], -1, w - 1)], axis=1)
+    box[~valid] = (0, -1, 0, -1)
+    box[(lo[:, 1] > h - 1) | (lo[:, 0] > w - 1)] = (0, -1, 0, -1)
+    return box.astype(np.int32)
+
+
+def _fragment_areas(start, f_tri, xy, w):
+    """(n,) float64: each fragment's triangle clipped to its pixel (the compiled kernel)."""
+    from renderlab.raster.pixel_area import fragment_areas
+
+    out = np.empty(len(f_tri))
+    if len(f_tri):
+        fragment_areas(start, f_tri, np.ascontiguousarray(xy, np.float64), w, out)
+    return out
+
+
 def _stats(n_built, n_kept, max_kept, max_built, multi, covered, visible, npix, tri_opaque):
     """The counters both implementations report (the kernel adds its storage counters)."""
     return dict(method="abuffer", fragments_built=n_built, fragments=n_kept,
@@ -89,7 +111,8 @@ def _stats(n_built, n_kept, max_kept, max_built, multi, covered, visible, npix, 
 
 
 def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None, *,
-            implementation: str = "kernel") -> FragmentBuffer:
+            implementation: str = "kernel", pattern: str = "grid",
+            coverage: str = "samples") -> FragmentBuffer:
     """Render visibility with an A-buffer: per-pixel fragment lists with coverage masks.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -101,6 +124,13 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None, *
         Opacity of each face (``MaterialTable.opacity[geometry.face_material]``); faces
         with opacity >= 1 are opaque and hide what lies behind them. None: all opaque.
     implementation : {"kernel", "reference"}
+    pattern : {"grid", "stratified", "halton"}
+        Where the samples lie (:func:`renderlab.raster.samples.sample_offsets`).
+    coverage : {"samples", "exact"}
+        ``exact``: the lists also carry each fragment's area inside its pixel
+        (``FragmentLists.frag_area``, the triangle clipped to the pixel square), which the
+        compositing weighs the fragment by instead of its count of samples
+        (:mod:`renderlab.shading.exact_coverage`).
 
     Returns
     -------
@@ -128,7 +158,9 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None, *
 
     if samples > MAX_SAMPLES:
         raise ValueError(f"the A-buffer's coverage masks hold at most {MAX_SAMPLES} samples")
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    if coverage not in ("samples", "exact"):
+        raise ValueError(f"coverage must be samples or exact, got {coverage!r}")
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     h, w = tris.height, tris.width
     offsets = np.ascontiguousarray(tris.offsets, np.float64)
     nf = len(geometry.faces)
@@ -145,15 +177,18 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None, *
     npix = h * w
     if implementation == "reference":
         start, f_tri, f_z, f_mask, ids, c = reference.abuffer_lists(
-            tris.xy, tab, valid, tri_opaque, offsets, w, h)
+            tris.xy, tab, valid, tri_opaque, offsets, w, h, coverage == "exact")
         f_face = tris.face[f_tri]
         stats = _stats(*c, npix=npix, tri_opaque=tri_opaque)
     else:
+        exact = coverage == "exact"
         bbox = np.empty((len(tris), 4), np.int32)
-        if len(tris):
+        if exact:
+            bbox[:] = _pixel_boxes(tris.xy, valid, w, h)
+        elif len(tris):
             kernel.sample_boxes(tris.xy, valid, offsets, w, h, bbox)
         start, f_tri, f_face, f_z, f_mask, bs, ids, buffered, nthreads = kernel.fragment_lists(
-            tab, bbox, offsets, w, h, tri_opaque, tris.face)
+            tab, bbox, offsets, w, h, tri_opaque, tris.face, tris.xy, exact)
         n = int(start[-1])
         stats = _stats(int(bs[:, 4].sum()), n, int(bs[:, 8].max()), int(bs[:, 5].max()),
                        int(bs[:, 6].sum()), int(bs[:, 0].sum()), int(bs[:, 9].sum()),
@@ -165,10 +200,16 @@ def abuffer(geometry, camera, front_mask=None, samples: int = 1, opacity=None, *
                      fragments_dropped_late=int(bs[:, 2].sum()),
                      peak_band_fragments=int(bs[:, 3].max()))
     stats["implementation"] = implementation
+    stats["coverage"] = coverage
+    f_area = None
+    if coverage == "exact":
+        f_area = (reference.fragment_areas(start, f_tri, tris.xy, w)
+                  if implementation == "reference" else _fragment_areas(start, f_tri, tris.xy, w))
     coef, flags = list_table(E, TL, inva, valid, z)
     lists = FragmentLists(pixel_start=start, frag_tri=f_tri, frag_face=f_face, frag_z=f_z,
                           frag_mask=f_mask, tris=tris, coef=coef, flags=flags,
-                          opacity=face_opacity, width=w, height=h, samples=len(offsets))
+                          opacity=face_opacity, width=w, height=h, samples=len(offsets),
+                          frag_area=f_area)
     return fragments_from_ids(tris, ids, stats, lists, reuse_ids=True)  # ids: scratch
 
 
@@ -176,7 +217,8 @@ METHOD = Method("abuffer", "visibility", abuffer,
                 "A-buffer (Carpenter): per-pixel surface lists with coverage masks and "
                 "opacity (section 5.1, method 3)",
                 options=AbufferOptions,
-                needs=frozenset({"face_opacity", "subsamples"}),
+                needs=frozenset({"face_opacity", "subsamples", "sample_pattern",
+                                 "coverage"}),
                 produces=frozenset({"fragment_lists"}), equivalent="zbuffer",
                 figures=("abuffer_fragments", "abuffer_zoom"),
                 explain="renderlab.visibility.abuffer.explain")

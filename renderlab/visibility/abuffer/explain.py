@@ -34,7 +34,8 @@ def fragment_lists(ctx):
     geo = r.geometry
     op = material_table(ctx.scene.materials, geo.material_names).opacity[geo.face_material]
     fb = VISIBILITY["abuffer"](geo, r.camera, r.record.get("front_mask"), r.plan.samples,
-                               opacity=op if (op < 1).any() else None)
+                               opacity=op if (op < 1).any() else None,
+                               pattern=r.plan.sample_pattern)
     return fb.lists, fb.stats, (f"the plan ran {r.plan.visibility_run} (identical image); "
                                 f"the lists are from a separate A-buffer run")
 
@@ -110,8 +111,6 @@ def explain_part(ctx):
     """
     from matplotlib.patches import Rectangle
 
-    from renderlab.raster.samples import sample_offsets
-
     r = ctx.result
     lists, stats, note = fragment_lists(ctx)
     lengths = lists.list_lengths()
@@ -137,7 +136,7 @@ def explain_part(ctx):
         i, j = px
         p = i * w + j
         sl = slice(int(lists.pixel_start[p]), int(lists.pixel_start[p + 1]))
-        off = sample_offsets(s)
+        off = lists.tris.offsets
         frags = [{"face": int(f), "object": r.geometry.object_names[
                       int(r.geometry.face_object[f])], "z": float(z),
                   "mask": format(int(m), f"0{s}b")[::-1],

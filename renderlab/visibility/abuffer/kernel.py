@@ -35,8 +35,10 @@ import numpy as np
 from numba import njit, prange
 
 from renderlab.raster.core import covers, depth_at
+from renderlab.raster.pixel_area import MAX_VERTICES, pixel_area
 from renderlab.raster.rasterize import _span
 from renderlab.raster.setup import sample_bbox
+from renderlab.tolerances import TOL
 
 __all__ = ["sample_boxes", "bin_bands", "build_lists", "gather_bands", "fragment_lists",
            "BAND_H"]
@@ -47,6 +49,7 @@ BAND_H = 8
 _SPAN_MIN_WIDTH = 6
 #: No opaque fragment at a sample yet.
 _NONE = 2147483647
+_OVERLAP = TOL.coverage_overlap
 
 
 # --------------------------------------------------------------------------- setup
@@ -167,7 +170,7 @@ def _sort_by_depth(g_z, g_t, g_m, n):
 # --------------------------------------------------------------------------- general band
 @njit(cache=True)
 def _arrive(t, r0, r1, tab, bbox, offsets, width, opaque, csamp, bcnt, s_tri, s_z, s_mask,
-            s_next, head, tail, oz, ot, zs, ns):
+            s_next, head, tail, oz, ot, zs, ns, xy, exact, poly):
     """Step 1 for triangle ``t`` over rows ``r0..r1`` of a band: its fragments, with their
     coverage masks, appended to the band's per-pixel lists, unless hidden at every covered
     sample by a nearer opaque one (step 2); an opaque one becomes the nearest opaque
@@ -177,6 +180,11 @@ def _arrive(t, r0, r1, tab, bbox, offsets, width, opaque, csamp, bcnt, s_tri, s_
     the sample at the pixel centre (its depth is the fragment's, bitwise), -1 if none. The
     caller makes room for every pixel of the triangle's box first. Returns (entries used,
     samples covered, fragments dropped).
+
+    ``exact`` (``render.coverage: exact``): a triangle that covers part of a pixel but none
+    of its samples still gets a fragment there (mask 0, never hidden by the samples: its
+    visible area is decided by the compositing); ``xy`` (m, 3, 2) raster corners and
+    ``poly`` (4, MAX_VERTICES) scratch for its clipped area.
     """
     E, TL, inva, zc = tab
     S = offsets.shape[0]
@@ -184,7 +192,8 @@ def _arrive(t, r0, r1, tab, bbox, offsets, width, opaque, csamp, bcnt, s_tri, s_
     dropped = 0
     i0 = max(bbox[t, 0], r0)
     i1 = min(bbox[t, 1], r1)
-    wide = bbox[t, 3] - bbox[t, 2] + 1 >= _SPAN_MIN_WIDTH
+    # the spans follow the samples; exact coverage needs every pixel the triangle touches
+    wide = bbox[t, 3] - bbox[t, 2] + 1 >= _SPAN_MIN_WIDTH and not exact
     for i in range(i0, i1 + 1):
         jl, jr = bbox[t, 2], bbox[t, 3]
         if wide:
@@ -203,11 +212,12 @@ def _arrive(t, r0, r1, tab, bbox, offsets, width, opaque, csamp, bcnt, s_tri, s_
                     mask |= np.uint64(1) << np.uint64(s)
                     covered += 1
                     zs[s] = depth_at(zc, inva, t, e0, e1, e2)
-            if mask == 0:
+            if mask == 0 and not (exact and pixel_area(xy, t, i, j, poly[0], poly[1], poly[2],
+                                                       poly[3])[0] > _OVERLAP):
                 continue
             lp = (i - r0) * width + j
             bcnt[lp] += 1
-            hidden = True
+            hidden = mask != 0
             for s in range(S):
                 if (mask >> np.uint64(s)) & np.uint64(1) and _seen(zs[s], t, oz[lp, s],
                                                                    ot[lp, s]):
@@ -278,7 +288,7 @@ def _emit(r0, r1, tab, offsets, width, in_place, all_opaque, bcnt, loc, cursor, 
             while k >= 0:
                 t = s_tri[k]
                 mk = s_mask[k]
-                ok = False
+                ok = mk == 0    # exact coverage's fragment between the samples
                 for s in range(S):
                     if not (mk >> np.uint64(s)) & np.uint64(1):
                         continue
@@ -530,12 +540,13 @@ def _grown(a, ns, cap):
 def _band(band, tab, bbox, band_ptr, items, offsets, width, height, band_h, tri_opaque,
           in_place, csamp, loc, cursor, frag_tri, frag_z, frag_mask, band_stats, ids, s_tri,
           s_z, s_mask, s_next, head, tail, oz, ot, zs, g_t, g_z, g_m, bcnt, cov, tk, out,
-          wpos, wend):
+          wpos, wend, xy, exact, poly):
     """One band of :func:`build_lists`, with the thread's scratch arrays (returned, grown
     when a triangle might not fit), then the next free slot and whether the buffer ran out
     of room. A band of opaque triangles only takes :func:`_arrive_opaque` and
     :func:`_emit_opaque` (:func:`_emit_opaque1` for one sample at the pixel centre),
-    unless a depth is NaN. ``cov``, ``tk`` (W,) uint8: their scratch."""
+    unless a depth is NaN, or ``exact`` (fragments between the samples, :func:`_arrive`).
+    ``cov``, ``tk`` (W,) uint8: their scratch."""
     S = offsets.shape[0]
     r0 = band * band_h
     r1 = min(height, r0 + band_h) - 1
@@ -543,7 +554,7 @@ def _band(band, tab, bbox, band_ptr, items, offsets, width, height, band_h, tri_
     all_opaque = True
     for it in range(band_ptr[band], band_ptr[band + 1]):
         all_opaque = all_opaque and tri_opaque[items[it]]
-    if all_opaque:
+    if all_opaque and not exact:
         # no lists while building: the nearest opaque fragment of each sample is the list
         covered = 0
         dropped = 0
@@ -594,7 +605,8 @@ def _band(band, tab, bbox, band_ptr, items, offsets, width, height, band_h, tri_
             s_tri, s_z = _grown(s_tri, ns, cap), _grown(s_z, ns, cap)
             s_mask, s_next = _grown(s_mask, ns, cap), _grown(s_next, ns, cap)
         ns, c, d = _arrive(t, r0, r1, tab, bbox, offsets, width, tri_opaque[t], csamp, bcnt,
-                           s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, ns)
+                           s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, ns, xy, exact,
+                           poly)
         covered += c
         dropped += d
     if g_t.shape[0] < ns:
@@ -610,7 +622,7 @@ def _band(band, tab, bbox, band_ptr, items, offsets, width, height, band_h, tri_
 @njit(cache=True, parallel=True)
 def build_lists(tab, bbox, band_ptr, items, offsets, width, height, band_h, nthreads,
                 tri_opaque, in_place, bands, loc, cursor, frag_tri, frag_z, frag_mask,
-                band_off, band_stats, ids):
+                band_off, band_stats, ids, xy, exact):
     """Build every pixel's list band by band, dropping hidden fragments as they arrive.
 
     Parameters
@@ -648,6 +660,11 @@ def build_lists(tab, bbox, band_ptr, items, offsets, width, height, band_h, nthr
         fragments kept, most kept at a pixel, samples with a fragment.
     ids : (H, W, S) int32
         Out: the nearest covering triangle of each sample, -1 for none.
+    xy : (m, 3, 2) float64
+        Raster corners (for ``exact``).
+    exact : bool
+        ``render.coverage: exact``: keep fragments that cover part of a pixel but none of
+        its samples (:func:`_arrive`).
     """
     S = offsets.shape[0]
     nb = bands.shape[0]
@@ -674,6 +691,7 @@ def build_lists(tab, bbox, band_ptr, items, offsets, width, height, band_h, nthr
         cov = np.empty(width, np.uint8)
         tk = np.empty(width, np.uint8)
         out = np.zeros(3, np.int64)
+        poly = np.empty((4, MAX_VERTICES))
         wpos = th * share
         wend = wpos + share
         for bi in range(th, nb, nthreads):
@@ -682,7 +700,7 @@ def build_lists(tab, bbox, band_ptr, items, offsets, width, height, band_h, nthr
                 band, tab, bbox, band_ptr, items, offsets, width, height, band_h,
                 tri_opaque, in_place, csamp, loc, cursor, frag_tri, frag_z, frag_mask,
                 band_stats, ids, s_tri, s_z, s_mask, s_next, head, tail, oz, ot, zs, g_t,
-                g_z, g_m, bcnt, cov, tk, out, wpos, wend)
+                g_z, g_m, bcnt, cov, tk, out, wpos, wend, xy, exact, poly)
             if not in_place:
                 band_off[band] = -1 if full else wpos
                 if not full:
@@ -721,7 +739,7 @@ def gather_bands(band_off, band_base, width, band_h, face, buf_tri, buf_z, buf_m
 
 
 # --------------------------------------------------------------------------- driver
-def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face):
+def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face, xy=None, exact=False):
     """Every pixel's list: one pass that counts and writes each band into a buffer of
     twice the pixels (enough for an opaque scene), the bands gathered into place; the
     bands that did not fit are built again straight into place.
@@ -737,6 +755,11 @@ def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face):
     tri_opaque : (m,) bool
     face : (m,) int32
         Each triangle's face.
+    xy : (m, 3, 2) float64, optional
+        Raster corners; needed with ``exact``.
+    exact : bool
+        Keep the fragments between the samples (``render.coverage: exact``; ``bbox``
+        must then hold every pixel each triangle touches).
 
     Returns
     -------
@@ -753,6 +776,7 @@ def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face):
     """
     nthreads = numba.get_num_threads()
     npix = h * w
+    xy = np.zeros((0, 3, 2)) if xy is None else np.ascontiguousarray(xy, np.float64)
     nbands = max(1, -(-h // BAND_H))
     band_ptr, items = bin_bands(bbox, BAND_H, nbands)
     S = len(offsets)
@@ -767,7 +791,7 @@ def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face):
     b_z = np.empty(size, np.float64)
     b_mask = np.empty(size, np.uint64)
     build_lists(tab, bbox, band_ptr, items, offsets, w, h, BAND_H, nthreads, tri_opaque,
-                False, every, start, start, b_tri, b_z, b_mask, band_off, bs, ids)
+                False, every, start, start, b_tri, b_z, b_mask, band_off, bs, ids, xy, exact)
     base = np.zeros(nbands + 1, np.int64)
     np.cumsum(bs[:, 7], out=base[1:])
     n = int(base[-1])
@@ -782,7 +806,8 @@ def fragment_lists(tab, bbox, offsets, w, h, tri_opaque, face):
     again = np.flatnonzero(band_off < 0).astype(np.int64)
     if len(again):
         build_lists(tab, bbox, band_ptr, items, offsets, w, h, BAND_H, nthreads, tri_opaque,
-                    True, again, start, start[:-1], f_tri, f_z, f_mask, band_off, bs, ids)
+                    True, again, start, start[:-1], f_tri, f_z, f_mask, band_off, bs, ids, xy,
+                    exact)
         for b in again:
             f_face[base[b]:base[b + 1]] = face[f_tri[base[b]:base[b + 1]]]
     return start, f_tri, f_face, f_z, f_mask, bs, ids, buffered, nthreads

@@ -45,6 +45,7 @@ import numpy as np
 
 from renderlab.raster.core import covers, depth_at
 from renderlab.raster.setup import sample_bbox
+from renderlab.tolerances import TOL
 
 __all__ = ["Surface", "accumulate", "remove_hidden", "depth_order", "visible_surface",
            "abuffer_lists"]
@@ -66,14 +67,19 @@ class Surface:
         return bool(self.coverage >> s & 1)
 
 
-def accumulate(xy, tab, valid, opaque, offsets, width, height) -> list:
+def accumulate(xy, tab, valid, opaque, offsets, width, height, exact=False) -> list:
     """Steps 1 and 2: the accumulation buffer, ``buffer[i][j]`` the list of pixel (i, j).
 
     ``xy`` (m, 3, 2) the raster corners; ``tab`` the raster core's ``(E, TL, inva, z)``
     (:func:`renderlab.raster.core.table_of`); ``valid``, ``opaque`` (m,) bool;
     ``offsets`` (S, 2) the sub-pixel samples. A triangle's pixels are those its bounding
     box reaches (:func:`renderlab.raster.setup.sample_bbox`, the depth buffer's).
+
+    ``exact`` (``render.coverage: exact``): every pixel the triangle's box touches, and a
+    surface that covers part of a pixel but none of its samples is listed too (coverage 0).
     """
+    from renderlab.raster.pixel_area_reference import pixel_coverage
+
     E, TL, inva, zc = tab
     ox, oy = offsets[:, 0], offsets[:, 1]
     buffer = [[[] for _ in range(width)] for _ in range(height)]
@@ -83,6 +89,9 @@ def accumulate(xy, tab, valid, opaque, offsets, width, height) -> list:
         (xmin, ymin), (xmax, ymax) = xy[t].min(0), xy[t].max(0)
         i0, i1, j0, j1 = _box(xmin, xmax, ymin, ymax, ox.min(), ox.max(), oy.min(),
                               oy.max(), width, height)
+        if exact:
+            i0, i1 = max(0, int(np.floor(ymin))), min(height - 1, int(np.ceil(ymax)) - 1)
+            j0, j1 = max(0, int(np.floor(xmin))), min(width - 1, int(np.ceil(xmax)) - 1)
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
                 surface = Surface(t, np.nan, bool(opaque[t]), 0)
@@ -91,7 +100,8 @@ def accumulate(xy, tab, valid, opaque, offsets, width, height) -> list:
                     if inside:
                         surface.coverage |= 1 << s
                         surface.sample_depth[s] = _depth_at(zc, inva, t, e0, e1, e2)
-                if surface.coverage:
+                if surface.coverage or (exact and pixel_coverage(xy[t], i, j)
+                                        > TOL.coverage_overlap):
                     _, e0, e1, e2 = _covers(E, TL, t, j + 0.5, i + 0.5)
                     surface.depth = _depth_at(zc, inva, t, e0, e1, e2)
                     buffer[i][j].append(surface)    # the pointer to the next surface
@@ -115,7 +125,9 @@ def remove_hidden(surfaces, n_samples) -> list:
         z = f.sample_depth[s]
         return nearest[s] is None or z != z or (z, f.identifier) <= nearest[s]
 
-    return [f for f in surfaces if any(seen(f, s) for s in f.sample_depth)]
+    # a surface between the samples (exact coverage) is not hidden by them
+    return [f for f in surfaces
+            if f.coverage == 0 or any(seen(f, s) for s in f.sample_depth)]
 
 
 def depth_order(surfaces) -> list:
@@ -139,7 +151,7 @@ def visible_surface(surfaces, s) -> int:
     return min(found)[1] if found else -1
 
 
-def abuffer_lists(xy, tab, valid, opaque, offsets, width, height):
+def abuffer_lists(xy, tab, valid, opaque, offsets, width, height, exact=False):
     """The whole method: the lists, flattened as
     :class:`~renderlab.raster.fragment_lists.FragmentLists` holds them, and the visible
     surface of every sample.
@@ -154,7 +166,7 @@ def abuffer_lists(xy, tab, valid, opaque, offsets, width, height):
         pixels with more than one built, samples covered, samples with a visible surface.
     """
     n_samples = len(offsets)
-    buffer = accumulate(xy, tab, valid, opaque, offsets, width, height)
+    buffer = accumulate(xy, tab, valid, opaque, offsets, width, height, exact)
     ids = np.full((height, width, n_samples), -1, np.int32)
     start, kept = [0], []
     for i in range(height):
@@ -172,3 +184,21 @@ def abuffer_lists(xy, tab, valid, opaque, offsets, width, height):
     return (np.array(start, np.int64), np.array([f.identifier for f in kept], np.int32),
             np.array([f.depth for f in kept], np.float64),
             np.array([f.coverage for f in kept], np.uint64), ids, counters)
+
+
+def fragment_areas(pixel_start, frag_tri, xy, width) -> np.ndarray:
+    """``render.coverage: exact``: each fragment's percent of area coverage as the area of
+    its triangle clipped to its pixel (:mod:`renderlab.raster.pixel_area_reference`).
+
+    Returns
+    -------
+    (n,) float64, in list order.
+    """
+    from renderlab.raster.pixel_area_reference import pixel_coverage
+
+    out = np.empty(len(frag_tri))
+    for p in range(len(pixel_start) - 1):
+        i, j = divmod(p, width)
+        for k in range(pixel_start[p], pixel_start[p + 1]):
+            out[k] = min(1.0, pixel_coverage(xy[frag_tri[k]], i, j))
+    return out

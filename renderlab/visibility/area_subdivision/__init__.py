@@ -45,7 +45,8 @@ class AreaSubdivisionOptions(MethodOptions):
 
 
 def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
-                     record: dict | None = None, *, implementation: str = "kernel"):
+                     record: dict | None = None, *, implementation: str = "kernel",
+                     pattern: str = "grid"):
     """Find every sample's visible surface by area subdivision (Warnock's algorithm).
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -77,7 +78,7 @@ def area_subdivision(geometry, camera, front_mask=None, samples: int = 1,
     from renderlab.raster.triangles import fragments_from_ids, triangle_list
     from renderlab.visibility.area_subdivision import kernel, reference
 
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     run = reference.subdivide if implementation == "reference" else kernel.subdivide
     ids, counters, leaf_at, leaf_cond = run(tris, record is not None)
     if record is not None:
@@ -98,5 +99,6 @@ METHOD = Method("area_subdivision", "visibility", area_subdivision,
                 "area subdivision (Warnock): split the view until each area is "
                 "simple (section 5.1, method 5)", options=AreaSubdivisionOptions,
                 note=implementation_note("area_subdivision", "Warnock's quadtree of areas"),
-                produces=frozenset({"record"}), figures=("quadtree",),
+                produces=frozenset({"record"}), needs=frozenset({"sample_pattern"}),
+                figures=("quadtree",),
                 explain="renderlab.visibility.area_subdivision.explain")

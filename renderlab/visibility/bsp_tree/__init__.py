@@ -39,7 +39,8 @@ class BspTreeOptions(MethodOptions):
 
 
 def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
-             implementation: str = "kernel", record: dict | None = None):
+             implementation: str = "kernel", pattern: str = "grid",
+             record: dict | None = None):
     """Find every sample's visible surface by painting the BSP tree back to front.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -63,7 +64,7 @@ def bsp_tree(geometry, camera, front_mask=None, samples: int = 1, *,
     from renderlab.visibility.bsp_tree import kernel, reference
     from renderlab.visibility.bsp_tree.tree import face_planes, scene_tree
 
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     from renderlab.raster.core import table_of
 
     E, TL, inva, valid, z = table_of(tris)
@@ -112,6 +113,7 @@ METHOD = Method("bsp_tree", "visibility", bsp_tree,
                 "once per scene, then painted back to front from the eye (beyond the "
                 "chapter)",
                 options=BspTreeOptions, produces=frozenset({"record"}),
+                needs=frozenset({"sample_pattern"}),
                 note=implementation_note("bsp_tree", "the BSP tree painted back to front"),
                 figures=("bsp_partition",),
                 explain="renderlab.visibility.bsp_tree.explain")

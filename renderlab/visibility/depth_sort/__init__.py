@@ -38,7 +38,8 @@ class DepthSortOptions(MethodOptions):
 
 
 def depth_sort(geometry, camera, front_mask=None, samples: int = 1, split: bool = True,
-               record: dict | None = None, *, implementation: str = "kernel"):
+               record: dict | None = None, *, implementation: str = "kernel",
+               pattern: str = "grid"):
     """Render visibility with the depth-sorting (painter's) method.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -112,10 +113,11 @@ def depth_sort(geometry, camera, front_mask=None, samples: int = 1, split: bool 
     if implementation == "reference":
         from renderlab.visibility.depth_sort import reference
 
-        return reference.depth_sort(geometry, camera, front_mask, samples, split, record)
+        return reference.depth_sort(geometry, camera, front_mask, samples, split, record,
+                                    pattern)
     from renderlab.visibility.depth_sort import kernel
 
-    return kernel.run(geometry, camera, front_mask, samples, split, record)
+    return kernel.run(geometry, camera, front_mask, samples, split, record, pattern=pattern)
 
 
 def _splitting(options) -> str:
@@ -129,6 +131,7 @@ METHOD = Method("depth_sort", "visibility", depth_sort,
                 "depth sort (the painter's, Newell-Newell-Sancha): paint far to near, "
                 "reorder and split (section 5.1.5)",
                 options=DepthSortOptions, produces=frozenset({"record"}),
+                needs=frozenset({"sample_pattern"}),
                 note=implementation_note("depth_sort", _splitting),
                 figures=("depth_sort_animation",),
                 explain="renderlab.visibility.depth_sort.explain")

@@ -125,7 +125,8 @@ def explain_part(ctx):
     k = len(order)
     h, w = r.image.shape[:2]
     S = r.plan.samples
-    tris = triangle_list(r.geometry, r.camera, rec.get("front_mask"), S)
+    tris = triangle_list(r.geometry, r.camera, rec.get("front_mask"), S,
+                         r.plan.sample_pattern)
     face_row = np.full(int(r.geometry.n_faces), -1, np.int64)
     face_row[tris.face[::-1]] = np.arange(len(tris))[::-1]   # first row of each face
     final = replay_ids(rec, k, np.full((h, w, S), -1, np.int32))

@@ -1428,14 +1428,14 @@ def _records(tris: TriangleList) -> np.ndarray:
     return T
 
 
-def run(geometry, camera, front_mask, samples, split, record, tile=0):
+def run(geometry, camera, front_mask, samples, split, record, tile=0, pattern="grid"):
     """:func:`renderlab.visibility.depth_sort.depth_sort`'s kernel path.
 
     ``tile`` is the tile side of ``_paint_order``: 0 chooses it from the triangle sizes;
     ``tile=-1`` compares the front surface with every surface that overlaps it in depth
     instead of only those sharing a screen tile (the same order, more comparisons).
     """
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     counters = np.zeros(_NCOUNT, np.int64)
     T, G, face, order, ev, tie_pairs, src = _paint_order(
         tris.xy, tris.z, tris.invw, tris.depth, tris.bary, tris.face, tris.offsets,

@@ -131,11 +131,12 @@ def paint_order(surfaces, split_cycles, max_splits, screen, rows, ties, events):
     return order
 
 
-def depth_sort(geometry, camera, front_mask=None, samples=1, split=True, record=None):
+def depth_sort(geometry, camera, front_mask=None, samples=1, split=True, record=None,
+               pattern="grid"):
     """The method, run as above; see :func:`renderlab.visibility.depth_sort.depth_sort`."""
     from renderlab.visibility.depth_sort.kernel import fill_record
 
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     offsets = tris.offsets
     screen = (offsets[:, 0].min(), offsets[:, 0].max(), offsets[:, 1].min(),
               offsets[:, 1].max(), tris.width, tris.height)

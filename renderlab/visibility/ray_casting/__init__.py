@@ -49,7 +49,8 @@ def _depth_inverse(camera):
 
 
 def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
-                implementation: str = "kernel", record: dict | None = None):
+                implementation: str = "kernel", pattern: str = "grid",
+                record: dict | None = None):
     """Find every sample's visible surface by casting a ray through it.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -70,7 +71,7 @@ def ray_casting(geometry, camera, front_mask=None, samples: int = 1, *,
     from renderlab.visibility.ray_casting import kernel, reference
     from renderlab.visibility.ray_casting.bvh import scene_bvh
 
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     bvh = scene_bvh(geometry)
     E, TL, inva, _, z = table_of(tris)
     table = (E, TL, inva, z)
@@ -104,6 +105,7 @@ METHOD = Method("ray_casting", "visibility", ray_casting,
                 "ray casting (Appel): a ray through every sample, the nearest hit wins, "
                 "through a bounding volume hierarchy (beyond the chapter)",
                 options=RayCastingOptions, produces=frozenset({"record"}),
+                needs=frozenset({"sample_pattern"}),
                 note=implementation_note("ray_casting", "one ray per sample through a BVH"),
                 figures=("ray_casting_cost",),
                 explain="renderlab.visibility.ray_casting.explain")

@@ -44,7 +44,8 @@ class ScanlineOptions(MethodOptions):
 
 
 def scanline(geometry, camera, front_mask=None, samples: int = 1, *,
-             implementation: str = "kernel", record: dict | None = None) -> FragmentBuffer:
+             implementation: str = "kernel", pattern: str = "grid",
+             record: dict | None = None) -> FragmentBuffer:
     """Render visibility with the scan-line method.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -74,7 +75,7 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1, *,
     """
     from renderlab.raster.triangles import fragments_from_ids, triangle_list
 
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     row = None
     if record is not None:
         row = record.get("row")
@@ -109,6 +110,6 @@ def scanline(geometry, camera, front_mask=None, samples: int = 1, *,
 METHOD = Method("scanline", "visibility", scanline,
                 "scan-line: edge table, active edge list, in/out flags; depth only where "
                 "spans overlap (section 5.1.4)", options=ScanlineOptions,
-                produces=frozenset({"record"}),
+                produces=frozenset({"record"}), needs=frozenset({"sample_pattern"}),
                 figures=("scanline_row", "scanline_coherence"),
                 explain="renderlab.visibility.scanline.explain")

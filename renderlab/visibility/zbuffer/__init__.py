@@ -37,7 +37,7 @@ class ZbufferOptions(MethodOptions):
 
 
 def zbuffer(geometry, camera, front_mask=None, samples: int = 1, *,
-            implementation: str = "kernel") -> FragmentBuffer:
+            implementation: str = "kernel", pattern: str = "grid") -> FragmentBuffer:
     """Render visibility with a depth buffer.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -58,13 +58,14 @@ def zbuffer(geometry, camera, front_mask=None, samples: int = 1, *,
     if implementation == "reference":
         from renderlab.visibility.zbuffer.reference import depth_buffer
 
-        return depth_buffer(geometry, camera, front_mask, samples)
+        return depth_buffer(geometry, camera, front_mask, samples, pattern)
     from renderlab.visibility.zbuffer.kernel import depth_buffer
 
-    return depth_buffer(geometry, camera, front_mask, samples)
+    return depth_buffer(geometry, camera, front_mask, samples, pattern)
 
 
 METHOD = Method("zbuffer", "visibility", zbuffer,
                 "depth buffer: the nearest surface wins at every sample (section 5.1.2)",
-                options=ZbufferOptions, figures=("depth", "depth_complexity"),
+                options=ZbufferOptions, needs=frozenset({"sample_pattern"}),
+                figures=("depth", "depth_complexity"),
                 explain="renderlab.visibility.zbuffer.explain", scratch_bytes=0)

@@ -21,7 +21,8 @@ def depth_complexity(ctx) -> np.ndarray:
     from renderlab.raster.setup import prepare
 
     r = ctx.result
-    tris = prepare(r.geometry, r.camera, r.record.get("front_mask"), r.plan.samples)
+    tris = prepare(r.geometry, r.camera, r.record.get("front_mask"), r.plan.samples,
+                   r.plan.sample_pattern)
     return coverage_counts(tris).sum(axis=2, dtype=np.int64)
 
 

@@ -15,7 +15,8 @@ from renderlab.raster.rasterize import draw_faces
 __all__ = ["depth_buffer"]
 
 
-def depth_buffer(geometry, camera, front_mask=None, samples: int = 1) -> FragmentBuffer:
+def depth_buffer(geometry, camera, front_mask=None, samples: int = 1,
+                 pattern: str = "grid") -> FragmentBuffer:
     """The depth buffer's FragmentBuffer (see :func:`renderlab.visibility.zbuffer.zbuffer`)."""
     return draw_faces(geometry, camera, front_mask, samples, depth_test=True,
-                      method="zbuffer")
+                      method="zbuffer", pattern=pattern)

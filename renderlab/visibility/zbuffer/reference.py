@@ -56,7 +56,7 @@ def samples_of_surface(tris, t):
                 yield i, j, s, j + dx, i + dy
 
 
-def depth_buffer(geometry, camera, front_mask=None, samples: int = 1):
+def depth_buffer(geometry, camera, front_mask=None, samples: int = 1, pattern: str = "grid"):
     """The depth buffer's FragmentBuffer, computed as the chapter states the method.
 
     ``geometry, camera, front_mask, samples``: as every visible-surface method
@@ -69,7 +69,7 @@ def depth_buffer(geometry, camera, front_mask=None, samples: int = 1):
         ``samples_covered`` (inside tests passed), ``samples_written`` (depth buffer
         writes) and ``samples_visible``.
     """
-    tris = triangle_list(geometry, camera, front_mask, samples)
+    tris = triangle_list(geometry, camera, front_mask, samples, pattern)
     E, TL, inva, valid, z = table_of(tris)
     shape = (tris.height, tris.width, len(tris.offsets))
     depth = np.full(shape, np.inf)               # 1. the depth buffer: nothing yet
