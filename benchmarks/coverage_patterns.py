@@ -36,11 +36,11 @@ def truth(scene_path, w, h):
     img = r.image.astype(np.float64).reshape(h, UP, w, UP, 3).mean(axis=(1, 3))
     cov = r.alpha.astype(np.float64).reshape(h, UP, w, UP).mean(axis=(1, 3))
     depth = r.depth.reshape(h, UP, w, UP).transpose(0, 2, 1, 3).reshape(h, w, -1)
-    finite = np.where(np.isfinite(depth), depth, np.nan)
-    with np.errstate(all="ignore"):
-        step = (np.nanmax(finite, axis=2) - np.nanmin(finite, axis=2)) > 0.05 * np.nanmin(
-            finite, axis=2)
-    edge = ((cov > 0) & (cov < 1)) | np.nan_to_num(step, nan=False).astype(bool)
+    # a depth step inside the block: an occlusion edge (background blocks have none)
+    near = np.where(np.isfinite(depth), depth, np.inf).min(axis=2)
+    far = np.where(np.isfinite(depth), depth, -np.inf).max(axis=2)
+    step = np.isfinite(near) & (far - near > 0.05 * near)
+    edge = ((cov > 0) & (cov < 1)) | step
     return img, edge
 
 

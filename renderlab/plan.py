@@ -283,6 +283,7 @@ _BY_OBJECT = 6       # shading, several methods: mask 1 + covered ids 4 + compar
 #                      plus 4 per character of the longest method name (numpy str array)
 _LIST_PIXEL = 40     # A-buffer build: counts, start, cursor, new start, kept, int64 /pixel
 _LIST_FRAGMENT = 48  # build (tri 4, z 8, mask 8) + keep 1 + compacted copy 20 + face 4, rounded
+_AREA = 8            # coverage: exact, frag_area float64 /fragment
 _LIST_KEPT = (8, 24)  # what stays: pixel_start 8 /pixel; tri, face 4 + 4, z 8, mask 8 /fragment
 _LAYER = 56          # composite, per layer and sample: ids 4 + weight 8 + stacked prim, depth,
 #                      bary 16 + colour 12 + one layer's fragments_from_ids 16
@@ -375,7 +376,9 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     float32 4, barycentrics 2 x float32 8), and, for the A-buffer, its fragment lists:
     ``pixel_start`` int64 8 bytes/pixel, and per layer and pixel 24 bytes (triangle int32 4,
     face int32 4, depth float64 8, coverage mask uint64 8). The A-buffer assumes
-    1 + 2 x (transparent objects) layers. Its shading stage (the peak with transparency)
+    1 + 2 x (transparent objects) layers, one more with ``render.coverage: exact`` (the
+    fragments between the samples), whose fragments also hold their area, float64 8 bytes.
+    Its shading stage (the peak with transparency)
     holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
     int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's
     fragments 16; plus the object-id terms when objects use several shading methods), and
@@ -391,8 +394,10 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     built = kept = 0
     if "fragment_lists" in method.produces:
         layers = 1 + 2 * sum(scene.materials[o.material].opacity < 1.0 for o in scene.objects)
+        exact = scene.render.coverage == "exact"
+        layers += exact
         built = (_LIST_PIXEL + _LIST_FRAGMENT * layers) * P
-        kept = (_LIST_KEPT[0] + _LIST_KEPT[1] * layers) * P
+        kept = (_LIST_KEPT[0] + (_LIST_KEPT[1] + _AREA * exact) * layers) * P
     names = set(object_shading)
     by_object = (_BY_OBJECT + 4 * max(map(len, names))) if len(names) > 1 else 0
     rgb = _RGB * (2 if len(names) > 1 else 1)        # several methods: the sum + one's result

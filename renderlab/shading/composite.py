@@ -43,8 +43,9 @@ def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, wid
     With an empty ``ids`` (L = 0) only count them into ``nl`` (H, W, S); else write each
     walked fragment's triangle into ``ids`` (L, H, W, S) and its weight ``T_k * a_k`` into
     ``weight``, padding with -1 and 0 past the last. ``between`` (exact coverage): the
-    fragments that cover no sample (mask 0) follow sample 0's, weight 1, to be shaded there
-    and weighed by their exact share (:mod:`renderlab.shading.exact_coverage`).
+    fragments that cover no sample (mask 0) are dealt over the samples, the r-th after
+    sample ``r mod S``'s walk, weight 1, to be shaded there and weighed by their exact
+    share (:mod:`renderlab.shading.exact_coverage`).
     """
     S = offsets.shape[0]
     L = ids.shape[0]
@@ -68,13 +69,17 @@ def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, wid
                     if a >= 1.0:
                         break
                     trans *= 1.0 - a
-                if between and s == 0:
+                if between:
+                    r = 0
                     for q in range(pixel_start[p], pixel_start[p + 1]):
                         if frag_mask[q] == 0:
-                            if L:
-                                ids[k, i, j, s] = frag_tri[q]
-                                weight[k, i, j, s] = 1.0
-                            k += 1
+                            # dealt over the samples: a layer per S of them, not per one
+                            if r % S == s:
+                                if L:
+                                    ids[k, i, j, s] = frag_tri[q]
+                                    weight[k, i, j, s] = 1.0
+                                k += 1
+                            r += 1
                 if L == 0:
                     nl[i, j, s] = k
                 while k < L:

@@ -195,9 +195,22 @@ def test_transparent_edge_over_opaque():
     np.testing.assert_allclose(alpha[:, 5], 1.0, rtol=0, atol=1e-6)
 
 
-def test_reference_lists_carry_the_same_areas():
-    g = mesh(*stack(raster_square(2.3, 1.6, 12.2, 9.7, -1.0, W, H)))
-    a = abuffer(g, pixel_ortho(W, H), None, 4, coverage="exact")
-    b = abuffer(g, pixel_ortho(W, H), None, 4, coverage="exact", implementation="reference")
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("samples", [1, 4])
+def test_reference_lists_equal_the_kernel(seed, samples):
+    """The readable A-buffer and clipping give the kernel's lists, the fragments between
+    the samples included, and the same areas."""
+    rng = np.random.default_rng(seed)
+    v = raster_to_world(rng.uniform(-2.0, 18.0, (18, 2)), W, H)
+    v[:, 2] = rng.uniform(-3.0, -1.0, 18)
+    g = mesh(v, np.arange(18).reshape(6, 3), materials=[0, 1, 0, 1, 0, 1])
+    op = np.array([1.0, 0.5])[g.face_material]
+    a = abuffer(g, pixel_ortho(W, H), None, samples, op, coverage="exact")
+    b = abuffer(g, pixel_ortho(W, H), None, samples, op, coverage="exact",
+                implementation="reference")
+    np.testing.assert_array_equal(a.lists.pixel_start, b.lists.pixel_start)
     np.testing.assert_array_equal(a.lists.frag_tri, b.lists.frag_tri)
+    np.testing.assert_array_equal(a.lists.frag_mask, b.lists.frag_mask)
+    assert (a.lists.frag_mask == 0).any()            # some fragments lie between samples
     np.testing.assert_allclose(a.lists.frag_area, b.lists.frag_area, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(a.prim, b.prim)

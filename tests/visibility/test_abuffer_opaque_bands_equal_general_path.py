@@ -161,7 +161,7 @@ def test_lists_written_in_place(samples):
     K.build_lists(tab, bbox, band_ptr, items, offsets, w, h, K.BAND_H,
                   numba.get_num_threads(), opaque, True, np.arange(nb, dtype=np.int64),
                   start.copy(), start[:-1].copy(), *out, np.full(nb, -1, np.int64),
-                  np.zeros((nb, 10), np.int64), ids)
+                  np.zeros((nb, 10), np.int64), ids, np.zeros((0, 3, 2)), False)
     for a, b in zip(out, (f_tri, f_z, f_mask)):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(ids, want)

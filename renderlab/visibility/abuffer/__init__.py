@@ -22,6 +22,14 @@ flat arrays rather than linked lists) holds the chapter's surface data:
 A fragment hidden at every sample it covers by a nearer opaque one cannot contribute, so
 it is not kept: with only opaque surfaces a pixel's list holds its visible surfaces only.
 
+``render.coverage: exact`` makes the percent of area coverage exact: each fragment also
+holds ``frag_area``, its triangle clipped to the pixel square (Sutherland-Hodgman, then the
+shoelace area: :mod:`renderlab.raster.pixel_area`), and a triangle that touches a pixel
+between its samples gets a fragment there too (mask 0). The masks still decide which
+fragment hides which; the compositing weighs each fragment by its exact visible area
+(:mod:`renderlab.shading.exact_coverage`). ``render.sample_pattern`` moves the samples
+(:func:`renderlab.raster.samples.sample_offsets`).
+
 - :mod:`.reference`: the method as the chapter states it, plain Python (slow: small
   images);
 - :mod:`.kernel`: the same lists built band by band in compiled code (the default);
