@@ -11,7 +11,8 @@ neither wholly covered nor wholly empty, or spans a depth step (an occlusion edg
 the sample pattern and the coverage rule matter. Reported: the mean absolute error of
 linear RGB over the edge pixels (mean of the channels), per pattern and coverage, on the
 A-buffer; and the A-buffer's render time, samples against exact coverage, warm, median of
-``--repeat`` (renderlab.timing.measure).
+``--repeat`` (renderlab.timing.measure), at the error's size and, alternated round by round
+so both see the same load, at twice the width and height.
 """
 
 from __future__ import annotations
@@ -73,7 +74,27 @@ def main(argv=None):
             print(f"S={samples:2d} {pattern:10s} {coverage:7s} edge MAE {rows[-1]['edge_mae']:.5f}"
                   f"  max {rows[-1]['edge_max']:.4f}  interior {rows[-1]['interior_mae']:.5f}"
                   f"  render {spread.median * 1e3:8.1f} ms", flush=True)
-    out = {"scene": a.scene, "width": a.width, "height": a.height, "edge_pixels": int(edge.sum()),
+    # the cost, at a larger image: samples and exact alternated round by round, so both see
+    # the same load on a shared machine; the ratio is the median of the rounds' ratios
+    cost = []
+    for samples in (4, 16):
+        scenes = {c: renderlab.load_scene(a.scene, [
+            f"image.width={2 * a.width}", f"image.height={2 * a.height}",
+            "render.visibility=abuffer", f"render.samples={samples}", f"render.coverage={c}"])
+            for c in ("samples", "exact")}
+        rounds = []
+        for _ in range(3):
+            t = {c: measure(lambda: renderlab.render(sc), repeat=a.repeat)[1].median
+                 for c, sc in scenes.items()}
+            rounds.append(t)
+        med = {c: float(np.median([r[c] for r in rounds])) for c in scenes}
+        ratio = float(np.median([r["exact"] / r["samples"] for r in rounds]))
+        cost.append({"samples": samples, "width": 2 * a.width, "height": 2 * a.height,
+                     "samples_s": med["samples"], "exact_s": med["exact"], "ratio": ratio})
+        print(f"cost at {2 * a.width}x{2 * a.height}, S={samples}: samples "
+              f"{med['samples'] * 1e3:.1f} ms, exact {med['exact'] * 1e3:.1f} ms, "
+              f"exact / samples {ratio:.2f} (median of 3 alternated rounds)", flush=True)
+    out = {"scene": a.scene, "cost": cost, "width": a.width, "height": a.height, "edge_pixels": int(edge.sum()),
            "truth": f"zbuffer at {UP}x{UP} the resolution, 16 grid samples, box-averaged",
            "rows": rows}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,7 @@ from numba import njit, prange
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.setup import DRAW, prepare
 
-__all__ = ["TriangleList", "triangle_list", "fragments_from_ids"]
+__all__ = ["TriangleList", "triangle_list", "fragments_from_ids", "fragments_at_points"]
 
 
 @dataclass(frozen=True)
@@ -233,6 +233,51 @@ def _resolve_ids(ids, face, xy, invw, depth, bary, offsets, prim, zout, bout):
                 _write_sample(prim, zout, bout, i, j, k, f, m, depth[q, 0], depth[q, 1],
                               depth[q, 2], bary[q, 0, 1], bary[q, 1, 1], bary[q, 2, 1],
                               bary[q, 0, 2], bary[q, 1, 2], bary[q, 2, 2])
+
+
+@njit(cache=True, parallel=True)
+def _resolve_points(tri, px, py, face, xy, invw, depth, bary, prim, zout, bout):
+    """:func:`_resolve_ids` at arbitrary raster points: point ``q`` on triangle
+    ``tri[q]``, written at (0, q, 0)."""
+    for q in prange(tri.shape[0]):
+        t = tri[q]
+        x0, y0 = xy[t, 0, 0], xy[t, 0, 1]
+        ux, uy = xy[t, 1, 0] - x0, xy[t, 1, 1] - y0
+        vx, vy = xy[t, 2, 0] - x0, xy[t, 2, 1] - y0
+        m = _perspective_weights(px[q], py[q], x0, y0, ux, uy, vx, vy, ux * vy - uy * vx,
+                                 invw[t, 0], invw[t, 1], invw[t, 2])
+        _write_sample(prim, zout, bout, 0, q, 0, face[t], m, depth[t, 0], depth[t, 1],
+                      depth[t, 2], bary[t, 0, 1], bary[t, 1, 1], bary[t, 2, 1],
+                      bary[t, 0, 2], bary[t, 1, 2], bary[t, 2, 2])
+
+
+def fragments_at_points(tris: TriangleList, tri: np.ndarray, px: np.ndarray, py: np.ndarray):
+    """Face, view depth and barycentrics of triangles at raster points (not samples).
+
+    Parameters
+    ----------
+    tris : TriangleList
+    tri : (n,) int32
+        Index into ``tris`` of each point's triangle.
+    px, py : (n,) float64
+        Raster x (column), raster y (row) of each point.
+
+    Returns
+    -------
+    prim : (n,) int32
+    depth : (n,) float32
+    bary : (n, 2) float32
+        As :func:`fragments_from_ids` computes them at a sample.
+    """
+    n = len(tri)
+    prim = np.empty((1, n, 1), np.int32)
+    zout = np.empty((1, n, 1), np.float32)
+    bout = np.empty((1, n, 1, 2), np.float32)
+    if n:
+        _resolve_points(np.ascontiguousarray(tri, np.int32), np.ascontiguousarray(px, np.float64),
+                        np.ascontiguousarray(py, np.float64), tris.face, tris.xy, tris.invw,
+                        tris.depth, tris.bary, prim, zout, bout)
+    return prim[0, :, 0], zout[0, :, 0], bout[0, :, 0]
 
 
 def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,

@@ -30,22 +30,19 @@ from numba import njit, prange
 
 from renderlab.raster.fragment_lists import FragmentLists, sample_order
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.triangles import fragments_from_ids
+from renderlab.raster.triangles import fragments_at_points, fragments_from_ids
 
 __all__ = ["composite", "layer_ids"]
 
 
 @njit(cache=True, parallel=True)
 def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, width, height,
-                 maxlen, between, nl, ids, weight):
+                 maxlen, nl, ids, weight):
     """Walk every sample's fragments front to back, up to and including the first opaque.
 
     With an empty ``ids`` (L = 0) only count them into ``nl`` (H, W, S); else write each
     walked fragment's triangle into ``ids`` (L, H, W, S) and its weight ``T_k * a_k`` into
-    ``weight``, padding with -1 and 0 past the last. ``between`` (exact coverage): the
-    fragments that cover no sample (mask 0) are dealt over the samples, the r-th after
-    sample ``r mod S``'s walk, weight 1, to be shaded there and weighed by their exact
-    share (:mod:`renderlab.shading.exact_coverage`).
+    ``weight``, padding with -1 and 0 past the last.
     """
     S = offsets.shape[0]
     L = ids.shape[0]
@@ -69,17 +66,6 @@ def _walk_layers(pixel_start, frag_tri, frag_mask, coef, tri_alpha, offsets, wid
                     if a >= 1.0:
                         break
                     trans *= 1.0 - a
-                if between:
-                    r = 0
-                    for q in range(pixel_start[p], pixel_start[p + 1]):
-                        if frag_mask[q] == 0:
-                            # dealt over the samples: a layer per S of them, not per one
-                            if r % S == s:
-                                if L:
-                                    ids[k, i, j, s] = frag_tri[q]
-                                    weight[k, i, j, s] = 1.0
-                                k += 1
-                            r += 1
                 if L == 0:
                     nl[i, j, s] = k
                 while k < L:
@@ -133,21 +119,49 @@ def _face_alpha(lists: FragmentLists, geometry, materials) -> np.ndarray:
     return alpha
 
 
-def _exact(lists: FragmentLists, tri_alpha, ids, weight) -> dict:
-    """Scale ``weight`` in place to exact coverage; the counters of
-    :func:`renderlab.shading.exact_coverage.exact_weights`."""
-    from renderlab.shading.exact_coverage import exact_weights
+def _exact(lists: FragmentLists, tri_alpha, ids, weight):
+    """Scale ``weight`` in place to exact coverage
+    (:func:`renderlab.shading.exact_coverage.exact_weights`). Returns its counters and the
+    fragments between the samples to add: (pixel (n,), triangle (n,), share (n,), point x
+    (n,), point y (n,))."""
+    from renderlab.shading.exact_coverage import between_points, exact_weights
 
     S = lists.samples
     full = np.uint64((1 << S) - 1) if S < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
     counts = np.zeros((lists.height, 3), np.int64)
-    exact_weights(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.frag_area,
-                  np.ascontiguousarray(lists.tris.xy, np.float64),
+    share = np.zeros(lists.n_fragments)
+    xy = np.ascontiguousarray(lists.tris.xy, np.float64)
+    exact_weights(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.frag_area, xy,
                   np.ascontiguousarray(tri_alpha, np.float64), full, lists.width,
-                  lists.height, ids, weight, counts)
+                  lists.height, ids, weight, share, counts)
     c = counts.sum(axis=0)
-    return {"exact_pixels": int(c[0]), "exact_fragments_sample_share": int(c[1]),
-            "exact_fragments_lost": int(c[2])}
+    n = int(np.count_nonzero(share))
+    pixel, tri = np.empty(n, np.int64), np.empty(n, np.int32)
+    px, py, w = np.empty(n), np.empty(n), np.empty(n)
+    n = between_points(lists.pixel_start, lists.frag_tri, share, xy, lists.width, pixel, tri,
+                       w, px, py)
+    return ({"exact_pixels": int(c[0]), "exact_fragments_sample_share": int(c[1]),
+             "exact_fragments_lost": int(c[2]), "exact_fragments_between_samples": n},
+            (pixel[:n], tri[:n], w[:n], px[:n], py[:n]))
+
+
+def _add_between(lists, between, geometry, camera, materials, lights, specular, shade, rgb,
+                 alpha) -> None:
+    """Shade the fragments between the samples at their points and add them by share."""
+    pixel, tri, w, px, py = between
+    f, z, b = fragments_at_points(lists.tris, tri, px, py)
+    n = len(f)
+    fb = FragmentBuffer(prim=f.reshape(1, n, 1), depth=z.reshape(1, n, 1),
+                        bary=b.reshape(1, n, 1, 2), offsets=np.array([[0.5, 0.5]]))
+    col = np.asarray(shade(fb, geometry, camera, materials, lights, specular, stats={}),
+                     np.float64).reshape(n, 3)
+    flat_rgb = rgb.reshape(-1, 3)
+    acc = flat_rgb.astype(np.float64)
+    np.add.at(acc, pixel, w[:, None] * col)
+    flat_rgb[:] = acc
+    acc = alpha.reshape(-1).astype(np.float64)
+    np.add.at(acc, pixel, w)
+    alpha.reshape(-1)[:] = acc
 
 
 def layer_ids(fragments, tri_alpha: np.ndarray):
@@ -173,7 +187,7 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     maxlen = int(np.diff(lists.pixel_start).max()) if h * w else 0
     tri_alpha = np.ascontiguousarray(tri_alpha, np.float64)
     args = (lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef, tri_alpha,
-            offsets, w, h, maxlen, lists.frag_area is not None)
+            offsets, w, h, maxlen)
     nl = np.zeros((h, w, S), np.int32)
     if maxlen:  # first pass: how many layers
         _walk_layers(*args, nl, np.empty((0, 1, 1, 1), np.int32), np.empty((0, 1, 1, 1)))
@@ -228,9 +242,9 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     ids, weight = layer_ids(fragments, tri_alpha)
     L = ids.shape[0]
     h, w, S = lists.height, lists.width, lists.samples
-    exact = None
-    if lists.frag_area is not None and L:
-        exact = _exact(lists, tri_alpha, ids, weight)
+    exact = between = None
+    if lists.frag_area is not None:
+        exact, between = _exact(lists, tri_alpha, ids, weight)
     rgb = np.zeros((h, w, 3), np.float32)
     alpha = np.zeros((h, w), np.float32)
     if L:
@@ -250,6 +264,9 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
         _accumulate(col, weight, rgb, alpha)
         if stats is not None:
             stats.update(shade_stats)
+    if between is not None and len(between[0]):
+        _add_between(lists, between, geometry, camera, materials, lights, specular, shade,
+                     rgb, alpha)
     if stats is not None and exact is not None:
         stats.update(exact)
     if stats is not None:

@@ -19,17 +19,21 @@ area of their union, exactly: a silhouette pixel's alpha is the covered fraction
 triangles sharing an edge across a pixel add up to 1, and a nearer surface's edge over a
 farther one splits the pixel by its exact area.
 
-The fragment's colour stays the one the samples give (its shaded colours averaged with
+A fragment that covers no sample (mask 0) is in no sample's walk: it is shaded once, at
+the mean of its clipped polygon's corners (:func:`between_points`; a sample outside the
+triangle would extrapolate its vertex attributes, far outside for a sliver), and added
+with its share. Every other fragment's colour stays the one the samples give (its shaded colours averaged with
 their compositing weights, :mod:`renderlab.shading.composite`); only the weights are
 scaled, by ``e_k S / (sum over s of w_ks)``. A pixel whose fragments all cover it wholly
 (every mask full, every area 1) keeps its sample weights untouched: the samples are
 exact there, so interior pixels are bit for bit the image of ``coverage: samples``.
 
-What the masks still decide: which fragments a pixel has (a triangle that covers none of
-the pixel's samples, or is hidden at all of them by nearer opaque ones, has no fragment,
-and its area is lost), and the depth order, one per pixel (the list's centre depths:
+What the masks still decide: which fragments a pixel has (a triangle hidden at every
+sample it covers by nearer opaque ones has no fragment, and its area beyond them is
+lost), and the depth order, one per pixel (the list's centre depths:
 surfaces that cross inside a pixel are ordered as at its centre). A fragment overlapped by
-more than :data:`MAX_HIDERS` nearer ones keeps its sample share.
+more than :data:`MAX_HIDERS` nearer ones keeps its sample share (one between the samples,
+none).
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ from renderlab.raster.pixel_area import (MAX_VERTICES, clip_by_triangle, pixel_a
                                          polygon_area)
 from renderlab.tolerances import TOL
 
-__all__ = ["exact_weights", "MAX_HIDERS"]
+__all__ = ["exact_weights", "between_points", "MAX_HIDERS"]
 
 #: Nearer overlapping fragments the inclusion-exclusion takes (2^8 terms at most).
 MAX_HIDERS = 8
@@ -106,7 +110,7 @@ def _share(xy, frag_tri, ps, a, i, j, alpha, hid, sub_x, sub_y, sub_n, px, py, q
 
 @njit(cache=True, parallel=True)
 def exact_weights(pixel_start, frag_tri, frag_mask, frag_area, xy, tri_alpha, full_mask,
-                  width, height, ids, weight, counts):
+                  width, height, ids, weight, share, counts):
     """Scale the compositing weights of every edge pixel to exact coverage, in place.
 
     Parameters
@@ -123,6 +127,9 @@ def exact_weights(pixel_start, frag_tri, frag_mask, frag_area, xy, tri_alpha, fu
     width, height : int
     ids, weight : (L, H, W, S) int32 / float64
         :func:`renderlab.shading.composite.layer_ids`; ``weight`` is scaled.
+    share : (n,) float64
+        Out (zeros in): the exact share ``e_k`` of each fragment that covers no sample
+        (mask 0, so in no layer), for :func:`between_points`.
     counts : (H, 3) int64
         Out, per row: pixels scaled, fragments that kept their sample share (too many
         overlapping nearer ones), fragments with a visible share but no walked sample
@@ -164,7 +171,9 @@ def exact_weights(pixel_start, frag_tri, frag_mask, frag_area, xy, tri_alpha, fu
             for a in range(n):
                 e = _share(xy, frag_tri, ps, a, i, j, tri_alpha, hid, sub_x, sub_y, sub_n,
                            px, py, qx, qy)
-                if e < 0.0:
+                if frag_mask[ps + a] == 0:
+                    share[ps + a] = tri_alpha[frag_tri[ps + a]] * max(e, 0.0)
+                elif e < 0.0:
                     factor[a] = 1.0
                     c1 += 1
                 elif walked[a] > 0.0:
@@ -179,6 +188,39 @@ def exact_weights(pixel_start, frag_tri, frag_mask, frag_area, xy, tri_alpha, fu
                         weight[lay, i, j, s] *= factor[_slot_of(frag_tri, ps, pe, t)]
             c0 += 1
         counts[i, 0], counts[i, 1], counts[i, 2] = c0, c1, c2
+
+
+@njit(cache=True)
+def between_points(pixel_start, frag_tri, share, xy, width, pixel, tri, w, px, py):
+    """The fragments with a share but no sample (``share`` > 0, from
+    :func:`exact_weights`): their pixel ``i*W + j``, triangle, share, and the point to shade
+    them at, the mean of their clipped polygon's corners (inside it: it is convex). The
+    outputs have room for them all; returns how many were written."""
+    cx = np.empty(MAX_VERTICES)
+    cy = np.empty(MAX_VERTICES)
+    qx = np.empty(MAX_VERTICES)
+    qy = np.empty(MAX_VERTICES)
+    n = 0
+    for p in range(pixel_start.shape[0] - 1):
+        i = p // width
+        j = p - i * width
+        for k in range(pixel_start[p], pixel_start[p + 1]):
+            if share[k] <= 0.0:
+                continue
+            t = frag_tri[k]
+            m = pixel_area(xy, t, i, j, cx, cy, qx, qy)[1]
+            sx = 0.0
+            sy = 0.0
+            for v in range(m):
+                sx += cx[v]
+                sy += cy[v]
+            pixel[n] = p
+            tri[n] = t
+            w[n] = share[k]
+            px[n] = j + sx / max(m, 1)
+            py[n] = i + sy / max(m, 1)
+            n += 1
+    return n
 
 
 from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)

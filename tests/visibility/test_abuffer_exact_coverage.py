@@ -214,3 +214,24 @@ def test_reference_lists_equal_the_kernel(seed, samples):
     assert (a.lists.frag_mask == 0).any()            # some fragments lie between samples
     np.testing.assert_allclose(a.lists.frag_area, b.lists.frag_area, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(a.prim, b.prim)
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_fragments_between_samples_are_shaded_inside_their_triangle(samples):
+    """Slivers near a sphere's silhouette touch pixels between the samples; shaded at a
+    sample outside the sliver, Gouraud's extrapolated vertex colours went negative. Shaded
+    inside their clipped polygon, every pixel stays within the colours of the surfaces
+    (background composited: within [background, brightest sample colour], with 2 % room
+    above: a polygon centre in a highlight may be brighter than every sample)."""
+    import renderlab
+    from tests.helpers import ROOT
+
+    over = ["image.width=160", "image.height=120", "render.visibility=abuffer",
+            f"render.samples={samples}"]
+    path = ROOT / "configs/spheres-shading.yaml"
+    exact = renderlab.render(renderlab.load_scene(path, over + ["render.coverage=exact"]))
+    plain = renderlab.render(renderlab.load_scene(path, over))
+    assert exact.stats["shading"]["exact_pixels"] > 100
+    lo = np.minimum(plain.image.min(axis=(0, 1)), 0.02)
+    hi = plain.image.max(axis=(0, 1))
+    assert (exact.image >= lo - 1e-6).all() and (exact.image <= 1.02 * hi).all()
