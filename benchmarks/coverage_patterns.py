@@ -94,7 +94,8 @@ def main(argv=None):
         print(f"cost at {2 * a.width}x{2 * a.height}, S={samples}: samples "
               f"{med['samples'] * 1e3:.1f} ms, exact {med['exact'] * 1e3:.1f} ms, "
               f"exact / samples {ratio:.2f} (median of 3 alternated rounds)", flush=True)
-    out = {"scene": a.scene, "cost": cost, "width": a.width, "height": a.height, "edge_pixels": int(edge.sum()),
+    out = {"scene": a.scene, "cost": cost, "width": a.width, "height": a.height,
+           "edge_pixels": int(edge.sum()),
            "truth": f"zbuffer at {UP}x{UP} the resolution, 16 grid samples, box-averaged",
            "rows": rows}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)

@@ -376,8 +376,9 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     float32 4, barycentrics 2 x float32 8), and, for the A-buffer, its fragment lists:
     ``pixel_start`` int64 8 bytes/pixel, and per layer and pixel 24 bytes (triangle int32 4,
     face int32 4, depth float64 8, coverage mask uint64 8). The A-buffer assumes
-    1 + 2 x (transparent objects) layers, one more with ``render.coverage: exact`` (the
-    fragments between the samples), whose fragments also hold their area, float64 8 bytes.
+    1 + 2 x (transparent objects) layers, one more with ``render.coverage: exact`` (its
+    lists also hold the fragments between the samples; counted in the shading stage too, an
+    overestimate there), whose fragments also hold their area, float64 8 bytes.
     Its shading stage (the peak with transparency)
     holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
     int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's

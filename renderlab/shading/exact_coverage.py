@@ -22,11 +22,12 @@ farther one splits the pixel by its exact area.
 A fragment that covers no sample (mask 0) is in no sample's walk: it is shaded once, at
 the mean of its clipped polygon's corners (:func:`between_points`; a sample outside the
 triangle would extrapolate its vertex attributes, far outside for a sliver), and added
-with its share. Every other fragment's colour stays the one the samples give (its shaded colours averaged with
-their compositing weights, :mod:`renderlab.shading.composite`); only the weights are
-scaled, by ``e_k S / (sum over s of w_ks)``. A pixel whose fragments all cover it wholly
-(every mask full, every area 1) keeps its sample weights untouched: the samples are
-exact there, so interior pixels are bit for bit the image of ``coverage: samples``.
+with its share. Every other fragment's colour stays the one the samples give (its shaded
+colours averaged with their compositing weights, :mod:`renderlab.shading.composite`); only
+the weights are scaled, by ``e_k S / (sum over s of w_ks)``. A pixel whose fragments all
+cover it wholly (every mask full, every area 1) keeps its sample weights untouched: the
+samples are exact there, so interior pixels are bit for bit the image of
+``coverage: samples``.
 
 What the masks still decide: which fragments a pixel has (a triangle hidden at every
 sample it covers by nearer opaque ones has no fragment, and its area beyond them is
