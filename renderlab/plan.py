@@ -56,6 +56,10 @@ class Plan:
         Materials in use with ks = 0: the shading kernels skip the specular term (the
         reflection vector and the power) for their faces.
     samples : int
+    sample_pattern : str
+        ``render.sample_pattern`` (grid, stratified, halton).
+    coverage : str
+        ``render.coverage`` (samples, exact).
     formats : tuple of str
     steps : list of Step
         Stages in order, each ran or skipped with its reason.
@@ -75,6 +79,8 @@ class Plan:
     transparent: bool = False
     vertex_normals: bool = True
     diffuse_only: tuple = ()
+    sample_pattern: str = "grid"
+    coverage: str = "samples"
     memory: object = None  # MemoryEstimate: the image buffers' peak (the "memory" step)
 
     def as_dict(self) -> dict:
@@ -83,6 +89,7 @@ class Plan:
             "shading": self.shading,
             "shading_methods": list(self.shading_methods), "specular": self.specular,
             "backface_culling": self.culling, "samples": self.samples,
+            "sample_pattern": self.sample_pattern, "coverage": self.coverage,
             "formats": list(self.formats), "vertex_normals": self.vertex_normals,
             "diffuse_only": list(self.diffuse_only),
             "steps": [s.as_dict() for s in self.steps],
@@ -120,7 +127,15 @@ def _check_available(scene) -> None:
             f"sweep: the scene is a sweep ({axes}); render every point with `renderlab "
             f"sweep {where}`, or one point with overrides, e.g. `renderlab render {where} "
             f"sweep=null {next(iter(scene.sweep))}=...`")
-    if "face_opacity" not in VISIBILITY[r.visibility].needs and _transparent(scene):
+    needs = VISIBILITY[r.visibility].needs
+    if r.coverage != "samples" and "coverage" not in needs:
+        able = " or ".join(m.name for m in VISIBILITY.values() if "coverage" in m.needs)
+        raise RenderlabError(f"render.coverage: {r.coverage} needs render.visibility: {able} "
+                             f"(it is {r.visibility}); set it, or coverage: samples")
+    if r.sample_pattern != "grid" and "sample_pattern" not in needs:
+        raise RenderlabError(f"render.sample_pattern: {r.sample_pattern}: render.visibility: "
+                             f"{r.visibility} samples the grid only; set sample_pattern: grid")
+    if "face_opacity" not in needs and _transparent(scene):
         able = [m.name for m in VISIBILITY.values() if "face_opacity" in m.needs]
         used = {o.material for o in scene.objects}
         for name in sorted(used):
@@ -157,12 +172,14 @@ def _visibility_run(scene) -> tuple[str, str]:
     if "fragment_lists" not in method.produces:
         return method.name, method.describe(options)
     transparent = _transparent(scene)
-    if method.equivalent and not transparent and r.samples == 1:
+    exact = r.coverage == "exact"
+    if method.equivalent and not transparent and r.samples == 1 and not exact:
         return method.equivalent, (
             f"{method.name}: no transparency and samples 1, so it reduces to the "
             f"{VISIBILITY[method.equivalent].title} (identical image)")
     return method.name, f"{method.name}: {r.samples} sample(s) per pixel" + (
-        ", transparent surfaces composited in depth order" if transparent else "")
+        ", transparent surfaces composited in depth order" if transparent else "") + (
+        ", coverage: exact (each fragment's area clipped to its pixel)" if exact else "")
 
 
 def _shadow_step(scene) -> Step:
@@ -258,6 +275,7 @@ def make_plan(scene) -> Plan:
                           "requested" if fmt in scene.output.formats else "not in output.formats"))
     return Plan(visibility=r.visibility, shading=r.shading, shading_methods=methods,
                 specular=r.specular, culling=culling, samples=r.samples,
+                sample_pattern=r.sample_pattern, coverage=r.coverage,
                 formats=tuple(scene.output.formats), steps=steps, visibility_run=run,
                 visibility_options=(getattr(r, r.visibility)
                                     if VISIBILITY[r.visibility].options is not None else None),
@@ -282,6 +300,7 @@ _BY_OBJECT = 6       # shading, several methods: mask 1 + covered ids 4 + compar
 #                      plus 4 per character of the longest method name (numpy str array)
 _LIST_PIXEL = 40     # A-buffer build: counts, start, cursor, new start, kept, int64 /pixel
 _LIST_FRAGMENT = 48  # build (tri 4, z 8, mask 8) + keep 1 + compacted copy 20 + face 4, rounded
+_AREA = 8            # coverage: exact, frag_area float64 /fragment
 _LIST_KEPT = (8, 24)  # what stays: pixel_start 8 /pixel; tri, face 4 + 4, z 8, mask 8 /fragment
 _LAYER = 56          # composite, per layer and sample: ids 4 + weight 8 + stacked prim, depth,
 #                      bary 16 + colour 12 + one layer's fragments_from_ids 16
@@ -374,7 +393,10 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     float32 4, barycentrics 2 x float32 8), and, for the A-buffer, its fragment lists:
     ``pixel_start`` int64 8 bytes/pixel, and per layer and pixel 24 bytes (triangle int32 4,
     face int32 4, depth float64 8, coverage mask uint64 8). The A-buffer assumes
-    1 + 2 x (transparent objects) layers. Its shading stage (the peak with transparency)
+    1 + 2 x (transparent objects) layers, one more with ``render.coverage: exact`` (its
+    lists also hold the fragments between the samples; counted in the shading stage too, an
+    overestimate there), whose fragments also hold their area, float64 8 bytes.
+    Its shading stage (the peak with transparency)
     holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
     int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's
     fragments 16; plus the object-id terms when objects use several shading methods), and
@@ -390,8 +412,10 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     built = kept = 0
     if "fragment_lists" in method.produces:
         layers = 1 + 2 * sum(scene.materials[o.material].opacity < 1.0 for o in scene.objects)
+        exact = scene.render.coverage == "exact"
+        layers += exact
         built = (_LIST_PIXEL + _LIST_FRAGMENT * layers) * P
-        kept = (_LIST_KEPT[0] + _LIST_KEPT[1] * layers) * P
+        kept = (_LIST_KEPT[0] + (_LIST_KEPT[1] + _AREA * exact) * layers) * P
     names = set(object_shading)
     by_object = (_BY_OBJECT + 4 * max(map(len, names))) if len(names) > 1 else 0
     rgb = _RGB * (2 if len(names) > 1 else 1)        # several methods: the sum + one's result

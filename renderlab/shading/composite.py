@@ -12,6 +12,9 @@ clipped to [0, 1]) and ``c_k`` its shaded colour at the sample. The pixel's colo
 alpha are the averages over its S samples (the course's "summing up all of its
 sub-pixels"); uncovered samples add 0, so the result is premultiplied and the background
 goes under it as ``rgb + (1 - alpha) * background``, like every other shading result.
+Lists built with ``render.coverage: exact`` (``FragmentLists.frag_area``) have the weights
+of their edge pixels scaled to each fragment's exact visible area before the averages
+(:mod:`renderlab.shading.exact_coverage`).
 
 Shading reuses the ordinary shading methods: layer ``k`` of every sample (its k-th
 fragment in depth order) becomes a FragmentBuffer with exact per-sample depth and
@@ -27,7 +30,7 @@ from numba import njit, prange
 
 from renderlab.raster.fragment_lists import FragmentLists, sample_order
 from renderlab.raster.fragments import FragmentBuffer
-from renderlab.raster.triangles import fragments_from_ids
+from renderlab.raster.triangles import fragments_at_points, fragments_from_ids
 
 __all__ = ["composite", "layer_ids"]
 
@@ -116,6 +119,51 @@ def _face_alpha(lists: FragmentLists, geometry, materials) -> np.ndarray:
     return alpha
 
 
+def _exact(lists: FragmentLists, tri_alpha, ids, weight):
+    """Scale ``weight`` in place to exact coverage
+    (:func:`renderlab.shading.exact_coverage.exact_weights`). Returns its counters and the
+    fragments between the samples to add: (pixel (n,), triangle (n,), share (n,), point x
+    (n,), point y (n,))."""
+    from renderlab.shading.exact_coverage import between_points, exact_weights
+
+    S = lists.samples
+    full = np.uint64((1 << S) - 1) if S < 64 else np.uint64(0xFFFFFFFFFFFFFFFF)
+    counts = np.zeros((lists.height, 3), np.int64)
+    share = np.zeros(lists.n_fragments)
+    xy = np.ascontiguousarray(lists.tris.xy, np.float64)
+    exact_weights(lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.frag_area, xy,
+                  np.ascontiguousarray(tri_alpha, np.float64), full, lists.width,
+                  lists.height, ids, weight, share, counts)
+    c = counts.sum(axis=0)
+    n = int(np.count_nonzero(share))
+    pixel, tri = np.empty(n, np.int64), np.empty(n, np.int32)
+    px, py, w = np.empty(n), np.empty(n), np.empty(n)
+    n = between_points(lists.pixel_start, lists.frag_tri, share, xy, lists.width, pixel, tri,
+                       w, px, py)
+    return ({"exact_pixels": int(c[0]), "exact_fragments_sample_share": int(c[1]),
+             "exact_fragments_lost": int(c[2]), "exact_fragments_between_samples": n},
+            (pixel[:n], tri[:n], w[:n], px[:n], py[:n]))
+
+
+def _add_between(lists, between, geometry, camera, materials, lights, specular, shade, rgb,
+                 alpha) -> None:
+    """Shade the fragments between the samples at their points and add them by share."""
+    pixel, tri, w, px, py = between
+    f, z, b = fragments_at_points(lists.tris, tri, px, py)
+    n = len(f)
+    fb = FragmentBuffer(prim=f.reshape(1, n, 1), depth=z.reshape(1, n, 1),
+                        bary=b.reshape(1, n, 1, 2), offsets=np.array([[0.5, 0.5]]))
+    col = np.asarray(shade(fb, geometry, camera, materials, lights, specular, stats={}),
+                     np.float64).reshape(n, 3)
+    flat_rgb = rgb.reshape(-1, 3)
+    acc = flat_rgb.astype(np.float64)
+    np.add.at(acc, pixel, w[:, None] * col)
+    flat_rgb[:] = acc
+    acc = alpha.reshape(-1).astype(np.float64)
+    np.add.at(acc, pixel, w)
+    alpha.reshape(-1)[:] = acc
+
+
 def layer_ids(fragments, tri_alpha: np.ndarray):
     """Front-to-back layers of every sample, up to the first opaque fragment.
 
@@ -172,7 +220,10 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     stats : dict, optional
         Filled with ``composite_layers`` (L, the most fragments any sample walks),
         ``samples_composited`` (walked (fragment, sample) pairs) and the shading method's
-        own counters.
+        own counters; with exact coverage also ``exact_pixels`` (pixels whose weights were
+        scaled), ``exact_fragments_sample_share`` (overlapped by too many nearer fragments,
+        left at their sample share) and ``exact_fragments_lost`` (a visible area but no
+        walked sample).
 
     Returns
     -------
@@ -191,6 +242,9 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     ids, weight = layer_ids(fragments, tri_alpha)
     L = ids.shape[0]
     h, w, S = lists.height, lists.width, lists.samples
+    exact = between = None
+    if lists.frag_area is not None:
+        exact, between = _exact(lists, tri_alpha, ids, weight)
     rgb = np.zeros((h, w, 3), np.float32)
     alpha = np.zeros((h, w), np.float32)
     if L:
@@ -210,6 +264,11 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
         _accumulate(col, weight, rgb, alpha)
         if stats is not None:
             stats.update(shade_stats)
+    if between is not None and len(between[0]):
+        _add_between(lists, between, geometry, camera, materials, lights, specular, shade,
+                     rgb, alpha)
+    if stats is not None and exact is not None:
+        stats.update(exact)
     if stats is not None:
         stats["composite_layers"] = int(L)
         stats["samples_composited"] = int(np.count_nonzero(ids >= 0))
