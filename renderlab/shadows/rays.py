@@ -11,10 +11,13 @@ neighbours at t ~ 0 (shadow acne), and ends the same distance short of a point l
 A light made of many sources (an area light's sub-lights) is one *group*: the point's
 visible fraction of the group is the average over its sources of what gets through,
 weighted by what each source would add to the diffuse term there (intensity x
-attenuation x emitter cosine x N.L, N the face normal turned to the eye). For one point or
-parallel light that is simply whether (or how much of) it gets through. A source behind
-the face's plane (N.L <= 0) adds nothing and weighs nothing; where every source does, the
-fraction is 1 (nothing to take away).
+attenuation x emitter cosine x N.L, N the shading normal: the interpolated vertex normal,
+turned with the face to the eye). For one point or parallel light that is simply whether
+(or how much of) it gets through. A source with N.L <= 0 adds nothing and weighs nothing;
+where every source does, the fraction is 1 (nothing to take away). A source in front of
+the shading normal but behind the face's own plane (a smooth normal tilting past the
+terminator) gets its ray from that side of the face, and the point's own object counts as
+an occluder: it is the body the surface bounds that stands between.
 
 A ray is first held against the objects' boxes: one that enters none is unblocked with
 no walk of the tree (on a floor beside a few objects, most rays). The point's own object
@@ -118,7 +121,7 @@ def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, own_obj, safe, verts, faces,
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, passes,
+def group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs, verts, faces, passes,
                      face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count, order,
                      stack_size, offset, out):
     """The visible fraction of one light group at each point.
@@ -129,6 +132,9 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
         The points.
     nrm : (n, 3) float64
         Unit face normals, turned to the side the eye sees.
+    snrm : (n, 3) float64
+        Unit shading normals (interpolated vertex normals, turned with the face), which
+        weigh the sources as the shading does.
     own : (n,) int32
         Each point's face (not tested against its own rays).
     own_obj : (n,) int32
@@ -168,6 +174,7 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
         cast = 0
         for u in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
             nx, ny, nz = nrm[u, 0], nrm[u, 1], nrm[u, 2]
+            sx, sy, sz = snrm[u, 0], snrm[u, 1], snrm[u, 2]
             px, py, pz = pts[u, 0], pts[u, 1], pts[u, 2]
             total = 0.0
             lit = 0.0
@@ -178,9 +185,14 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
                     continue
                 d = math.sqrt(d2)
                 lx, ly, lz = lx / d, ly / d, lz / d
-                ndl = nx * lx + ny * ly + nz * lz
+                ndl = sx * lx + sy * ly + sz * lz
                 if ndl <= 0.0:
                     continue
+                # a source behind the face's own plane, lit only by a tilted smooth
+                # normal: the ray leaves on that side, and the point's own object (the
+                # body the surface bounds) may stand between
+                front = nx * lx + ny * ly + nz * lz > 0.0
+                side = offset if front else -offset
                 w = ndl / (points[k, 6] + points[k, 7] * d + points[k, 8] * d2)
                 ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
                 if ex * ex + ey * ey + ez * ez > 0.0:
@@ -191,7 +203,7 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
                 w *= points[k, 3] + points[k, 4] + points[k, 5]
                 if w <= 0.0:
                     continue
-                ox, oy, oz = px + offset * nx, py + offset * ny, pz + offset * nz
+                ox, oy, oz = px + side * nx, py + side * ny, pz + side * nz
                 # the light's distance from the moved origin, shortened by the move
                 tx, ty, tz = points[k, 0] - ox, points[k, 1] - oy, points[k, 2] - oz
                 dist = math.sqrt(tx * tx + ty * ty + tz * tz)
@@ -201,20 +213,23 @@ def group_visibility(pts, nrm, own, own_obj, safe, points, dirs, verts, faces, p
                 if tmax <= 0.0:
                     continue
                 t = _transmitted(ox, oy, oz, tx / dist, ty / dist, tz / dist, tmax, own[u],
-                                 own_obj[u], safe[u], verts, faces, passes, face_obj, obj_lo,
-                                 obj_hi, lo, hi, left, right, start, count, order, stack)
+                                 own_obj[u], safe[u] and front, verts, faces, passes,
+                                 face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count,
+                                 order, stack)
                 cast += 1
                 total += w
                 lit += w * t
             for k in range(dirs.shape[0]):
                 lx, ly, lz = -dirs[k, 0], -dirs[k, 1], -dirs[k, 2]
-                ndl = nx * lx + ny * ly + nz * lz
+                ndl = sx * lx + sy * ly + sz * lz
                 w = ndl * (dirs[k, 3] + dirs[k, 4] + dirs[k, 5])
                 if ndl <= 0.0 or w <= 0.0:
                     continue
-                t = _transmitted(px + offset * nx, py + offset * ny, pz + offset * nz, lx, ly,
-                                 lz, np.inf, own[u], own_obj[u], safe[u], verts, faces,
-                                 passes, face_obj, obj_lo, obj_hi, lo, hi, left, right,
+                front = nx * lx + ny * ly + nz * lz > 0.0
+                side = offset if front else -offset
+                t = _transmitted(px + side * nx, py + side * ny, pz + side * nz, lx, ly,
+                                 lz, np.inf, own[u], own_obj[u], safe[u] and front, verts,
+                                 faces, passes, face_obj, obj_lo, obj_hi, lo, hi, left, right,
                                  start, count, order, stack)
                 cast += 1
                 total += w
@@ -286,16 +301,16 @@ def ambient_visibility(pts, nrm, own, own_obj, safe, n_rays, distance, verts, fa
 
 
 @njit(cache=True, parallel=True)
-def sample_frames_kernel(prim, bary, flat, verts, faces, fnorm, face_obj, obj_kind,
-                         perspective, eye, forward, pts, nrm, own, own_obj, safe):
-    """Each covered sample's point, eye-side face normal, face, object, and whether its
-    own object can shadow it.
+def sample_frames_kernel(prim, bary, flat, verts, vnorms, faces, fnorm, face_obj, obj_kind,
+                         perspective, eye, forward, pts, nrm, snrm, own, own_obj, safe):
+    """Each covered sample's point, eye-side face normal, shading normal, face, object, and
+    whether its own object can shadow it.
 
     ``prim`` (m,) int32 and ``bary`` (m, 2) float32 are the fragment buffer's, flattened;
     ``flat`` (n,) int64 the covered samples; ``obj_kind`` (nobj,) int8 is 2 for a planar
     object (it never shadows itself), 1 for a closed convex one (it never shadows its
-    outside), 0 otherwise. Outputs are (n, 3) float64, (n, 3) float64, (n,) int32,
-    (n,) int32, (n,) bool.
+    outside), 0 otherwise; ``vnorms`` (nv, 3) the vertex normals. Outputs are (n, 3)
+    float64 (three of them), (n,) int32, (n,) int32, (n,) bool.
     """
     n = flat.shape[0]
     for u in prange(n):
@@ -316,6 +331,17 @@ def sample_frames_kernel(prim, bary, flat, verts, faces, fnorm, face_obj, obj_ki
         flip = side < 0.0
         s = -1.0 if flip else 1.0
         nrm[u, 0], nrm[u, 1], nrm[u, 2] = s * nx, s * ny, s * nz
+        # the shading normal as Phong interpolates it; zero vertex normals (a build
+        # without them, or normals that cancel): the face's
+        b0 = 1.0 - b1 - b2
+        mx = b0 * vnorms[i0, 0] + b1 * vnorms[i1, 0] + b2 * vnorms[i2, 0]
+        my = b0 * vnorms[i0, 1] + b1 * vnorms[i1, 1] + b2 * vnorms[i2, 1]
+        mz = b0 * vnorms[i0, 2] + b1 * vnorms[i1, 2] + b2 * vnorms[i2, 2]
+        mm = math.sqrt(mx * mx + my * my + mz * mz)
+        if mm > 1e-12:
+            snrm[u, 0], snrm[u, 1], snrm[u, 2] = s * mx / mm, s * my / mm, s * mz / mm
+        else:
+            snrm[u, 0], snrm[u, 1], snrm[u, 2] = nrm[u, 0], nrm[u, 1], nrm[u, 2]
         own[u] = f
         ob = face_obj[f]
         own_obj[u] = ob

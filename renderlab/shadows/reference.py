@@ -31,7 +31,7 @@ def _crossings(origin, direction, tmax, verts, faces):
 
 
 def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, offset,
-                               own_obj=None, safe=None, face_obj=None):
+                               own_obj=None, safe=None, face_obj=None, snrm=None):
     """The visible fraction of one light group at each point, face by face.
 
     Parameters
@@ -49,7 +49,10 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
         The ray's start off the face, along the normal (world units).
     own_obj, safe : (n,) int and (n,) bool, optional
         Each point's object, and whether that object cannot shadow it: its faces are
-        then not tested (``face_obj`` (nf,) int: each face's object).
+        then not tested (``face_obj`` (nf,) int: each face's object) for a source in
+        front of the face's plane.
+    snrm : (n, 3) float, optional
+        Shading normals, which weigh the sources; default ``nrm``.
 
     Returns
     -------
@@ -64,9 +67,11 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
     for k in range(lights.n_directional):
         sources.append(("dir", k))
     out = np.ones(len(pts))
-    for i, (p, n) in enumerate(zip(np.asarray(pts, np.float64), np.asarray(nrm, np.float64))):
+    snrm = nrm if snrm is None else snrm
+    for i, (p, n, sn) in enumerate(zip(np.asarray(pts, np.float64),
+                                       np.asarray(nrm, np.float64),
+                                       np.asarray(snrm, np.float64))):
         total = lit = 0.0
-        o = p + offset * n
         for kind, k in sources:
             if kind == "point":
                 to = lights.point_position[k] - p
@@ -75,11 +80,13 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
                     continue
                 l = to / d
                 a0, a1, a2 = lights.point_attenuation[k]
-                w = max(n @ l, 0.0) / (a0 + a1 * d + a2 * d * d)
+                w = max(sn @ l, 0.0) / (a0 + a1 * d + a2 * d * d)
                 e = lights.point_normal[k]
                 if e @ e > 0:
                     w *= max(-(e @ l), 0.0)
                 w *= lights.point_intensity[k].sum()
+                front = n @ l > 0
+                o = p + (offset if front else -offset) * n
                 ray = lights.point_position[k] - o
                 dist = np.linalg.norm(ray)
                 direction, tmax = ray / dist, dist - offset
@@ -87,14 +94,16 @@ def group_visibility_reference(pts, nrm, own, lights, verts, faces, opacity, off
                     continue
             else:
                 l = -lights.dir_direction[k]
-                w = max(n @ l, 0.0) * lights.dir_intensity[k].sum()
+                w = max(sn @ l, 0.0) * lights.dir_intensity[k].sum()
                 if w <= 0:
                     continue
+                front = n @ l > 0
+                o = p + (offset if front else -offset) * n
                 direction, tmax = l, np.inf
             hit = _crossings(o, direction, tmax, verts, faces)
             if own[i] >= 0:
                 hit[own[i]] = False
-            if safe is not None and safe[i]:
+            if safe is not None and safe[i] and front:
                 hit[np.asarray(face_obj) == own_obj[i]] = False
             total += w
             lit += w * np.prod(passes[hit])

@@ -15,8 +15,9 @@ reaches a sample the correction is exactly zero: the pixel is bit for bit the un
 one.
 
 A sample's point is its face's vertices weighted by its barycentrics, the shading
-methods' own point; its normal for the weights and the ray's start is the face normal,
-turned to the side the eye sees (the shading methods' two-sided rule).
+methods' own point; the ray starts off it along the face normal, turned to the side the
+eye sees (the shading methods' two-sided rule), and the sources are weighed with the
+interpolated vertex normal turned the same way.
 """
 
 from __future__ import annotations
@@ -100,11 +101,12 @@ class Shadows:
     def visibility(self, group: ShadowGroup, frames) -> tuple[np.ndarray, int]:
         """(n,) float64 visible fraction of ``group`` at the points of ``frames``
         (:func:`sample_frames`), and the rays cast (0 for shadow maps)."""
+        pts, nrm, snrm, own, own_obj, safe = frames
         if group.mode == "ray":
-            return self._rays(group, *frames)
+            return self._rays(group, pts, nrm, snrm, own, own_obj, safe)
         if group.mode == "ambient_occlusion":
-            return self._occlusion(*frames)
-        return self._from_maps(group, frames[0], frames[1]), 0
+            return self._occlusion(pts, nrm, own, own_obj, safe)
+        return self._from_maps(group, pts, nrm, snrm), 0
 
     def _object_boxes(self):
         """(nobj, 3) float64 lower and upper corners of each object's faces' box, grown
@@ -157,7 +159,7 @@ class Shadows:
                                   b.depth + 2, self.offset, out)
         return out, int(rays)
 
-    def _rays(self, group, pts, nrm, own, own_obj, safe):
+    def _rays(self, group, pts, nrm, snrm, own, own_obj, safe):
         from renderlab.shading.illumination import pack_lights
         from renderlab.shadows.rays import group_visibility
 
@@ -165,7 +167,7 @@ class Shadows:
         g = self.geometry
         _, points, dirs = pack_lights(group.lights)
         out = np.empty(len(pts))
-        rays = group_visibility(pts, nrm, own, own_obj, safe, points, dirs,
+        rays = group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs,
                                 np.ascontiguousarray(g.vertices, np.float64),
                                 np.ascontiguousarray(g.faces, np.int32),
                                 np.ascontiguousarray(1.0 - self.opacity, np.float64),
@@ -174,7 +176,7 @@ class Shadows:
                                 b.depth + 2, self.offset, out)
         return out, int(rays)
 
-    def _from_maps(self, group, pts, nrm):
+    def _from_maps(self, group, pts, nrm, snrm):
         from renderlab.shadows.shadow_map import ShadowMaps
 
         if self._maps is None:
@@ -184,7 +186,7 @@ class Shadows:
         total = np.zeros(len(pts))
         lit = np.zeros(len(pts))
         for k in range(lights.n_point):
-            w = _point_weight(lights, k, pts, nrm)
+            w = _point_weight(lights, k, pts, snrm)
             on = w > 0
             if on.any():
                 v = np.ones(len(pts))
@@ -193,7 +195,7 @@ class Shadows:
                 lit += w * v
         for k in range(lights.n_directional):
             d = np.asarray(lights.dir_direction[k], np.float64)
-            w = np.maximum(nrm @ -d, 0.0) * float(np.sum(lights.dir_intensity[k]))
+            w = np.maximum(snrm @ -d, 0.0) * float(np.sum(lights.dir_intensity[k]))
             on = w > 0
             if on.any():
                 v = np.ones(len(pts))
@@ -303,6 +305,9 @@ def sample_frames(frags, geometry, camera, flat, object_kind=None):
         The face's corners weighted by the sample's barycentrics.
     nrm : (n, 3) float64
         Unit face normals, negated where the eye is behind the face's plane.
+    snrm : (n, 3) float64
+        Unit interpolated vertex normals, turned with the face (the face normal where
+        they vanish).
     own : (n,) int32
     own_obj : (n,) int32
     safe : (n,) bool
@@ -315,12 +320,13 @@ def sample_frames(frags, geometry, camera, flat, object_kind=None):
     perspective, eye, forward = pack_camera(camera)
     kind = (np.zeros(len(geometry.object_names), np.int8) if object_kind is None
             else np.ascontiguousarray(object_kind, np.int8))
-    out = (np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int32), np.empty(n, np.int32),
-           np.empty(n, np.bool_))
+    out = (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int32),
+           np.empty(n, np.int32), np.empty(n, np.bool_))
     sample_frames_kernel(np.ascontiguousarray(frags.prim, np.int32).reshape(-1),
                          np.ascontiguousarray(frags.bary, np.float32).reshape(-1, 2),
                          np.ascontiguousarray(flat, np.int64),
                          np.ascontiguousarray(geometry.vertices, np.float64),
+                         np.ascontiguousarray(geometry.normals, np.float64),
                          np.ascontiguousarray(geometry.faces, np.int32),
                          np.ascontiguousarray(geometry.face_normals, np.float64),
                          np.ascontiguousarray(geometry.face_object, np.int32), kind,

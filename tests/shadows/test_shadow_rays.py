@@ -33,7 +33,8 @@ def _ball_scene(lights, shadows="ray", subdivisions=4, **render):
         64, 48, render={"shadows": shadows, **render})
 
 
-def _visibility(geometry, lights, pts, nrm, own=None, opacity=None, own_obj=None, safe=None):
+def _visibility(geometry, lights, pts, nrm, own=None, opacity=None, own_obj=None, safe=None,
+                snrm=None):
     from renderlab.shadows.stage import Shadows
 
     b = build_bvh(geometry.vertices, geometry.faces)
@@ -45,8 +46,9 @@ def _visibility(geometry, lights, pts, nrm, own=None, opacity=None, own_obj=None
     safe = np.zeros(n, np.bool_) if safe is None else safe
     boxes = Shadows([], geometry, np.ones(nf), None)._object_boxes()
     out = np.empty(n)
+    snrm = nrm if snrm is None else snrm
     group_visibility(np.ascontiguousarray(pts, np.float64), np.ascontiguousarray(nrm, np.float64),
-                     own, own_obj, safe, points, dirs,
+                     np.ascontiguousarray(snrm, np.float64), own, own_obj, safe, points, dirs,
                      np.ascontiguousarray(geometry.vertices, np.float64),
                      np.ascontiguousarray(geometry.faces, np.int32), passes,
                      np.ascontiguousarray(geometry.face_object, np.int32), *boxes, b.lo, b.hi,
@@ -110,11 +112,13 @@ def test_the_kernel_equals_the_face_by_face_reference():
     own_obj = rng.integers(0, 2, 400).astype(np.int32)
     safe = rng.random(400) < 0.5
     opacity = rng.choice([1.0, 0.5, 0.25], len(geometry.faces))
+    snrm = nrm + 0.4 * rng.normal(size=(400, 3))      # shading normals tilted off the faces'
+    snrm /= np.linalg.norm(snrm, axis=1, keepdims=True)
     for light in scene.lights:
-        got = _visibility(geometry, [light], pts, nrm, own, opacity, own_obj, safe)
+        got = _visibility(geometry, [light], pts, nrm, own, opacity, own_obj, safe, snrm)
         want = group_visibility_reference(pts, nrm, own, light_table([light]),
                                           geometry.vertices, geometry.faces, opacity, 1e-6,
-                                          own_obj, safe, geometry.face_object)
+                                          own_obj, safe, geometry.face_object, snrm)
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
         assert 0.0 < got.mean() < 1.0  # some points shadowed, some lit: the test can fail
 
@@ -206,3 +210,24 @@ def test_bad_shadow_settings_name_the_place_and_the_fix(render, lights, where, f
                          "lights": lights, "render": render})
     text = str(err.value)
     assert where in text and fix in text and len(text.splitlines()) == 1
+
+
+def test_a_smooth_normal_past_the_terminator_is_shadowed_by_its_own_body():
+    # a closed cylinder (caps on) under a light just above its top: a point on the side
+    # near the top faces away from the light (face normal horizontal), but its smooth
+    # normal tilts up towards it; the ray to the light crosses the top cap, so the
+    # cylinder's own body hides the light, as it does in the reference's ray test
+    scene = make_scene([{"name": "post", "shape": {"type": "cylinder", "segments": 32},
+                         "smooth": True, "transform": {"scale": [0.05, 0.6, 0.05],
+                                                       "translate": [0, 0.6, 0]}}],
+                       lights=[{"type": "point", "position": [0, 1.3, 0], "intensity": 1}])
+    geometry = build_geometry(scene)
+    pts = np.array([[0.05, 1.15, 0.0], [0.0, 1.18, 0.05]])
+    nrm = np.array([[1.0, 0, 0], [0, 0, 1.0]])
+    snrm = np.array([[0.6, 0.8, 0], [0, 0.8, 0.6]])
+    obj = np.zeros(2, np.int32)
+    safe = np.ones(2, bool)                      # closed and convex, seen from outside
+    assert (_visibility(geometry, scene.lights, pts, nrm, None, None, obj, safe, snrm) == 0).all()
+    # with the light beside the post instead, the same points are lit
+    beside = [scene.lights[0].model_copy(update={"position": (2.0, 1.2, 2.0)})]
+    assert (_visibility(geometry, beside, pts, nrm, None, None, obj, safe, snrm) == 1).all()
