@@ -190,6 +190,9 @@ class LlvmpipeScene:
         if len(used) != 1:
             raise LlvmpipeUnavailable(f"the llvmpipe shader takes one material; the scene's "
                                       f"faces use {len(used)}")
+        if getattr(lights, "n_area", 0):
+            raise LlvmpipeUnavailable("the llvmpipe shader has no exact area lights (Lambert's "
+                                      "formula); give the area lights sampling: grid")
         # which winding is front: the stored face normals point outwards (the lit side)
         e1, e2 = v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
         ccw = float(np.sum(np.cross(e1, e2) * np.asarray(geometry.face_normals))) >= 0

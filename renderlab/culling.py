@@ -299,7 +299,9 @@ def reachable_lights(lights, geometry, camera, face_mask=None, reasons: list | N
       directional light, N.(-direction) < 0). N.L is then negative at every point of the
       face for every interpolation (N.L is a sum of such products with non-negative
       weights), and the model gives the light no diffuse and no specular term there. An
-      area light is dropped when all its sub-lights are. Edge-on faces keep every light.
+      area light is dropped when all its sub-lights are, and with ``sampling: exact``
+      (whose diffuse term integrates the whole rectangle) when its four corners are too:
+      the rectangle is their convex hull. Edge-on faces keep every light.
 
     A light that contributes exactly 0 everywhere adds +0.0 to the kernels' sums, so
     dropping it leaves the image bit-identical. Ambient lights are always kept.
@@ -314,7 +316,7 @@ def reachable_lights(lights, geometry, camera, face_mask=None, reasons: list | N
     reasons : list, optional
         Receives ``(index, type, why)`` per dropped light.
     """
-    from renderlab.scene.lights import area_sub_lights
+    from renderlab.scene.lights import area_corners, area_sub_lights
 
     nf = len(geometry.faces)
     mask = (np.ones(nf, np.bool_) if face_mask is None
@@ -338,6 +340,8 @@ def reachable_lights(lights, geometry, camera, face_mask=None, reasons: list | N
         elif light.type == "area":
             where = [(0, p) for p in area_sub_lights(light.center, light.u, light.v,
                                                      light.radiance, light.samples)[0]]
+            if light.sampling == "exact":
+                where += [(0, p) for p in area_corners(light.center, light.u, light.v)]
         else:
             continue
         if args is None:   # as the geometry holds them (int32 indices): no copies

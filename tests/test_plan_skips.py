@@ -83,12 +83,12 @@ def test_the_kernels_really_skip_the_specular_term(monkeypatch):
     np.testing.assert_array_equal(full.image[~ball], dull.image[~ball])
 
     cols = [np.array([x]) for x in (0, 0, 0, 0, 0, 1.0, 0, 0, 1.0)]       # P, N, V
-    points = np.array([[0, 0, 2.0, 1, 1, 1, 1, 0, 0, 0, 0, 0]])
+    points = np.array([[0, 0, 2.0, 1, 1, 1, 1, 0, 0, 0, 0, 0, 1]])
     out = {}
     for model in (0, illum.SPECULAR_NONE):
         acc = [np.zeros(1) for _ in range(6)]
-        illum.light_block(1, *cols, np.array([10.0]), points, np.zeros((0, 6)), model, True,
-                          *acc, True)
+        illum.light_block(1, *cols, np.array([10.0]), points, np.zeros((0, 6)),
+                          np.zeros((0, 18)), model, True, *acc, True)
         out[model] = [a[0] for a in acc]
     assert out[0][3] == pytest.approx(1.0) and out[illum.SPECULAR_NONE][3:] == [0, 0, 0]
     assert out[0][:3] == out[illum.SPECULAR_NONE][:3]

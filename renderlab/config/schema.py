@@ -497,8 +497,10 @@ class DirectionalLight(_Model):
 
 
 class AreaLight(_Model):
-    """The course's distributed source: a rectangle that emits from one side, rendered as
-    ``samples`` point sub-lights. It has ``radiance``, not ``intensity``."""
+    """The course's distributed source: a rectangle that emits from one side. Its diffuse
+    light is Lambert's closed form for the rectangle (``sampling: exact``) or the sum of
+    ``samples`` point sub-lights (``sampling: grid``); its specular light always comes from
+    the sub-lights. It has ``radiance``, not ``intensity``."""
 
     type: Literal["area"]
     #: The rectangle's centre.
@@ -512,7 +514,16 @@ class AreaLight(_Model):
     radiance: Color
     samples: int = Field(16, ge=1, le=65536, description=(
         "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
-        "closest to square (sqrt(N) x sqrt(N) for a square light and a square N)"))
+        "closest to square (sqrt(N) x sqrt(N) for a square light and a square N). With "
+        "`sampling: exact` they carry only the specular term, so N still matters where a "
+        "lit material has ks != 0"))
+    #: How the diffuse term is computed. ``exact``: Lambert's formula for the irradiance
+    #: from a polygon, E = L N.Phi with Phi = 1/2 sum theta_i unit(r_i x r_(i+1)) over the
+    #: rectangle's edges seen from the point (clipped to the part above the point's
+    #: tangent plane): no discretization error. ``grid``: the midpoint rule over the
+    #: ``samples`` sub-lights, error O(1/N). The specular term uses the sub-lights either
+    #: way (it has no closed form).
+    sampling: Literal["exact", "grid"] = "exact"
 
     @model_validator(mode="after")
     def _area(self):

@@ -143,10 +143,12 @@ def _dump(model):
 
 def _light(light) -> dict:
     """A light as the reference sees it: an area light's ``samples`` (renderlab's number of
-    sub-lights) is left out, since the reference integrates the rectangle itself."""
+    sub-lights) and ``sampling`` (how renderlab computes its diffuse term) are left out,
+    since the reference integrates the rectangle itself."""
     d = _dump(light)
     if d.get("type") == "area":
         d.pop("samples", None)
+        d.pop("sampling", None)
     return d
 
 

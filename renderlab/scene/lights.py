@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 __all__ = ["LightTable", "MaterialTable", "light_table", "material_table", "area_grid",
-           "area_sub_lights"]
+           "area_sub_lights", "area_corners"]
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,15 @@ class LightTable:
     dir_direction : (nd, 3) float64
         Unit direction each parallel source's light travels.
     dir_intensity : (nd, 3) float64
+    point_diffuse : (np,) float64
+        1 where the point light's diffuse term counts, 0 for the sub-lights of an area
+        light with ``sampling: exact`` (its diffuse term comes from ``area_corners``; they
+        add only their specular term). Empty means 1 for every point light.
+    area_corners : (na, 4, 3) float64
+        The rectangles of the ``sampling: exact`` area lights, corners in the order
+        :func:`area_corners` gives (counter-clockwise about the emitting side u x v).
+    area_radiance : (na, 3) float64
+        L of each of those rectangles.
     """
 
     ambient: np.ndarray
@@ -39,10 +48,18 @@ class LightTable:
     point_normal: np.ndarray
     dir_direction: np.ndarray
     dir_intensity: np.ndarray
+    point_diffuse: np.ndarray = field(default_factory=lambda: np.ones(0))
+    area_corners: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 3)))
+    area_radiance: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def n_point(self) -> int:
         return len(self.point_position)
+
+    @property
+    def n_area(self) -> int:
+        """Area lights whose diffuse term is the closed form (``sampling: exact``)."""
+        return len(self.area_corners)
 
     @property
     def n_directional(self) -> int:
@@ -122,11 +139,23 @@ def area_sub_lights(center, u, v, radiance, samples: int):
     return position, intensity, np.tile(normal / area, (n, 1))
 
 
+def area_corners(center, u, v) -> np.ndarray:
+    """(4, 3) float64: the corners ``center -+ u/2 -+ v/2`` of an area light, in the order
+    c - u/2 - v/2, c + u/2 - v/2, c + u/2 + v/2, c - u/2 + v/2: counter-clockwise seen from
+    the side u x v points to (the emitting side)."""
+    c, u, v = (np.asarray(a, np.float64) for a in (center, u, v))
+    return np.stack([c - 0.5 * u - 0.5 * v, c + 0.5 * u - 0.5 * v, c + 0.5 * u + 0.5 * v,
+                     c - 0.5 * u + 0.5 * v])
+
+
 def light_table(lights) -> LightTable:
     """Flatten validated ``scene.lights``; an area light becomes its N sub-lights
-    (:func:`area_sub_lights`), appended to the point lights in scene order."""
+    (:func:`area_sub_lights`), appended to the point lights in scene order, and with
+    ``sampling: exact`` also its rectangle (``area_corners``), the sub-lights then marked
+    specular-only (``point_diffuse`` 0)."""
     ambient = np.zeros(3)
     pp, pi, pa, pn, dd, di = [], [], [], [], [], []
+    pd, ac, ar = [], [], []
     for light in lights:
         if light.type == "ambient":
             ambient += light.intensity
@@ -135,6 +164,7 @@ def light_table(lights) -> LightTable:
             pi.append(light.intensity)
             pa.append(light.attenuation)
             pn.append((0.0, 0.0, 0.0))
+            pd.append(1.0)
         elif light.type == "directional":
             d = np.asarray(light.direction, np.float64)
             dd.append(d / np.linalg.norm(d))
@@ -146,6 +176,11 @@ def light_table(lights) -> LightTable:
             pi.extend(inten)
             pa.extend([(0.0, 0.0, 1.0)] * len(pos))
             pn.extend(normal)
+            exact = light.sampling == "exact"
+            pd.extend([0.0 if exact else 1.0] * len(pos))
+            if exact:
+                ac.append(area_corners(light.center, light.u, light.v))
+                ar.append(light.radiance)
         else:
             raise ValueError(f"light type {light.type!r} cannot be flattened here")
 
@@ -154,7 +189,10 @@ def light_table(lights) -> LightTable:
 
     return LightTable(ambient=ambient, point_position=arr(pp), point_intensity=arr(pi),
                       point_attenuation=arr(pa), point_normal=arr(pn),
-                      dir_direction=arr(dd), dir_intensity=arr(di))
+                      dir_direction=arr(dd), dir_intensity=arr(di),
+                      point_diffuse=np.asarray(pd, np.float64),
+                      area_corners=np.asarray(ac, np.float64).reshape(-1, 4, 3),
+                      area_radiance=arr(ar))
 
 
 def material_table(materials: dict, names: tuple) -> MaterialTable:

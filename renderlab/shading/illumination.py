@@ -19,6 +19,21 @@ material m::
 * A point light exactly at P (d = 0) has no direction and contributes nothing.
 * No clamping: colour stays linear and unbounded until the output encoding.
 
+Exact area lights (``sampling: exact``). The diffuse term of a rectangle of radiance L is
+Lambert's closed form instead of its sub-lights' sum: ``Kd * L * N.Phi(P)`` with
+
+    Phi = 1/2 sum_i theta_i unit(r_i x r_(i+1)),   r_i = q_i - P,  theta_i = angle(r_i, r_(i+1)),
+
+over the edges of the polygon q_0 .. q_(k-1) that is the rectangle clipped to P's upper
+half-space N.(x - P) >= 0 (the part below the horizon counts nothing, as max(N.L, 0) does
+on the grid), the corners counter-clockwise about the emitter normal (so the sum is taken
+with a minus sign). N.Phi / pi is the polygon's form factor; E = L N.Phi is the integral of
+``L cos(theta_light) cos(theta) / d^2 dA`` that the grid's midpoint rule approximates. A
+point on or behind the light's plane gets 0. The sub-lights of such a light are still
+point lights, marked diffuse 0: they add only their specular term (:func:`light_block`
+skips them entirely in blocks without a specular term). :mod:`.polygon_light` is the
+formula as a student reads it, in numpy, tested equal to :func:`polygon_irradiance`.
+
 Two-sided lighting. :func:`illuminate` lights the side N points to, as given;
 :func:`illuminate_two_sided` first flips N towards the viewer where N.V < 0 (flat shading
 uses it with the polygon normal). Gouraud and Phong decide the flip per *face*, from the
@@ -39,9 +54,11 @@ Two evaluators of the same model:
 Packed tables (what the kernels read; built by :func:`pack_materials`, :func:`pack_lights`):
 
 * materials ``(nm, 10)``: ka (0:3), kd (3:6), ks (6:9), shininess (9);
-* point lights ``(np, 12)``: position (0:3), intensity (3:6), attenuation a0 a1 a2 (6:9),
-  emitter normal (9:12);
-* directional lights ``(nd, 6)``: unit travel direction (0:3), intensity (3:6).
+* point lights ``(np, 13)``: position (0:3), intensity (3:6), attenuation a0 a1 a2 (6:9),
+  emitter normal (9:12), diffuse weight (12: 1, or 0 for an exact area light's sub-light);
+* directional lights ``(nd, 6)``: unit travel direction (0:3), intensity (3:6);
+* polygon lights ``(na, 18)``: the rectangle's corners q0..q3 (0:12, counter-clockwise
+  about the emitter normal), radiance L (12:15), unit emitter normal (15:18).
 """
 
 from __future__ import annotations
@@ -57,7 +74,7 @@ __all__ = [
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
     "illuminate_points", "BLOCK", "SPECULAR_NONE",
     "specular_materials", "light_source", "specular_power", "combine_block",
-    "add_samples", "write_means",
+    "add_samples", "write_means", "polygon_irradiance",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
@@ -139,22 +156,36 @@ def pack_lights(lights):
     -------
     ambient : (3,) float64
         Ia.
-    points : (np, 12) float64
-        Position, intensity, attenuation (a0, a1, a2), emitter normal per point light.
+    points : (np, 13) float64
+        Position, intensity, attenuation (a0, a1, a2), emitter normal, diffuse weight per
+        point light.
     dirs : (nd, 6) float64
         Unit travel direction (renormalized here), intensity per directional light.
+    polys : (na, 18) float64
+        Corners, radiance, unit emitter normal per exact area light.
     """
     ambient = np.ascontiguousarray(np.asarray(lights.ambient, np.float64).reshape(3))
     pts = [np.asarray(a, np.float64).reshape(-1, 3) for a in
            (lights.point_position, lights.point_intensity, lights.point_attenuation,
             lights.point_normal)]
+    npt = len(pts[0])
+    diffuse = np.asarray(lights.point_diffuse, np.float64).reshape(-1)
+    if len(diffuse) == 0:
+        diffuse = np.ones(npt)
+    pts.append(diffuse.reshape(npt, 1))
     points = np.ascontiguousarray(np.concatenate(pts, axis=1))
     d = np.asarray(lights.dir_direction, np.float64).reshape(-1, 3)
     norm = np.linalg.norm(d, axis=1, keepdims=True)
     d = np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
     dirs = np.ascontiguousarray(
         np.concatenate([d, np.asarray(lights.dir_intensity, np.float64).reshape(-1, 3)], axis=1))
-    return ambient, points, dirs
+    corners = np.asarray(lights.area_corners, np.float64).reshape(-1, 4, 3)
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 3] - corners[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), np.finfo(float).tiny)
+    polys = np.ascontiguousarray(np.concatenate(
+        [corners.reshape(-1, 12), np.asarray(lights.area_radiance, np.float64).reshape(-1, 3),
+         normal], axis=1))
+    return ambient, points, dirs, polys
 
 
 def pack_camera(camera):
@@ -283,7 +314,84 @@ def specular_term(nx, ny, nz, lx, ly, lz, ndl, vx, vy, vz, shininess, model):
 
 
 @njit(**_DEVICE)
-def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs, model):
+def _edge_term(ax, ay, az, bx, by, bz, nx, ny, nz):
+    """theta N.unit(a x b) for one edge of a polygon seen along a and b from the point:
+    theta the angle between a and b (atan2, accurate for small and obtuse angles). 0 where
+    a x b = 0 (a corner on the point, or an edge through it)."""
+    cx = ay * bz - az * by
+    cy = az * bx - ax * bz
+    cz = ax * by - ay * bx
+    s = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if s <= 0.0:
+        return 0.0
+    return math.atan2(s, ax * bx + ay * by + az * bz) * (nx * cx + ny * cy + nz * cz) / s
+
+
+@njit(cache=True, error_model="numpy")
+def polygon_irradiance(px, py, pz, nx, ny, nz, polys, k):
+    """N.Phi(P) of polygon light ``k``: its irradiance at P per unit radiance.
+
+    The rectangle is clipped against P's tangent plane N.(x - P) >= 0 (Sutherland-Hodgman
+    for one plane, streamed: each vertex of the clipped polygon adds the edge from the one
+    before, so no vertex list is kept), then Lambert's sum runs over the clipped edges.
+
+    Parameters
+    ----------
+    px, py, pz : float
+        The point P.
+    nx, ny, nz : float
+        Unit normal N, already oriented (zero: 0).
+    polys : (na, 18) float64
+        Packed polygon lights (:func:`pack_lights`).
+    k : int
+        The row.
+
+    Returns
+    -------
+    float
+        ``>= 0``; 0 where P is on or behind the light's plane or the rectangle lies wholly
+        below the horizon.
+    """
+    ex, ey, ez = polys[k, 15], polys[k, 16], polys[k, 17]
+    if ex * (px - polys[k, 0]) + ey * (py - polys[k, 1]) + ez * (pz - polys[k, 2]) <= 0.0:
+        return 0.0  # the light emits only to the side its normal points to
+    total = 0.0
+    count = 0
+    fx = fy = fz = 0.0  # the clipped polygon's first vertex (relative to P)
+    qx = qy = qz = 0.0  # and its latest
+    ax, ay, az = polys[k, 9] - px, polys[k, 10] - py, polys[k, 11] - pz
+    da = nx * ax + ny * ay + nz * az
+    for i in range(4):  # edges q3 -> q0, q0 -> q1, q1 -> q2, q2 -> q3
+        bx, by, bz = polys[k, 3 * i] - px, polys[k, 3 * i + 1] - py, polys[k, 3 * i + 2] - pz
+        db = nx * bx + ny * by + nz * bz
+        for emit in range(2):
+            if emit == 0:  # where the edge crosses the horizon
+                if (da >= 0.0) == (db >= 0.0):
+                    continue
+                t = da / (da - db)
+                cx, cy, cz = ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az)
+            else:  # the edge's end, where above
+                if db < 0.0:
+                    continue
+                cx, cy, cz = bx, by, bz
+            if count == 0:
+                fx, fy, fz = cx, cy, cz
+            else:
+                total += _edge_term(qx, qy, qz, cx, cy, cz, nx, ny, nz)
+            qx, qy, qz = cx, cy, cz
+            count += 1
+        ax, ay, az, da = bx, by, bz, db
+    if count > 2:
+        total += _edge_term(qx, qy, qz, fx, fy, fz, nx, ny, nz)
+    # seen from P the corners run counter-clockwise, so each r_a x r_b points back from
+    # the light, below P's horizon: the sum is minus the cosine-weighted solid angle
+    g = -0.5 * total
+    return g if g > 0.0 else 0.0
+
+
+@njit(**_DEVICE)
+def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs, polys,
+               model):
     """The illumination model at one point, lighting the side the normal points to.
 
     Parameters
@@ -301,10 +409,12 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
         Packed materials (:func:`pack_materials`).
     ambient : (3,) float64
         Ia.
-    points : (np, 12) float64
+    points : (np, 13) float64
         Packed point lights (:func:`pack_lights`).
     dirs : (nd, 6) float64
         Packed directional lights.
+    polys : (na, 18) float64
+        Packed polygon lights (their diffuse term).
     model : int
         Specular model code (:data:`SPECULAR_MODELS`).
 
@@ -319,7 +429,11 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
     kdr, kdg, kdb = mats[m, 3], mats[m, 4], mats[m, 5]
     ksr, ksg, ksb = mats[m, 6], mats[m, 7], mats[m, 8]
     shin = mats[m, 9]
+    no_spec = ksr == 0.0 and ksg == 0.0 and ksb == 0.0
     for k in range(points.shape[0]):
+        dw = points[k, 12]
+        if dw == 0.0 and no_spec:
+            continue  # an exact area light's sub-light: only a specular term
         lx = points[k, 0] - px
         ly = points[k, 1] - py
         lz = points[k, 2] - pz
@@ -342,9 +456,14 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
                 continue
             w *= c
         s = specular_term(nx, ny, nz, lx, ly, lz, ndl, vx, vy, vz, shin, model)
-        r += w * points[k, 3] * (kdr * ndl + ksr * s)
-        g += w * points[k, 4] * (kdg * ndl + ksg * s)
-        b += w * points[k, 5] * (kdb * ndl + ksb * s)
+        r += w * points[k, 3] * (kdr * ndl * dw + ksr * s)
+        g += w * points[k, 4] * (kdg * ndl * dw + ksg * s)
+        b += w * points[k, 5] * (kdb * ndl * dw + ksb * s)
+    for k in range(polys.shape[0]):
+        e = polygon_irradiance(px, py, pz, nx, ny, nz, polys, k)
+        r += kdr * polys[k, 12] * e
+        g += kdg * polys[k, 13] * e
+        b += kdb * polys[k, 14] * e
     for k in range(dirs.shape[0]):
         lx, ly, lz = -dirs[k, 0], -dirs[k, 1], -dirs[k, 2]
         ndl = nx * lx + ny * ly + nz * lz
@@ -359,14 +478,15 @@ def illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dir
 
 @njit(**_DEVICE)
 def illuminate_two_sided(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs,
-                         model):
+                         polys, model):
     """:func:`illuminate` after flipping N towards the viewer where N.V < 0.
 
     Same parameters and result as :func:`illuminate`.
     """
     if nx * vx + ny * vy + nz * vz < 0.0:
         nx, ny, nz = -nx, -ny, -nz
-    return illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs, model)
+    return illuminate(px, py, pz, nx, ny, nz, vx, vy, vz, m, mats, ambient, points, dirs,
+                      polys, model)
 
 
 # --------------------------------------------------------------------------- block evaluator
@@ -376,20 +496,21 @@ def light_source(points, dirs, k):
 
     Returns
     -------
-    (point, lx, ly, lz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided)
+    (point, lx, ly, lz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided, diffuse)
         ``point`` True for a point light, whose position is (lx, ly, lz); a parallel
         light gives its constant unit L (minus the travel direction) there, attenuation
         (1, 0, 0) and no emitter normal. IL is (ir, ig, ib); ``one_sided`` where the
-        emitter normal (ex, ey, ez) is nonzero.
+        emitter normal (ex, ey, ez) is nonzero; ``diffuse`` the weight (1.0 or 0.0) of
+        the light's diffuse term.
     """
     if k < points.shape[0]:
         ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
         return (True, points[k, 0], points[k, 1], points[k, 2], points[k, 3], points[k, 4],
                 points[k, 5], points[k, 6], points[k, 7], points[k, 8], ex, ey, ez,
-                ex * ex + ey * ey + ez * ez > 0.0)
+                ex * ex + ey * ey + ez * ez > 0.0, points[k, 12])
     kd = k - points.shape[0]
     return (False, -dirs[kd, 0], -dirs[kd, 1], -dirs[kd, 2], dirs[kd, 3], dirs[kd, 4],
-            dirs[kd, 5], 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
+            dirs[kd, 5], 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 1.0)
 
 
 @njit(**_DEVICE)
@@ -414,12 +535,14 @@ def specular_power(c, shininess, int_shin):
 
 
 @njit(**KERNEL)
-def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model, int_shin,
-                dr, dg, db, sr, sg, sb, overwrite):
+def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, polys, model,
+                int_shin, dr, dg, db, sr, sg, sb, overwrite):
     """The lights' diffuse and specular sums over a block of points.
 
-    Branch-free over the points (selects, no early exits), so the loops vectorize. Points
-    with a zero normal receive nothing (use that for uncovered samples).
+    Branch-free over the points (selects, no early exits) for the point and directional
+    lights, so those loops vectorize; the polygon lights' closed form clips per point and
+    runs after them. Points with a zero normal receive nothing (use that for uncovered
+    samples).
 
     Parameters
     ----------
@@ -433,9 +556,11 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
         Unit view vectors towards the eye.
     shin : (>= n,) float64
         Shininess of each point's material.
-    points : (np, 12) float64
+    points : (np, 13) float64
     dirs : (nd, 6) float64
-        Packed lights (:func:`pack_lights`).
+    polys : (na, 18) float64
+        Packed lights (:func:`pack_lights`). A point light of diffuse weight 0 adds only
+        to S, and nothing at all under :data:`SPECULAR_NONE`; a polygon light only to D.
     model : int
         Specular model code; :data:`SPECULAR_NONE`: no specular term (S = 0).
     int_shin : bool
@@ -452,13 +577,14 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
     blinn = model == 1
     spec = model != SPECULAR_NONE
     nl = points.shape[0] + dirs.shape[0]
-    if overwrite and nl == 0:
-        for t in range(n):
-            dr[t] = dg[t] = db[t] = sr[t] = sg[t] = sb[t] = 0.0
+    stored = not overwrite  # the sums hold something to add to
+    sums = (dr, dg, db, sr, sg, sb)
     for k in range(nl):
-        keep = k > 0 or not overwrite
         light = light_source(points, dirs, k)
-        sums = (dr, dg, db, sr, sg, sb)
+        if not spec and light[14] == 0.0:
+            continue  # a specular-only sub-light where no specular term is wanted
+        keep = stored
+        stored = True
         # one loop per case, so that neither tests `spec` inside (they vectorize); both
         # run the one inlined sample function, whose `with_specular` is then a constant
         if spec:
@@ -469,6 +595,27 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, model
             for t in range(n):
                 _light_sample(t, False, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy,
                               vz, shin, int_shin, sums)
+    for k in range(polys.shape[0]):
+        keep = stored
+        stored = True
+        for t in range(n):
+            _polygon_sample(t, keep, polys, k, px, py, pz, nx, ny, nz, sums)
+    if not stored:
+        for t in range(n):
+            dr[t] = dg[t] = db[t] = sr[t] = sg[t] = sb[t] = 0.0
+
+
+@njit(**_DEVICE)
+def _polygon_sample(t, keep, polys, k, px, py, pz, nx, ny, nz, sums):
+    """Polygon light ``k``'s diffuse term ``L N.Phi`` at point ``t``, added to (or, where
+    not ``keep``, stored in) the D sums; S gets nothing (0 where not ``keep``)."""
+    dr, dg, db, sr, sg, sb = sums
+    e = polygon_irradiance(px[t], py[t], pz[t], nx[t], ny[t], nz[t], polys, k)
+    dr[t] = (dr[t] if keep else 0.0) + polys[k, 12] * e
+    dg[t] = (dg[t] if keep else 0.0) + polys[k, 13] * e
+    db[t] = (db[t] if keep else 0.0) + polys[k, 14] * e
+    if not keep:
+        sr[t] = sg[t] = sb[t] = 0.0
 
 
 @njit(**_DEVICE)
@@ -478,7 +625,7 @@ def _light_sample(t, with_specular, blinn, keep, light, px, py, pz, nx, ny, nz, 
     :func:`light_block`'s buffers, added to (or, where not ``keep``, stored in) its
     ``sums`` (dr, dg, db, sr, sg, sb); ``with_specular`` False: S gets 0. (Few enough
     arguments that Python passes them one by one: numba inlines no ``*args`` call.)"""
-    point, lpx, lpy, lpz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided = light
+    point, lpx, lpy, lpz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided, diffuse = light
     dr, dg, db, sr, sg, sb = sums
     if point:
         lx = lpx - px[t]
@@ -516,9 +663,10 @@ def _light_sample(t, with_specular, blinn, keep, light, px, py, pz, nx, ny, nz, 
     wd = w * ndl if lit else 0.0
     ws = w * s if lit else 0.0
     # selects, not branches: the old contents may be garbage when not kept
-    dr[t] = (dr[t] if keep else 0.0) + ir * wd
-    dg[t] = (dg[t] if keep else 0.0) + ig * wd
-    db[t] = (db[t] if keep else 0.0) + ib * wd
+    # diffuse is 1.0 (exact: the same bits) or 0.0, and loop-invariant (hoisted)
+    dr[t] = (dr[t] if keep else 0.0) + (ir * diffuse) * wd
+    dg[t] = (dg[t] if keep else 0.0) + (ig * diffuse) * wd
+    db[t] = (db[t] if keep else 0.0) + (ib * diffuse) * wd
     sr[t] = (sr[t] if keep else 0.0) + ir * ws
     sg[t] = (sg[t] if keep else 0.0) + ig * ws
     sb[t] = (sb[t] if keep else 0.0) + ib * ws
@@ -609,7 +757,7 @@ def visible_face_mask(prim, n_faces):
 
 
 @njit(parallel=True, **KERNEL)
-def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, model,
+def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, polys, model,
                               int_shin, two_sided, spec_mat, out):
     n = pts.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -630,8 +778,8 @@ def _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, points, dirs, 
             buf[6, t], buf[7, t], buf[8, t] = vx, vy, vz
             buf[9, t] = mats[mat[u], 9]
         light_block(cnt, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7],
-                    buf[8], buf[9], points, dirs, model if spec else SPECULAR_NONE, int_shin,
-                    buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
+                    buf[8], buf[9], points, dirs, polys, model if spec else SPECULAR_NONE,
+                    int_shin, buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
         for t in range(cnt):
             u = t0 + t
             r, g, b = combine(mat[u], mats, ambient, buf[10, t], buf[11, t], buf[12, t],
@@ -671,9 +819,9 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     view = np.ascontiguousarray(np.asarray(view, np.float64).reshape(-1, 3))
     mat = np.ascontiguousarray(np.broadcast_to(np.asarray(material, np.int64), (len(pts),)))
     mats = pack_materials(materials)
-    ambient, pl, dl = pack_lights(lights)
+    ambient, pl, dl, pg = pack_lights(lights)
     out = np.empty((len(pts), 3), np.float64)
-    _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, pl, dl,
+    _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, pl, dl, pg,
                               specular_code(specular), integer_shininess(mats),
                               bool(two_sided), specular_materials(mats), out)
     return out

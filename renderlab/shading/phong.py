@@ -38,8 +38,8 @@ __all__ = ["shade_phong", "METHOD"]
 
 
 @njit(parallel=True, **KERNEL)
-def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points, dirs, model,
-                  int_shin, perspective, eye, forward, zero_normal, spec_mat, out):
+def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points, dirs, polys,
+                  model, int_shin, perspective, eye, forward, zero_normal, spec_mat, out):
     h, w, ns = prim.shape
     inv_ns = 1.0 / ns
     ex, ey, ez = eye[0], eye[1], eye[2]
@@ -145,7 +145,7 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                         buf[6, t], buf[7, t], buf[8, t] = -fwx, -fwy, -fwz
                 # 3. light (vectorizes); no specular term where every material has ks = 0
                 light_block(n, buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6],
-                            buf[7], buf[8], buf[9], points, dirs,
+                            buf[7], buf[8], buf[9], points, dirs, polys,
                             model if bspec else SPECULAR_NONE, int_shin,
                             buf[10], buf[11], buf[12], buf[13], buf[14], buf[15], True)
                 # 4. I = Ia*Ka + Kd*D + Ks*S into D; vectorized where the block has one
@@ -179,7 +179,7 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
     bary = np.ascontiguousarray(fragments.bary, np.float32)
     h, w, _ = prim.shape
     out = np.empty((h, w, 3), np.float32)
-    ambient, points, dirs = pack_lights(lights)
+    ambient, points, dirs, polys = pack_lights(lights)
     mats = pack_materials(materials)
     perspective, eye, forward = pack_camera(camera)
     with threads_for(prim.size):  # one thread for tiny images
@@ -188,7 +188,7 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
                       np.ascontiguousarray(geometry.normals, np.float64),
                       np.ascontiguousarray(geometry.faces, np.int32).view(np.uint32),
                       np.ascontiguousarray(geometry.face_material, np.int32).view(np.uint32),
-                      mats, ambient, points, dirs, model, integer_shininess(mats),
+                      mats, ambient, points, dirs, polys, model, integer_shininess(mats),
                       perspective, eye, forward, float(TOL.zero_normal),
                       specular_materials(mats), out)
     if stats is not None:

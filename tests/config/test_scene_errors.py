@@ -151,6 +151,15 @@ def test_duplicate_top_level_section(write, minimal, problems):
                      f"a key may appear once)"]
 
 
+@pytest.mark.parametrize("value,hint", [("bogus", ""), ("exakt", " (did you mean 'exact'?)")])
+def test_bad_area_light_sampling_is_one_located_line(write, minimal, problem, at, value, hint):
+    path = write(minimal + "lights:\n  - {type: area, center: [0, 2, 0], u: [1, 0, 0], "
+                 f"v: [0, 0, 1], radiance: 1, sampling: {value}}}\n")
+    assert problem(load_scene, path) == (
+        f"{at(path, 8, 'sampling')}: lights[0].sampling: expected one of 'exact' or 'grid', "
+        f"found '{value}'{hint}")
+
+
 def test_bad_shape_type_lists_allowed_types(write, minimal, problem, at):
     path = write(minimal.replace("type: sphere", "type: sphre"))
     msg = problem(load_scene, path)

@@ -60,12 +60,13 @@ def floor_scene(light, size=33, view=1.65, floor=6.0, **extra):
     return scene_from_dict(d)
 
 
-def square_light(side, h, L=2.0, samples=16, up=False):
+def square_light(side, h, L=2.0, samples=16, up=False, sampling="grid"):
+    """The grid unless told: most tests here are about the sub-lights."""
     u, v = [side, 0, 0], [0, 0, side]
     if up:
         u, v = v, u
     return {"type": "area", "center": [0, h, 0], "u": u, "v": v, "radiance": L,
-            "samples": samples}
+            "samples": samples, "sampling": sampling}
 
 
 def with_samples(scene, n):
@@ -146,9 +147,10 @@ def test_under_the_centre_of_a_square_light_exact_form_factor_at_N_256():
     assert abs(centre[1] - exact) / exact > 0.5  # one point source of L*A: 2.3 x too bright
 
 
-def test_light_is_one_sided():
-    down = renderlab.render(floor_scene(square_light(1.0, 1.0)))
-    up = renderlab.render(floor_scene(square_light(1.0, 1.0, up=True)))
+@pytest.mark.parametrize("sampling", ["grid", "exact"])
+def test_light_is_one_sided(sampling):
+    down = renderlab.render(floor_scene(square_light(1.0, 1.0, sampling=sampling)))
+    up = renderlab.render(floor_scene(square_light(1.0, 1.0, up=True, sampling=sampling)))
     assert down.image[16, 16, 0] > 0.1
     assert np.all(up.image == 0)  # u x v points up: the floor below gets nothing
 
@@ -219,6 +221,21 @@ def test_N_64_within_its_discretization_error_of_the_reference(reference_floor):
     # the reference notes measured 2.0e-3 at N = 64 on their scene; this light is closer
     # (half-side / height = 1), so the bound here is the error measured for this scene
     assert float(np.mean(np.abs(limit - ref) / ref)) <= 3 * noise + 1e-4
+
+
+def test_exact_sampling_within_the_reference_noise(reference_floor):
+    """sampling: exact has no discretization error: its mean relative error against the
+    reference is the reference's noise, below the grid's at N = 64."""
+    scene, arrays, _ = reference_floor
+    ref = arrays["rgb"][..., 0].astype(np.float64)
+    noise = float(np.mean(np.sqrt(2 / np.pi) * arrays["stderr"][..., 0] / ref))
+    lights = [l.model_copy(update={"sampling": "exact"}) if l.type == "area" else l
+              for l in scene.lights]
+    exact = renderlab.render(scene.model_copy(update={"lights": lights})).image[..., 0]
+    grid = renderlab.render(with_samples(scene, 64)).image[..., 0]
+    err = float(np.mean(np.abs(exact - ref) / ref))
+    assert err <= 1.5 * noise + 1e-4, (err, noise)
+    assert err < float(np.mean(np.abs(grid - ref) / ref))
 
 
 # --------------------------------------------------------------------------- bad input

@@ -153,3 +153,23 @@ def test_the_option_reaches_the_method_from_a_scene(monkeypatch):
         assert len(calls) == (implementation == "reference")
     _agree(images["kernel"], images["reference"])
     assert images["kernel"].max() > 0.05
+
+
+@pytest.mark.parametrize("camera", ["persp", "close"])
+def test_reference_gives_the_kernels_image_with_an_exact_area_light(kit, camera):
+    """An exact area light beside the sphere (its horizon cuts the light on part of it):
+    Lambert's formula at the screen-affine P and N in both, the sub-lights' highlight."""
+    from renderlab.config.schema import AmbientLight, AreaLight
+    from renderlab.scene.lights import light_table
+
+    geom, cam, frags = _sphere(2, {"persp": PERSP, "close": CLOSE}[camera], size=32)
+    lights = light_table([
+        AmbientLight(type="ambient", intensity=0.1),
+        AreaLight(type="area", center=[1.2, 1.5, 1.0], u=[1.0, 0.0, 0.3], v=[0.2, -0.6, 0.5],
+                  radiance=[3.0, 2.5, 2.0], samples=9)])
+    assert lights.n_area == 1
+    kernel, readable, _ = _both(frags, geom, cam, _materials(kit), lights, "phong")
+    _agree(kernel, readable)
+    matte = fast_phong(frags, geom, cam, _materials(kit, ks=(0.0, 0.0, 0.0)), lights, "phong")
+    assert np.max(matte) > 0.1             # the polygon's diffuse light (ambient: 0.01)
+    assert np.max(kernel - matte) > 0.05   # and the sub-lights' highlight

@@ -15,19 +15,20 @@ from tests.helpers import tol
 
 def scalar(P, N, V, mats, lts, specular="phong", m=0, two_sided=False):
     """The scalar device function, called from Python."""
-    ambient, points, dirs = pack_lights(lts)
+    ambient, points, dirs, polys = pack_lights(lts)
     fn = illuminate_two_sided if two_sided else illuminate
     return np.array(fn(*map(float, P), *map(float, N), *map(float, V), m,
-                       pack_materials(mats), ambient, points, dirs, specular_code(specular)))
+                       pack_materials(mats), ambient, points, dirs, polys,
+                       specular_code(specular)))
 
 
 def block(P, N, V, mats, lts, specular="phong", m=0):
     """The block evaluator on a block of one point, combined with the material by hand."""
     pm = pack_materials(mats)
-    ambient, points, dirs = pack_lights(lts)
+    ambient, points, dirs, polys = pack_lights(lts)
     cols = [np.array([float(x)]) for x in (*P, *N, *V)]
     acc = [np.full(1, np.nan) for _ in range(6)]  # overwrite mode ignores old contents
-    light_block(1, *cols, np.array([pm[m, 9]]), points, dirs, specular_code(specular),
+    light_block(1, *cols, np.array([pm[m, 9]]), points, dirs, polys, specular_code(specular),
                 integer_shininess(pm), *acc, True)
     d = np.array([a[0] for a in acc[:3]])
     s = np.array([a[0] for a in acc[3:]])
@@ -200,12 +201,13 @@ def test_many_points_several_blocks_mixed_materials(kit):
 
 
 def test_light_block_accumulates_unless_overwriting(kit):
-    _, points, dirs = pack_lights(kit.lights(points=[((0, 2, 0), (1.0, 2.0, 3.0))]))
+    _, points, dirs, polys = pack_lights(kit.lights(points=[((0, 2, 0), (1.0, 2.0, 3.0))]))
     cols = [np.array([x, x]) for x in (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)]
     acc = [np.array([10.0, 20.0]) for _ in range(6)]
-    light_block(2, *cols, np.array([16.0, 16.0]), points, dirs, 0, True, *acc, False)
+    light_block(2, *cols, np.array([16.0, 16.0]), points, dirs, polys, 0, True, *acc, False)
     np.testing.assert_allclose([a[0] for a in acc], np.array([10.25, 10.5, 10.75] * 2))
     np.testing.assert_allclose([a[1] for a in acc], np.array([20.25, 20.5, 20.75] * 2))
-    _, no_points, no_dirs = pack_lights(kit.lights())
-    light_block(2, *cols, np.array([16.0, 16.0]), no_points, no_dirs, 0, True, *acc, True)
+    _, no_points, no_dirs, no_polys = pack_lights(kit.lights())
+    light_block(2, *cols, np.array([16.0, 16.0]), no_points, no_dirs, no_polys, 0, True,
+                *acc, True)
     assert all(np.all(a == 0.0) for a in acc)

@@ -42,6 +42,12 @@ corner plus ``FragmentBuffer.offsets``):
   With a constant normal, light and view (a flat triangle, parallel lights, an
   orthographic camera) c is constant, the expansion is exact and the result is Phong's.
 
+An exact area light (``sampling: exact``) adds its diffuse term by Lambert's closed form
+(:func:`~renderlab.shading.illumination.polygon_irradiance`) per sample, at the
+screen-affine P and N of this method (recovered from the buffer's barycentrics), not by
+forward differences: it is no polynomial. Its sub-lights keep their specular quadratics
+and add nothing to D; a row whose materials all have ks = 0 skips them.
+
 Forward differences run over each scan-line run of consecutive pixels that see the same
 triangle (per sub-sample index); a run starts with a direct evaluation (runs of 8 pixels or
 more keep four interleaved chains stepping 4 pixels, still two additions per sample).
@@ -131,8 +137,9 @@ from renderlab._threads import threads_for
 from renderlab.shading.illumination import (KERNEL, add_samples, combine_block, face_side,
                                             illuminate, integer_shininess, light_source,
                                             pack_camera, pack_lights, pack_materials,
-                                            specular_code, specular_power, view_vector,
-                                            write_means)
+                                            polygon_irradiance, specular_code,
+                                            specular_materials, specular_power,
+                                            view_vector, write_means)
 from renderlab.tolerances import TOL
 
 __all__ = ["shade_fast_phong", "taylor_coefficients"]
@@ -453,12 +460,13 @@ def _forward_differences(out, n0, ln, dx0, alpha, beta, gamma):
 
 # --------------------------------------------------------------------------- per-sample kernel
 @njit(parallel=True, **KERNEL)
-def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fmat, mats,
-                  ambient, points, dirs, model, int_shin, perspective, eye, forward,
-                  zero_normal, out, runs):
+def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, vnorms, faces, fmat,
+                  mats, ambient, points, dirs, polys, model, int_shin, spec_mat, perspective,
+                  eye, forward, zero_normal, out, runs):
     h, w, ns = prim.shape
     npts = points.shape[0]
     nl = npts + dirs.shape[0]
+    npoly = polys.shape[0]
     inv_ns = 1.0 / ns
     zn2 = zero_normal * zero_normal
     third = 1.0 / 3.0
@@ -477,6 +485,7 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
             # 1. the quadratics, incrementally along the scan line, one run at a time
             n = 0
             bm = np.int32(-1)  # the row's one material, -2 where it has several
+            rspec = False      # some material of the row has ks != 0
             j = 0
             while j < w:
                 f = prim[i, j, k]
@@ -491,6 +500,7 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                 m = np.int32(fmat[f])
                 if bm != m:
                     bm = m if bm == -1 else np.int32(-2)
+                rspec = rspec or spec_mat[m]
                 sh = mats[m, 9]
                 for t in range(ln):
                     mb[n + t] = m
@@ -538,8 +548,11 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                 sums[0, t] = sums[1, t] = sums[2, t] = 0.0
                 sums[3, t] = sums[4, t] = sums[5, t] = 0.0
             for lk in range(nl):
-                _, _, _, _, ir, ig, ib, a0, a1, a2, _, _, _, one_sided = light_source(points,
-                                                                                   dirs, lk)
+                (_, _, _, _, ir, ig, ib, a0, a1, a2, _, _, _, one_sided,
+                 dw) = light_source(points, dirs, lk)
+                if dw == 0.0 and not rspec:
+                    continue  # a specular-only sub-light where every ks is 0
+                idr, idg, idb = ir * dw, ig * dw, ib * dw
                 rln = 1 + _PER_LIGHT * lk
                 for t in range(n):
                     nn = val[0, t]
@@ -559,12 +572,18 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                     lit = ndl > 0.0
                     wd = wgt * ndl if lit else 0.0
                     ws = wgt * sp if lit else 0.0
-                    sums[0, t] += ir * wd
-                    sums[1, t] += ig * wd
-                    sums[2, t] += ib * wd
+                    sums[0, t] += idr * wd
+                    sums[1, t] += idg * wd
+                    sums[2, t] += idb * wd
                     sums[3, t] += ir * ws
                     sums[4, t] += ig * ws
                     sums[5, t] += ib * ws
+            # 2b. exact area lights' diffuse term, at the screen-affine P and N
+            if npoly > 0:
+                for t in range(n):
+                    _polygon_diffuse(t, fc[t], slot[fc[t]], np.float64(bary[i, col[t], k, 0]),
+                                     np.float64(bary[i, col[t], k, 1]), coef, verts, vnorms,
+                                     faces, polys, zn2, sums)
             # 3. I = Ia*Ka + Kd*D + Ks*S into sums[0:3]
             combine_block(n, bm, mb, mats, ambient, sums, 0, 3)
             # 4. cancelling vertex normals: the face normal, lit exactly (as Phong)
@@ -591,12 +610,45 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, faces, fma
                     vx, vy, vz = view_vector(px, py, pz, perspective, eye[0], eye[1], eye[2],
                                              forward[0], forward[1], forward[2])
                     r_, g_, b_ = illuminate(px, py, pz, fx * qn, fy * qn, fz * qn, vx, vy, vz,
-                                            mb[t], mats, ambient, points, dirs, model)
+                                            mb[t], mats, ambient, points, dirs, polys, model)
                     sums[0, t], sums[1, t], sums[2, t] = r_, g_, b_
             # 5. the box filter over each pixel's samples (uncovered ones add 0)
             add_samples(n, col, sums, 0, acc)
         write_means(acc, w, inv_ns, out, i, 0)
         runs[i] = nrun
+
+
+@njit(**_DEV)
+def _polygon_diffuse(t, f, s, b1, b2, coef, verts, vnorms, faces, polys, zn2, sums):
+    """Add the polygon lights' ``L N.Phi`` to sample ``t``'s D sums (``sums`` rows 0:3),
+    P and N interpolated like the method's own (screen-affine barycentrics, recovered from
+    the perspective-correct ``b1, b2`` with the corners' clip w; the barycentric mode's
+    parameters are b1, b2 themselves). Samples whose N cancels are left to step 4."""
+    if coef[s, 0] == 0.0:
+        m0 = (1.0 - b1 - b2) * coef[s, 8]
+        m1 = b1 * coef[s, 9]
+        m2 = b2 * coef[s, 10]
+        sm = m0 + m1 + m2
+        b1 = m1 / sm
+        b2 = m2 / sm
+    side = coef[s, 3]
+    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    b0 = 1.0 - b1 - b2
+    px = b0 * verts[i0, 0] + b1 * verts[i1, 0] + b2 * verts[i2, 0]
+    py = b0 * verts[i0, 1] + b1 * verts[i1, 1] + b2 * verts[i2, 1]
+    pz = b0 * verts[i0, 2] + b1 * verts[i1, 2] + b2 * verts[i2, 2]
+    nx = side * (b0 * vnorms[i0, 0] + b1 * vnorms[i1, 0] + b2 * vnorms[i2, 0])
+    ny = side * (b0 * vnorms[i0, 1] + b1 * vnorms[i1, 1] + b2 * vnorms[i2, 1])
+    nz = side * (b0 * vnorms[i0, 2] + b1 * vnorms[i1, 2] + b2 * vnorms[i2, 2])
+    nn = nx * nx + ny * ny + nz * nz
+    if nn < zn2:
+        return
+    q = 1.0 / math.sqrt(nn)
+    for g in range(polys.shape[0]):
+        e = polygon_irradiance(px, py, pz, nx * q, ny * q, nz * q, polys, g)
+        sums[0, t] += polys[g, 12] * e
+        sums[1, t] += polys[g, 13] * e
+        sums[2, t] += polys[g, 14] * e
 
 
 def taylor_coefficients(faces, geometry, camera, lights, specular="phong"):
@@ -619,7 +671,7 @@ def taylor_coefficients(faces, geometry, camera, lights, specular="phong"):
         in (dx, dy) from the expansion point: ``|N|^2``, and per light (point lights first)
         ``L.N``, ``|L|^2``, the Taylor polynomial c^ of the specular cosine, ``n_e.L``.
     """
-    _, points, dirs = pack_lights(lights)
+    _, points, dirs, _ = pack_lights(lights)
     perspective, eye, forward = pack_camera(camera)
     vis = np.ascontiguousarray(faces, np.int32)
     nq = 1 + _PER_LIGHT * (len(points) + len(dirs))
@@ -659,7 +711,7 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
     nf = len(faces)
     slot, vis = _visible_slots(prim, nf)
     coef = taylor_coefficients(vis, geometry, camera, lights, specular)
-    ambient, points, dirs = pack_lights(lights)
+    ambient, points, dirs, polys = pack_lights(lights)
     mats = pack_materials(materials)
     perspective, eye, forward = pack_camera(camera)
     out = np.empty((h, w, 3), np.float32)
@@ -668,9 +720,11 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
     # layers and samples do not (their positions come from the barycentrics)
     screen = (h, w) == (int(camera.height), int(camera.width))
     _shade_kernel(prim, bary, offsets, slot, coef, (coef.shape[1] - _HEAD) // 6, screen,
-                  np.ascontiguousarray(geometry.vertices, np.float64), faces,
+                  np.ascontiguousarray(geometry.vertices, np.float64),
+                  np.ascontiguousarray(geometry.normals, np.float64), faces,
                   np.ascontiguousarray(geometry.face_material, np.int32), mats, ambient,
-                  points, dirs, model, integer_shininess(mats), perspective, eye, forward,
+                  points, dirs, polys, model, integer_shininess(mats),
+                  specular_materials(mats), perspective, eye, forward,
                   float(TOL.zero_normal), out, runs)
     if stats is not None:
         stats["samples_lit"] = int(np.count_nonzero(prim >= 0))

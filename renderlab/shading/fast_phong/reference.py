@@ -16,7 +16,9 @@ The chapter's steps, for every triangle the buffer sees:
    quadratic is stepped from sample to sample by forward differences (:func:`scan_line`).
 5. The reflectivity and attenuation put back: ``I = Ia Ka + sum_lights w IL (Kd L.N /
    (|L| |N|) + Ks c^n)``, c the Taylor polynomial clamped to [0, 1], nothing from a light
-   where L.N <= 0 (:mod:`renderlab.shading.illumination` states the model).
+   where L.N <= 0 (:mod:`renderlab.shading.illumination` states the model). An exact area
+   light's diffuse term is Lambert's formula (:mod:`renderlab.shading.polygon_light`) at
+   the linearly interpolated P and N; its sub-lights add only their specular term.
 
 As in :mod:`.kernel` (whose docstring gives the error bound): normals are first turned to
 the side of the face the eye is on; a triangle that cannot be projected linearly (a corner
@@ -34,6 +36,7 @@ import numpy as np
 from renderlab.shading.fast_phong.quadratics import at, dot, linear, times
 from renderlab.shading.illumination import (illuminate_points, pack_lights, pack_materials,
                                             specular_code)
+from renderlab.shading.polygon_light import polygon_irradiance
 from renderlab.tolerances import TOL
 
 __all__ = ["shade", "vertex_equations", "unit", "scan_line"]
@@ -107,7 +110,7 @@ def triangle(f, geometry, camera, points, dirs, model):
                 spec = 2.0 * times(dot(nu, lu), dot(nu, vu)) - dot(lu, vu)
         quads += [dot(L, N), length2, spec, emitter @ L.T]   # 2. L.N and |L|^2; n_e.L
     return dict(raster=raster, centre=centre, side=side, edges=edges, w=w, quads=quads,
-                material=int(geometry.face_material[f]), p=p)
+                material=int(geometry.face_material[f]), p=p, n=n)
 
 
 def scan_line(q, dx0, dy, count):
@@ -134,6 +137,7 @@ def intensity(t, values, mats, ambient, points, dirs):
             ln, ll, c, ne_l = values[1 + 4 * k: 5 + 4 * k]
             a0, a1, a2 = points[k, 6:9] if k < len(points) else (1.0, 0.0, 0.0)
             il = points[k, 3:6] if k < len(points) else dirs[k - len(points), 3:6]
+            dw = points[k, 12] if k < len(points) else 1.0   # 0: diffuse from the polygon
             d = np.sqrt(np.maximum(ll, 0.0))
             inv_l = np.where(ll > 0.0, 1.0 / d, 0.0)
             w = np.where(ll > 0.0, 1.0 / (a0 + a1 * d + a2 * ll), 0.0)
@@ -141,15 +145,33 @@ def intensity(t, values, mats, ambient, points, dirs):
                 w = w * np.maximum(-ne_l * inv_l, 0.0)   # a one-sided emitter's cosine
             ratio = ln * inv_l * inv_n                    # L.N / (|L| |N|)
             lit = ratio > 0.0
-            diffuse += il[:, None] * np.where(lit, w * ratio, 0.0)
+            diffuse += dw * il[:, None] * np.where(lit, w * ratio, 0.0)
             specular += il[:, None] * np.where(lit, w * np.clip(c, 0.0, 1.0) ** m[9], 0.0)
     return (ambient * m[0:3])[:, None] + m[3:6, None] * diffuse + m[6:9, None] * specular
+
+
+def polygon_diffuse(t, b, mats, polys):
+    """(3, n): Kd L E of the exact area lights at one triangle's samples (perspective-
+    correct barycentrics b (n, 2)), P and N interpolated like step 1's linear functions."""
+    corner = np.column_stack([1.0 - b[:, 0] - b[:, 1], b])
+    if t["raster"]:   # the screen-linear parameters behind the perspective-correct ones
+        corner = corner * t["w"]
+        corner = corner / corner.sum(axis=1)[:, None]
+    P, N = corner @ t["p"], corner @ t["n"]
+    length = np.linalg.norm(N, axis=1)
+    out = np.zeros((3, len(b)))
+    for row in polys:
+        corners, radiance = row[:12].reshape(4, 3), row[12:15]
+        e = np.array([polygon_irradiance(corners, p, n / ln) if ln > 0.0 else 0.0
+                      for p, n, ln in zip(P, N, length)])
+        out += mats[t["material"], 3:6, None] * radiance[:, None] * e
+    return out
 
 
 def shade(fragments, geometry, camera, materials, lights, specular="phong"):
     """Fast-Phong-shade a fragment buffer: (H, W, 3) float32, as the kernel's result."""
     model = specular_code(specular)
-    ambient, points, dirs = pack_lights(lights)
+    ambient, points, dirs, polys = pack_lights(lights)
     mats = pack_materials(materials)
     prim, bary = np.asarray(fragments.prim), np.asarray(fragments.bary, np.float64)
     offsets = np.asarray(fragments.offsets, np.float64).reshape(-1, 2)
@@ -182,6 +204,8 @@ def shade(fragments, geometry, camera, materials, lights, specular="phong"):
                         dx, dy = b[:, 0] - 1.0 / 3.0, b[:, 1] - 1.0 / 3.0
                     values = [at(q, dx, dy) for q in t["quads"]]
                 rgb = intensity(t, values, mats, ambient, points, dirs)
+                if len(polys):
+                    rgb += polygon_diffuse(t, b, mats, polys)
                 flat = values[0] < TOL.zero_normal ** 2   # N cancels: the face normal, exactly
                 if flat.any():
                     p = t["p"]
