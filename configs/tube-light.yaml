@@ -15,8 +15,10 @@ objects:
   - {name: box, shape: {type: cube}, material: box, transform: {scale: 0.35, rotate: {axis: [0, 1, 0], angle: 25}, translate: [1.0, 0.35, -0.2]}}
 lights:
   - {type: ambient, intensity: 0.04}
-  # u x v = [0, -0.36, 0]: the tube emits downwards
-  - {type: area, center: [0, 2.2, 0], u: [3, 0, 0], v: [0, 0, 0.12], radiance: [16, 15, 13], samples: 64}
+  # u x v = [0, -0.36, 0]: the tube emits downwards. sampling: grid keeps the sub-lights'
+  # diffuse sum (the discretization this scene shows); the default, exact, would use
+  # Lambert's closed form for the rectangle instead
+  - {type: area, center: [0, 2.2, 0], u: [3, 0, 0], v: [0, 0, 0.12], radiance: [16, 15, 13], samples: 64, sampling: grid}
 render: {visibility: zbuffer, shading: phong}
 reference: {spp: 1024}
 # measured: rmse 0.0084 (silhouettes and the box's creases: one sample per pixel against a

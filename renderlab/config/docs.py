@@ -125,6 +125,7 @@ EXAMPLES: dict[str, Any] = {
     "AreaLight.v": [0, 0, 1],
     "AreaLight.radiance": 3,
     "AreaLight.samples": 64,
+    "AreaLight.sampling": "grid",
     "DepthCue.near": 2,
     "DepthCue.far": 12,
     "DepthCue.min": 0.2,
@@ -919,10 +920,14 @@ def _units() -> list[str]:
         "A surface of diffuse coefficient kd lit head-on therefore shows kd I / d^2 under "
         "a point light of intensity I at distance d (the default attenuation, fatt = "
         "1 / d^2), and kd I under a directional light. An area light of radiance L and "
-        "area A = |u x v| becomes N = `samples` point sub-lights at the centres of a grid "
-        "of nearly square cells, each of intensity L (A / N) cos(theta_light), shining "
-        "only to the side u x v points to. Surfaces are lit on the side the eye sees, "
-        "and nothing casts shadows.",
+        "area A = |u x v| shines only to the side u x v points to. Its diffuse term is, "
+        "by default (`sampling: exact`), kd L N.Phi: Lambert's closed form for the "
+        "irradiance from the rectangle, Phi = 1/2 sum theta_i unit(r_i x r_(i+1)) over its "
+        "edges seen from the point, the rectangle first cut to the part above the "
+        "surface's horizon. Its specular term, and with `sampling: grid` its diffuse term "
+        "too, comes from N = `samples` point sub-lights at the centres of a grid of "
+        "nearly square cells, each of intensity L (A / N) cos(theta_light). Surfaces are "
+        "lit on the side the eye sees, and nothing casts shadows.",
         "",
         "**References.** The Mitsuba 3 reference (`reference:`) computes the same "
         "quantities: the `textbook` kind evaluates this model itself at each ray's first "
