@@ -47,6 +47,9 @@ bench-methods: $(STAMP) ## time every registered visible-surface method against 
 bench-fast-phong: $(STAMP) ## fast Phong vs Phong: time and error by subdivision level (bench/fast_phong.json)
 	$(PY) -m benchmarks.fast_phong
 
+bench-area-exact: $(STAMP) ## area lights, sampling exact vs grid: time and error by N against the closed form (bench/area_light_exact.json)
+	$(PY) -m benchmarks.area_light_exact
+
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
 
@@ -71,4 +74,4 @@ lab: $(STAMP) ## the lab page on http://127.0.0.1:8765/ for the scenes in config
 clean: ## remove out/ (keeps .venv and references/)
 	rm -rf out
 
-.PHONY: help venv render experiments validate docs test bench bench-methods bench-fast-phong references stress fuzz report check explain lab clean
+.PHONY: help venv render experiments validate docs test bench bench-methods bench-fast-phong bench-area-exact references stress fuzz report check explain lab clean
