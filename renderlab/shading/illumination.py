@@ -165,26 +165,28 @@ def pack_lights(lights):
         Corners, radiance, unit emitter normal per exact area light.
     """
     ambient = np.ascontiguousarray(np.asarray(lights.ambient, np.float64).reshape(3))
-    pts = [np.asarray(a, np.float64).reshape(-1, 3) for a in
-           (lights.point_position, lights.point_intensity, lights.point_attenuation,
-            lights.point_normal)]
-    npt = len(pts[0])
+    position = np.asarray(lights.point_position, np.float64).reshape(-1, 3)
+    points = np.empty((len(position), 13))
+    points[:, 0:3] = position
+    points[:, 3:6] = np.asarray(lights.point_intensity, np.float64).reshape(-1, 3)
+    points[:, 6:9] = np.asarray(lights.point_attenuation, np.float64).reshape(-1, 3)
+    points[:, 9:12] = np.asarray(lights.point_normal, np.float64).reshape(-1, 3)
     diffuse = np.asarray(lights.point_diffuse, np.float64).reshape(-1)
-    if len(diffuse) == 0:
-        diffuse = np.ones(npt)
-    pts.append(diffuse.reshape(npt, 1))
-    points = np.ascontiguousarray(np.concatenate(pts, axis=1))
+    points[:, 12] = diffuse if len(diffuse) else 1.0  # empty: every light's diffuse counts
     d = np.asarray(lights.dir_direction, np.float64).reshape(-1, 3)
     norm = np.linalg.norm(d, axis=1, keepdims=True)
     d = np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
     dirs = np.ascontiguousarray(
         np.concatenate([d, np.asarray(lights.dir_intensity, np.float64).reshape(-1, 3)], axis=1))
     corners = np.asarray(lights.area_corners, np.float64).reshape(-1, 4, 3)
-    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 3] - corners[:, 0])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), np.finfo(float).tiny)
-    polys = np.ascontiguousarray(np.concatenate(
-        [corners.reshape(-1, 12), np.asarray(lights.area_radiance, np.float64).reshape(-1, 3),
-         normal], axis=1))
+    polys = np.empty((len(corners), 18))
+    if len(corners):
+        normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 3] - corners[:, 0])
+        polys[:, 0:12] = corners.reshape(-1, 12)
+        polys[:, 12:15] = np.asarray(lights.area_radiance, np.float64).reshape(-1, 3)
+        # a degenerate rectangle (not from a validated scene) gets a zero normal: no light
+        polys[:, 15:18] = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True),
+                                              np.finfo(np.float64).tiny)
     return ambient, points, dirs, polys
 
 
