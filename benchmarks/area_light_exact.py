@@ -9,7 +9,9 @@ point whose irradiance has a closed form). The closed form is independent of Lam
 polygon formula: the four-corner superposition of the corner-of-a-parallel-rectangle form
 factor, ``E(x, z) = sum_corners +- G(x_c - x, z_c - z)``, G odd in both arguments (see
 ``tests/shading/test_exact_area_light.py``). For each shading method and each N,
-``sampling: grid`` and ``sampling: exact`` render the same scene: the render time (median
+``sampling: grid`` and ``sampling: exact`` render the same scene (Phong and fast Phong by
+default, which light every sample; flat and Gouraud light the plane's one polygon or four
+vertices, so their error would be the interpolation's): the render time (median
 and spread of ``--repeat`` renders after a warm-up, :func:`renderlab.timing.measure`), the
 shading stage's median, and the error of the image against kd E: the largest and the RMS
 relative error over the floor. With ``--ks 0`` (the default) exact's sub-lights carry only

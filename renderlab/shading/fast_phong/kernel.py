@@ -128,6 +128,7 @@ to exact Phong is the screen-affine interpolation, which this bound does not cov
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -690,6 +691,20 @@ def taylor_coefficients(faces, geometry, camera, lights, specular="phong"):
     return coef
 
 
+def _without_specular_only(lights):
+    """``lights`` without the point lights that carry only a specular term (an exact area
+    light's sub-lights), for materials that all have ks = 0: they add nothing there, and
+    each would cost four quadratics per triangle and sample."""
+    keep = np.asarray(lights.point_diffuse, np.float64).reshape(-1) != 0.0
+    if keep.all():
+        return lights
+    return dataclasses.replace(
+        lights, point_position=lights.point_position[keep],
+        point_intensity=lights.point_intensity[keep],
+        point_attenuation=lights.point_attenuation[keep],
+        point_normal=lights.point_normal[keep], point_diffuse=lights.point_diffuse[keep])
+
+
 def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="phong", *,
                      stats=None):
     """Fast-Phong-shade a fragment buffer (see the module docstring for the method).
@@ -710,9 +725,11 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
     faces = np.ascontiguousarray(geometry.faces, np.int32)
     nf = len(faces)
     slot, vis = _visible_slots(prim, nf)
+    mats = pack_materials(materials)
+    if not specular_materials(mats).any():
+        lights = _without_specular_only(lights)
     coef = taylor_coefficients(vis, geometry, camera, lights, specular)
     ambient, points, dirs, polys = pack_lights(lights)
-    mats = pack_materials(materials)
     perspective, eye, forward = pack_camera(camera)
     out = np.empty((h, w, 3), np.float32)
     runs = np.zeros(h, np.int64)
