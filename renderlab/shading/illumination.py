@@ -63,6 +63,7 @@ Packed tables (what the kernels read; built by :func:`pack_materials`, :func:`pa
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -74,7 +75,7 @@ __all__ = [
     "illuminate_two_sided", "light_block", "combine", "visible_face_mask",
     "illuminate_points", "BLOCK", "SPECULAR_NONE",
     "specular_materials", "light_source", "specular_power", "combine_block",
-    "add_samples", "write_means", "polygon_irradiance",
+    "add_samples", "write_means", "polygon_irradiance", "without_specular_only",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
@@ -188,6 +189,21 @@ def pack_lights(lights):
         polys[:, 15:18] = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True),
                                               np.finfo(np.float64).tiny)
     return ambient, points, dirs, polys
+
+
+def without_specular_only(lights):
+    """``lights`` without the point lights that carry only a specular term (an exact area
+    light's sub-lights, ``point_diffuse`` 0): for materials that all have ks = 0, where
+    they add nothing and would still be visited per block or cost fast Phong four
+    quadratics each. The same object when there are none."""
+    keep = np.asarray(lights.point_diffuse, np.float64).reshape(-1) != 0.0
+    if keep.all():
+        return lights
+    return dataclasses.replace(
+        lights, point_position=lights.point_position[keep],
+        point_intensity=lights.point_intensity[keep],
+        point_attenuation=lights.point_attenuation[keep],
+        point_normal=lights.point_normal[keep], point_diffuse=lights.point_diffuse[keep])
 
 
 def pack_camera(camera):
@@ -821,11 +837,14 @@ def illuminate_points(points, normals, view, material, materials, lights, specul
     view = np.ascontiguousarray(np.asarray(view, np.float64).reshape(-1, 3))
     mat = np.ascontiguousarray(np.broadcast_to(np.asarray(material, np.int64), (len(pts),)))
     mats = pack_materials(materials)
+    spec_mat = specular_materials(mats)
+    if not spec_mat.any():
+        lights = without_specular_only(lights)
     ambient, pl, dl, pg = pack_lights(lights)
     out = np.empty((len(pts), 3), np.float64)
     _illuminate_points_kernel(pts, nrm, view, mat, mats, ambient, pl, dl, pg,
                               specular_code(specular), integer_shininess(mats),
-                              bool(two_sided), specular_materials(mats), out)
+                              bool(two_sided), spec_mat, out)
     return out
 
 

@@ -32,7 +32,7 @@ from ..registry import Method
 from .illumination import (BLOCK, KERNEL, SPECULAR_NONE, add_samples, combine_block,
                            face_side, integer_shininess, light_block, pack_camera,
                            pack_lights, pack_materials, specular_code, specular_materials,
-                           write_means)
+                           without_specular_only, write_means)
 
 __all__ = ["shade_phong", "METHOD"]
 
@@ -179,8 +179,10 @@ def shade_phong(fragments, geometry, camera, materials, lights, specular="phong"
     bary = np.ascontiguousarray(fragments.bary, np.float32)
     h, w, _ = prim.shape
     out = np.empty((h, w, 3), np.float32)
-    ambient, points, dirs, polys = pack_lights(lights)
     mats = pack_materials(materials)
+    if not specular_materials(mats).any():
+        lights = without_specular_only(lights)
+    ambient, points, dirs, polys = pack_lights(lights)
     perspective, eye, forward = pack_camera(camera)
     with threads_for(prim.size):  # one thread for tiny images
         _phong_kernel(prim, bary,

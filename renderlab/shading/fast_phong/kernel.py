@@ -128,7 +128,6 @@ to exact Phong is the screen-affine interpolation, which this bound does not cov
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -140,7 +139,8 @@ from renderlab.shading.illumination import (KERNEL, add_samples, combine_block, 
                                             pack_camera, pack_lights, pack_materials,
                                             polygon_irradiance, specular_code,
                                             specular_materials, specular_power,
-                                            view_vector, write_means)
+                                            view_vector, without_specular_only,
+                                            write_means)
 from renderlab.tolerances import TOL
 
 __all__ = ["shade_fast_phong", "taylor_coefficients"]
@@ -691,20 +691,6 @@ def taylor_coefficients(faces, geometry, camera, lights, specular="phong"):
     return coef
 
 
-def _without_specular_only(lights):
-    """``lights`` without the point lights that carry only a specular term (an exact area
-    light's sub-lights), for materials that all have ks = 0: they add nothing there, and
-    each would cost four quadratics per triangle and sample."""
-    keep = np.asarray(lights.point_diffuse, np.float64).reshape(-1) != 0.0
-    if keep.all():
-        return lights
-    return dataclasses.replace(
-        lights, point_position=lights.point_position[keep],
-        point_intensity=lights.point_intensity[keep],
-        point_attenuation=lights.point_attenuation[keep],
-        point_normal=lights.point_normal[keep], point_diffuse=lights.point_diffuse[keep])
-
-
 def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="phong", *,
                      stats=None):
     """Fast-Phong-shade a fragment buffer (see the module docstring for the method).
@@ -727,7 +713,7 @@ def shade_fast_phong(fragments, geometry, camera, materials, lights, specular="p
     slot, vis = _visible_slots(prim, nf)
     mats = pack_materials(materials)
     if not specular_materials(mats).any():
-        lights = _without_specular_only(lights)
+        lights = without_specular_only(lights)
     coef = taylor_coefficients(vis, geometry, camera, lights, specular)
     ambient, points, dirs, polys = pack_lights(lights)
     perspective, eye, forward = pack_camera(camera)
