@@ -239,3 +239,17 @@ def test_specular_term_stays_on_the_sub_lights(shading):
     highlight_grid = img("grid", 0.5) - img("grid", 0.0)
     assert np.max(highlight_grid) > 0.05
     np.testing.assert_allclose(highlight_exact, highlight_grid, atol=8 * tol.f32 * 4)
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong", "fast_phong"])
+def test_skipping_the_specular_only_sub_lights_changes_no_bit(shading, monkeypatch):
+    """Where every ks is 0 the kernels drop the exact light's sub-lights; evaluating them
+    (the skip switched off) adds exact zeros: the same image, bit for bit."""
+    import renderlab.shading.illumination as illum
+
+    scene = floor("exact", 64, shading)
+    skipped = renderlab.render(scene).image
+    monkeypatch.setattr(illum, "SKIP_ZERO_SPECULAR", False)
+    evaluated = renderlab.render(scene).image
+    np.testing.assert_array_equal(skipped, evaluated)
+    assert np.max(skipped) > 0.5
