@@ -1,10 +1,9 @@
 # A tube light with shadows: a long thin distributed (area) source 3 x 0.12 hanging over a
-# diffuse floor, with a ball and a box under it. The course approximates it by N = 64 point
-# sub-lights on a grid along its length, each of intensity L * A/N * cos(theta_light); the
-# textbook reference integrates the rectangle itself, so the comparison shows the discretization.
-# The pool of light is elongated along the tube, and here the ball and the box cast soft
-# shadows: render.shadows: ray shadows each sub-light, so the penumbrae come out; the
-# textbook reference casts a shadow ray to each of its points on the rectangle.
+# diffuse floor, with a ball and a box under it that cast soft shadows. Its diffuse term is
+# exact (Lambert's formula for the rectangle, sampling: exact); render.shadows: ray casts a
+# shadow ray to each of its N = 64 sub-lights and takes out the hidden fraction of that
+# exact term, so the penumbrae come out. The textbook reference casts a shadow ray to each
+# of its own points on the rectangle.
 image: {width: 320, height: 240, background: [0.02, 0.02, 0.03]}
 camera: {type: perspective, origin: [0.8, 3.2, 5.5], target: [0, 0.4, 0], fov: 45}
 materials:

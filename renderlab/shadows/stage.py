@@ -165,7 +165,7 @@ class Shadows:
 
         b, boxes = self._tree()
         g = self.geometry
-        _, points, dirs = pack_lights(group.lights)
+        _, points, dirs, _ = pack_lights(group.lights)
         out = np.empty(len(pts))
         rays = group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs,
                                 np.ascontiguousarray(g.vertices, np.float64),

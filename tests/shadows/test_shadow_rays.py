@@ -38,7 +38,7 @@ def _visibility(geometry, lights, pts, nrm, own=None, opacity=None, own_obj=None
     from renderlab.shadows.stage import Shadows
 
     b = build_bvh(geometry.vertices, geometry.faces)
-    _, points, dirs = pack_lights(light_table(lights))
+    _, points, dirs, _ = pack_lights(light_table(lights))
     nf, n = len(geometry.faces), len(pts)
     passes = np.zeros(nf) if opacity is None else 1.0 - np.asarray(opacity, np.float64)
     own = np.full(n, -1, np.int32) if own is None else own
