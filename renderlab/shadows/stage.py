@@ -142,38 +142,36 @@ class Shadows:
                                  "seconds": round(self._bvh.seconds, 6)}
         return self._bvh, self._boxes
 
+    def _scene_arrays(self) -> tuple:
+        """What every ray kernel reads of the scene, in their argument order: vertices,
+        faces, each face's ``1 - opacity``, face objects, the objects' boxes, the BVH and
+        its walk stack's size."""
+        b, boxes = self._tree()
+        g = self.geometry
+        return (np.ascontiguousarray(g.vertices, np.float64),
+                np.ascontiguousarray(g.faces, np.int32),
+                np.ascontiguousarray(1.0 - self.opacity, np.float64),
+                np.ascontiguousarray(g.face_object, np.int32), *boxes,
+                b.lo, b.hi, b.left, b.right, b.start, b.count, b.order, b.depth + 2)
+
     def _occlusion(self, pts, nrm, own, own_obj, safe):
         from renderlab.shadows.rays import ambient_visibility
 
-        b, boxes = self._tree()
-        g = self.geometry
         ao = self.occlusion
         out = np.empty(len(pts))
         rays = ambient_visibility(pts, nrm, own, own_obj, safe, int(ao.rays),
                                   np.inf if ao.distance is None else float(ao.distance),
-                                  np.ascontiguousarray(g.vertices, np.float64),
-                                  np.ascontiguousarray(g.faces, np.int32),
-                                  np.ascontiguousarray(1.0 - self.opacity, np.float64),
-                                  np.ascontiguousarray(g.face_object, np.int32), *boxes,
-                                  b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
-                                  b.depth + 2, self.offset, out)
+                                  *self._scene_arrays(), self.offset, out)
         return out, int(rays)
 
     def _rays(self, group, pts, nrm, snrm, own, own_obj, safe):
         from renderlab.shading.illumination import pack_lights
         from renderlab.shadows.rays import group_visibility
 
-        b, boxes = self._tree()
-        g = self.geometry
         _, points, dirs, _ = pack_lights(group.lights)
         out = np.empty(len(pts))
         rays = group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs,
-                                np.ascontiguousarray(g.vertices, np.float64),
-                                np.ascontiguousarray(g.faces, np.int32),
-                                np.ascontiguousarray(1.0 - self.opacity, np.float64),
-                                np.ascontiguousarray(g.face_object, np.int32), *boxes,
-                                b.lo, b.hi, b.left, b.right, b.start, b.count, b.order,
-                                b.depth + 2, self.offset, out)
+                                *self._scene_arrays(), self.offset, out)
         return out, int(rays)
 
     def _from_maps(self, group, pts, nrm, snrm):
