@@ -140,6 +140,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     from renderlab.scene.lights import light_table, material_table
     from renderlab.shading.stage import shade
     from renderlab.shadows import prepare_shadows
+    from renderlab.shadows.stage import check_map_memory
     from renderlab.visibility.backface import front_facing
 
     timer = _Timer()
@@ -147,6 +148,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     with timer("plan"):
         plan = make_plan(scene)
         check_memory(plan.memory)  # refuse, before any image buffer, what would not fit
+        check_map_memory(scene)
     normals = plan.vertex_normals or bool(vertex_normals)
     if geometry is not None and normals and not getattr(geometry, "vertex_normals", True):
         geometry = None                 # built for a flat-shaded point: rebuild with them
@@ -236,7 +238,8 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
             f"dropped {len(dropped)} of {n_direct} direct light(s) (no pixel changes): "
             + "; ".join(f"lights[{i}] ({t}): {why}" for i, t, why in dropped))
             if dropped else f"all {n_direct} direct light(s) may reach a visible face")
-    shadows, ran, why = prepare_shadows(scene, geometry, materials, keep)
+    shadows, ran, why = prepare_shadows(scene, geometry, materials, keep, dropped,
+                                        plan.object_shading)
     plan = _set_step(plan, "shadows", ran, why)
     with timer("shading"):
         stats["shading"] = {}

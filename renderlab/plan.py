@@ -307,6 +307,11 @@ _LAYER = 56          # composite, per layer and sample: ids 4 + weight 8 + stack
 _WRITE = {"png": 7, "exr": 1, "tiff_cmyk": 10}  # png: codes 3 + Pillow's 4-byte pixels;
 #   exr: written from the image itself (OpenEXR's chunk buffers); tiff: inks 4 + Pillow 4 +
 #   one separation 1 + its Pillow copy 1
+_SHADOW_SAMPLE = 100  # shadows, per covered sample of the buffer being shaded: point, face
+#                      and shading normal 3 x 24, face and object 8, own-object flag 1,
+#                      visible fraction 8, its flat index 8 (renderlab/shadows/stage.py)
+_SHADOW_PIXEL = 40   # and per pixel: the colour taken out float64 x 3 24, the touched flag 1,
+#                      a one-sample prim int32 4 and its shaded colour float32 x 3 12 (rounded)
 _FIXED = 48 << 20    # not per pixel: bands of rows converted at a time (inks, float64 sRGB),
 #                      encoder and chunk buffers, the kernels' per-thread scratch
 # explain (renderlab/explain/) renders the scene again with recording on and keeps that result
@@ -383,6 +388,13 @@ class MemoryEstimate:
                 "fixed_bytes": int(self.fixed), "layers_assumed": self.layers}
 
 
+def _shadowed(scene) -> bool:
+    """Some light casts shadows, or the ambient term is occluded."""
+    return scene.render.ambient_occlusion is not None or any(
+        (light.shadows or scene.render.shadows) != "none"
+        for light in scene.lights if light.type != "ambient")
+
+
 def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimate:
     """Bytes of image-sized buffers the render of ``scene`` holds at its peak.
 
@@ -400,7 +412,11 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
     int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's
     fragments 16; plus the object-id terms when objects use several shading methods), and
-    the composited colour and alpha 12 + 4 bytes/pixel.
+    the composited colour and alpha 12 + 4 bytes/pixel. With shadows or ambient occlusion
+    the shading stage also holds, for the buffer it shades (one layer at a time), 100
+    bytes per sample and 40 per pixel (``_SHADOW_SAMPLE``, ``_SHADOW_PIXEL``); the BVH and
+    the shadow maps are not counted here (the maps are checked against memory on their
+    own, :func:`renderlab.shadows.stage.check_map_memory`).
     """
     w, h, S = scene.image.width, scene.image.height, scene.render.samples
     P = w * h
@@ -424,6 +440,8 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
         shading = held + 4 * N + (_LAYER + by_object) * layers * N + (rgb + 4) * P
     else:
         shading = held + by_object * N + rgb * P
+    if _shadowed(scene):  # one buffer (one layer) at a time
+        shading += _SHADOW_SAMPLE * N + _SHADOW_PIXEL * P
     stages = {"visibility": frags + ids + built, "shading": shading,
               "composite": held + (_RGB + _RESOLVED + _FINITE + 4 * bool(layers)) * P}
     if scene.render.depth_cue is not None:

@@ -560,7 +560,8 @@ class AreaLight(_Model):
         "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
         "closest to square (sqrt(N) x sqrt(N) for a square light and a square N). With "
         "`sampling: exact` they carry only the specular term, so N still matters where a "
-        "lit material has ks != 0"))
+        "lit material has ks != 0, and with shadows: the shadow rays (or maps) go to the "
+        "sub-lights, so N sets how finely a penumbra steps"))
     #: How the diffuse term is computed. ``exact``: Lambert's formula for the irradiance
     #: from a polygon, E = L N.Phi with Phi = 1/2 sum theta_i unit(r_i x r_(i+1)) over the
     #: rectangle's edges seen from the point (clipped to the part above the point's

@@ -12,8 +12,9 @@ renderlab's Gouraud / Phong shading do: a smooth normal tilting away from the ey
 silhouette is not flipped on its own), spec = 1 where N.L > 0 for shininess 0, and
 V from the point to the eye (``-ray.d``: the constant view direction for orthographic
 cameras). Lights the scene shadows (``render.shadows`` or a light's own, either mode)
-count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``; every
-surface is opaque to it, and an area light's ray goes to its own sample point); the
+count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``, or where
+some surface is see-through the product of ``1 - opacity`` over the surfaces the ray
+crosses; an area light's ray goes to its own sample point); the
 others are unshadowed, the course's local model. There are no Mitsuba emitters: the
 integrator evaluates the lights itself from plain tables (and, with ambient occlusion, hides
 the ambient term where a cosine-weighted ray meets a surface), so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
@@ -191,10 +192,33 @@ def _make_class(mi, dr):
             return kd * dr.maximum(ndl, 0.0) + ks * spec
 
         def _reaches(self, scene, si, target, valid, directional=False):
-            """1 where a shadow ray from the hit reaches ``target`` (a point, or for a
-            parallel source the direction towards it), else 0."""
+            """What of a shadow ray from the hit reaches ``target`` (a point, or for a
+            parallel source the direction towards it)."""
             ray = si.spawn_ray(target) if directional else si.spawn_ray_to(target)
-            return dr.select(scene.ray_test(ray, valid), mi.Float(0.0), mi.Float(1.0))
+            return self._through(scene, ray, valid)
+
+        def _through(self, scene, ray, valid):
+            """The fraction of ``ray`` no surface stops before its end: 0 or 1 where every
+            object is opaque, else the product of ``1 - opacity`` over the surfaces it
+            crosses (up to ``MAX_LAYERS`` of them), as renderlab's shadow rays let a
+            see-through face pass part of the light."""
+            if self.setup.layers == 1:
+                return dr.select(scene.ray_test(ray, valid), mi.Float(0.0), mi.Float(1.0))
+            through = mi.Float(1.0)
+            alive = mi.Bool(valid)
+            ray = mi.Ray3f(ray)
+            for _ in range(MAX_LAYERS):
+                hit_si = scene.ray_intersect(ray, alive)
+                hit = alive & hit_si.is_valid()
+                a = self._material(hit_si, hit)[4]
+                through = dr.select(hit, through * (1.0 - a), through)
+                alive = hit & (through > 0.0)
+                if not jit and not alive:
+                    break
+                rest = ray.maxt - hit_si.t
+                ray = hit_si.spawn_ray(ray.d)
+                ray.maxt = dr.maximum(rest, 0.0)
+            return through
 
         def _illuminate(self, si, ray, sampler, valid, mat, scene=None):
             """I at one hit: ambient + every light, shadowed where the setup says."""
@@ -218,8 +242,7 @@ def _make_class(mi, dr):
                 ray_ao = si.spawn_ray(mi.Frame3f(ng).to_world(local))
                 if np.isfinite(st.occlusion_distance):
                     ray_ao.maxt = float(st.occlusion_distance)
-                result = result * dr.select(scene.ray_test(ray_ao, valid), mi.Float(0.0),
-                                            mi.Float(1.0))
+                result = result * self._through(scene, ray_ao, valid)
             for pos, il, att, nl, sh in zip(st.point_position, st.point_intensity,
                                             st.point_attenuation, st.point_normal, shadowed_p):
                 lv = _v(pos) - p

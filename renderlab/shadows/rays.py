@@ -140,9 +140,9 @@ def group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs, verts, fa
     own_obj : (n,) int32
         Each point's object.
     safe : (n,) bool
-        The point's own object cannot shadow it (:func:`self_shadow_free`): its faces
-        are not tested either.
-    points : (np, 12) float64
+        The point's own object cannot shadow it where a source is in front of the face
+        (:func:`renderlab.shadows.stage.object_kinds`): its faces are then not tested.
+    points : (np, >= 12) float64
     dirs : (nd, 6) float64
         The group's lights, packed (:func:`renderlab.shading.illumination.pack_lights`).
     verts : (nv, 3) float64
@@ -302,14 +302,16 @@ def ambient_visibility(pts, nrm, own, own_obj, safe, n_rays, distance, verts, fa
 
 @njit(cache=True, parallel=True)
 def sample_frames_kernel(prim, bary, flat, verts, vnorms, faces, fnorm, face_obj, obj_kind,
-                         perspective, eye, forward, pts, nrm, snrm, own, own_obj, safe):
+                         obj_smooth, perspective, eye, forward, pts, nrm, snrm, own, own_obj,
+                         safe):
     """Each covered sample's point, eye-side face normal, shading normal, face, object, and
     whether its own object can shadow it.
 
     ``prim`` (m,) int32 and ``bary`` (m, 2) float32 are the fragment buffer's, flattened;
     ``flat`` (n,) int64 the covered samples; ``obj_kind`` (nobj,) int8 is 2 for a planar
     object (it never shadows itself), 1 for a closed convex one (it never shadows its
-    outside), 0 otherwise; ``vnorms`` (nv, 3) the vertex normals. Outputs are (n, 3)
+    outside), 0 otherwise; ``vnorms`` (nv, 3) the vertex normals, read for the objects
+    ``obj_smooth`` (nobj,) bool marks (the others take the face normal). Outputs are (n, 3)
     float64 (three of them), (n,) int32, (n,) int32, (n,) bool.
     """
     n = flat.shape[0]
@@ -338,7 +340,7 @@ def sample_frames_kernel(prim, bary, flat, verts, vnorms, faces, fnorm, face_obj
         my = b0 * vnorms[i0, 1] + b1 * vnorms[i1, 1] + b2 * vnorms[i2, 1]
         mz = b0 * vnorms[i0, 2] + b1 * vnorms[i1, 2] + b2 * vnorms[i2, 2]
         mm = math.sqrt(mx * mx + my * my + mz * mz)
-        if mm > 1e-12:
+        if obj_smooth[face_obj[f]] and mm > 1e-12:
             snrm[u, 0], snrm[u, 1], snrm[u, 2] = s * mx / mm, s * my / mm, s * mz / mm
         else:
             snrm[u, 0], snrm[u, 1], snrm[u, 2] = nrm[u, 0], nrm[u, 1], nrm[u, 2]

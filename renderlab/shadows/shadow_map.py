@@ -12,7 +12,9 @@ than the point itself, less a bias:
 * directional lights: one orthographic map along the light's travel direction, fitted to
   the bounding box of the scene's triangles.
 
-Depths compared are distances along the map's axis (the FragmentBuffer's view depth).
+Depths compared are distances along the map's axis (the FragmentBuffer's view depth). A
+texel holds one depth, so every face is opaque in a map: a see-through face (opacity < 1)
+casts a full shadow here, where shadow rays let ``1 - opacity`` of the light through.
 
 Bias (slope-scaled, from the map's resolution). A texel at the receiver's depth z spans
 ``t(z) = 2 z / size`` (cube faces) or ``t = 2 h / size`` (the orthographic map, half-width

@@ -6,18 +6,21 @@ light; the shadowed pixel is ::
     C - (1/S) sum_s sum_g (1 - v_g(s)) c_g(s)
 
 where ``g`` runs over the shadowed lights (an area light is one, all its sub-lights
-together), ``v_g(s)`` is the fraction of light ``g`` that reaches sample ``s`` (:mod:`.rays`
-or :mod:`.shadow_map`), and ``c_g(s)`` is the colour the same shading method gives the
-sample with light ``g`` alone, no ambient. ``c_g`` is shaded only for the samples with
+together; with ambient occlusion the ambient term is one more), ``v_g(s)`` is the fraction
+of light ``g`` that reaches sample ``s`` (:mod:`.rays` or :mod:`.shadow_map`), and
+``c_g(s)`` is the colour the same shading method gives the sample with light ``g`` alone
+(a direct light: no ambient; the ambient group: the ambient term alone). ``c_g`` is shaded only for the samples with
 ``v_g < 1``, one sample position at a time (a buffer of one sample per pixel, at that
 position), so the method's own interpolation and lighting decide it. Where every light
 reaches a sample the correction is exactly zero: the pixel is bit for bit the unshadowed
 one.
 
 A sample's point is its face's vertices weighted by its barycentrics, the shading
-methods' own point; the ray starts off it along the face normal, turned to the side the
-eye sees (the shading methods' two-sided rule), and the sources are weighed with the
-interpolated vertex normal turned the same way.
+methods' own point. Its face normal is turned to the side the eye sees (the shading
+methods' two-sided rule); a ray starts off the face along it, on the side of the light.
+The sources are weighed with the sample's shading normal turned the same way: the
+interpolated vertex normal where the object's shading method interpolates them (Gouraud,
+Phong, fast Phong on a smooth object), else the face normal.
 """
 
 from __future__ import annotations
@@ -41,9 +44,10 @@ class ShadowGroup:
         ``lights[i]``, its place in the scene file.
     kind : str
         The light's type.
-    mode : {"ray", "shadow_map"}
+    mode : {"ray", "shadow_map", "ambient_occlusion"}
     lights : LightTable
-        The light alone (an area light: its sub-lights), no ambient.
+        The light alone (an area light: its sub-lights), no ambient; for the ambient
+        group (``mode`` ``"ambient_occlusion"``) the ambient term alone.
     """
 
     label: str
@@ -68,6 +72,9 @@ class Shadows:
         (:func:`object_kinds`): what a ray from the object's own points may skip.
     occlusion : AmbientOcclusion or None
         ``render.ambient_occlusion``: the ambient term is then a group of its own.
+    interpolated : (nobj,) bool
+        The objects whose shading method interpolates vertex normals (their samples'
+        sources are weighed with those; the others' with the face normal).
     stats : dict
         Filled while shading: per light, samples tested, rays cast, samples shadowed.
     seconds : float
@@ -80,6 +87,7 @@ class Shadows:
     map_settings: object
     object_kind: np.ndarray = None
     occlusion: object = None
+    interpolated: np.ndarray = None
     stats: dict = field(default_factory=dict)
     seconds: float = 0.0
     _bvh: object = None
@@ -95,8 +103,10 @@ class Shadows:
         v = np.asarray(self.geometry.vertices)
         if not len(v):
             return 0.0
-        scale = max(float(np.abs(v).max()), float(np.linalg.norm(np.ptp(v, axis=0))))
-        return TOL.shadow_offset * scale
+        # the scene's size sets the rounding of the barycentric points; a scene far from
+        # the origin adds float64's own rounding of its coordinates, far smaller
+        size = float(np.linalg.norm(np.ptp(v, axis=0)))
+        return TOL.shadow_offset * size + 64 * np.finfo(np.float64).eps * float(np.abs(v).max())
 
     def visibility(self, group: ShadowGroup, frames) -> tuple[np.ndarray, int]:
         """(n,) float64 visible fraction of ``group`` at the points of ``frames``
@@ -225,7 +235,8 @@ class Shadows:
         if not len(flat):
             return rgb
         t0 = time.perf_counter()
-        frames = sample_frames(frags, geometry, camera, flat, self.object_kind)
+        frames = sample_frames(frags, geometry, camera, flat, self.object_kind,
+                               self.interpolated)
         self.seconds += time.perf_counter() - t0
         taken = np.zeros((h * w, 3))
         touched = np.zeros(h * w, np.bool_)
@@ -284,7 +295,7 @@ def _point_weight(lights, k, pts, nrm):
     return w * float(np.sum(lights.point_intensity[k]))
 
 
-def sample_frames(frags, geometry, camera, flat, object_kind=None):
+def sample_frames(frags, geometry, camera, flat, object_kind=None, interpolated=None):
     """The world point, the eye-side face normal, the face and object of given samples.
 
     Parameters
@@ -296,6 +307,9 @@ def sample_frames(frags, geometry, camera, flat, object_kind=None):
         Covered samples, as indices into ``frags.prim.reshape(-1)``.
     object_kind : (nobj,) int8, optional
         :func:`object_kinds`; None: every object may shadow itself.
+    interpolated : (nobj,) bool, optional
+        Objects whose shading normal is the interpolated vertex normal; None: every
+        object's whose vertex normals are set.
 
     Returns
     -------
@@ -316,8 +330,11 @@ def sample_frames(frags, geometry, camera, flat, object_kind=None):
 
     n = len(flat)
     perspective, eye, forward = pack_camera(camera)
-    kind = (np.zeros(len(geometry.object_names), np.int8) if object_kind is None
+    nobj = len(geometry.object_names)
+    kind = (np.zeros(nobj, np.int8) if object_kind is None
             else np.ascontiguousarray(object_kind, np.int8))
+    smooth = (np.ones(nobj, np.bool_) if interpolated is None
+              else np.ascontiguousarray(interpolated, np.bool_))
     out = (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int32),
            np.empty(n, np.int32), np.empty(n, np.bool_))
     sample_frames_kernel(np.ascontiguousarray(frags.prim, np.int32).reshape(-1),
@@ -327,7 +344,7 @@ def sample_frames(frags, geometry, camera, flat, object_kind=None):
                          np.ascontiguousarray(geometry.normals, np.float64),
                          np.ascontiguousarray(geometry.faces, np.int32),
                          np.ascontiguousarray(geometry.face_normals, np.float64),
-                         np.ascontiguousarray(geometry.face_object, np.int32), kind,
+                         np.ascontiguousarray(geometry.face_object, np.int32), kind, smooth,
                          perspective, eye, forward, *out)
     return out
 
@@ -361,31 +378,37 @@ def object_kinds(scene, geometry) -> np.ndarray:
     return kinds
 
 
-def _check_map_memory(groups, size: int) -> None:
-    """Refuse, before any map is drawn, shadow maps that would not fit: a render keeps
-    every map it draws (six float32 cube faces per point source), and an area light has
-    one cube per sub-light."""
+def check_map_memory(scene) -> None:
+    """Refuse, before any buffer is allocated, shadow maps that would not fit: a render
+    keeps every map it draws (up to six float32 cube faces per point source, an area
+    light's sub-lights each one), counted from the scene file alone."""
     from renderlab.errors import RenderlabError
     from renderlab.plan import MEMORY_HEADROOM, _gb, available_memory
 
-    maps = [(g, 6 * g.lights.n_point + g.lights.n_directional) for g in groups
-            if g.mode == "shadow_map"]
-    need = sum(n for _, n in maps) * size * size * 4
-    if not maps or need == 0:
+    size = scene.render.shadow_map.size
+    maps = []
+    for i, light in enumerate(scene.lights):
+        if light.type == "ambient" or (light.shadows or scene.render.shadows) != "shadow_map":
+            continue
+        sources = light.samples if light.type == "area" else 1
+        maps.append((f"lights[{i}]", light.type, sources,
+                     sources if light.type == "directional" else 6 * sources))
+    need = sum(m[3] for m in maps) * size * size * 4
+    if not need:
         return
     free, what = available_memory()
     if need <= MEMORY_HEADROOM * free:
         return
-    worst = max(maps, key=lambda gn: gn[1])[0]
+    label, kind, sources, _ = max(maps, key=lambda m: m[3])
     raise RenderlabError(
-        f"render.shadow_map.size: {sum(n for _, n in maps)} shadow maps of {size}x{size} "
+        f"render.shadow_map.size: {sum(m[3] for m in maps)} shadow maps of {size}x{size} "
         f"need about {_gb(need)}, more than {MEMORY_HEADROOM:.0%} of the {_gb(free)} "
-        f"available ({what}); {worst.label} ({worst.kind}, {worst.lights.n_point} "
-        f"source(s)) needs the most: give it shadows: ray, fewer samples, or a smaller "
-        f"render.shadow_map.size")
+        f"available ({what}); {label} ({kind}, {sources} source(s)) needs the most: give "
+        f"it shadows: ray, fewer samples, or a smaller render.shadow_map.size")
 
 
-def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, bool, str]:
+def prepare_shadows(scene, geometry, materials, kept, dropped=(),
+                    object_shading=None) -> tuple[Shadows | None, bool, str]:
     """The render's shadowed lights, or None, and the plan's words for the shadow step.
 
     Parameters
@@ -396,6 +419,11 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
     kept : sequence of bool
         Per ``scene.lights``: the light may light a visible face
         (:func:`renderlab.culling.reachable_lights`).
+    dropped : sequence of (index, type, why)
+        Why each light that is not kept was dropped (``reachable_lights``' reasons).
+    object_shading : sequence of str, optional
+        Each object's shading method (``Plan.object_shading``): where it interpolates
+        vertex normals, they weigh the sources; default ``render.shading`` for all.
 
     Returns
     -------
@@ -416,7 +444,8 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
         label = f"lights[{i}]"
         asked.append(label)
         if not keep:
-            skipped.append(f"{label}: lights no visible face")
+            why = next((w for k, _, w in dropped if k == i), "it lights no visible face")
+            skipped.append(f"{label}: {why}")
             continue
         groups.append(ShadowGroup(label, light.type, mode, light_table([light])))
     ao = scene.render.ambient_occlusion
@@ -424,11 +453,10 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
                    if light.type == "ambient"), np.zeros(3))
     if not asked and ao is None:
         return None, False, "none: the course's local model casts no shadows"
-    if groups and len(scene.objects) == 1 and _convex(scene.objects[0]):
-        name = geometry.object_names[0]
-        skipped += [f"{g.label}: the scene's one object ({name}, a "
-                    f"{scene.objects[0].shape.type}) is convex, and a convex surface "
-                    f"shadows none of itself that a light faces" for g in groups]
+    lone_plane = len(scene.objects) == 1 and scene.objects[0].shape.type == "plane"
+    if groups and lone_plane:
+        skipped += [f"{g.label}: the scene's one object ({geometry.object_names[0]}) is a "
+                    f"plane, which shadows no part of itself" for g in groups]
         groups = []
     words = [f"{g.label} ({g.kind}): {'shadow rays' if g.mode == 'ray' else 'shadow maps'}"
              for g in groups]
@@ -436,9 +464,9 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
         reach = "any distance" if ao.distance is None else f"{ao.distance:g}"
         if not ambient.any():
             skipped.append("ambient occlusion: the scene has no ambient light")
-        elif len(scene.objects) == 1 and _convex(scene.objects[0]):
-            skipped.append("ambient occlusion: the scene's one object is convex, and "
-                           "nothing hides any of its outside's sky")
+        elif lone_plane:
+            skipped.append("ambient occlusion: the scene's one object is a plane, which "
+                           "hides none of its own sky")
         else:
             table = light_table([light for light in scene.lights if light.type == "ambient"])
             groups.append(ShadowGroup("ambient", "ambient", "ambient_occlusion", table))
@@ -448,8 +476,13 @@ def prepare_shadows(scene, geometry, materials, kept) -> tuple[Shadows | None, b
         words.append("skipped " + "; ".join(skipped))
     if not groups:
         return None, False, "; ".join(words)
-    _check_map_memory(groups, scene.render.shadow_map.size)
     face_opacity = np.asarray(materials.opacity, np.float64)[
         np.asarray(geometry.face_material, np.int64)]
+    from renderlab.registry import SHADING
+
+    methods = object_shading or [o.shading or scene.render.shading for o in scene.objects]
+    interpolated = np.array([bool(geometry.object_smooth[i]) and bool(geometry.vertex_normals)
+                             and "vertex_normals" in SHADING[m].needs
+                             for i, m in enumerate(methods)], np.bool_)
     return (Shadows(groups, geometry, face_opacity, scene.render.shadow_map,
-                    object_kinds(scene, geometry), ao), True, "; ".join(words))
+                    object_kinds(scene, geometry), ao, interpolated), True, "; ".join(words))

@@ -165,17 +165,34 @@ def test_every_visibility_method_casts_the_same_shadow(visibility):
     np.testing.assert_allclose(got.image, want.image, rtol=1e-6, atol=1e-6)
 
 
-def test_the_plan_skips_a_lone_convex_object_and_says_why():
-    scene = make_scene([{"shape": {"type": "sphere"}}],
-                       lights=[{"type": "point", "position": [0, 3, 3], "intensity": [5, 5, 5]}],
+def test_the_plan_skips_a_lone_plane_and_says_why():
+    scene = make_scene([{"shape": {"type": "plane", "size": [4, 4]}}],
+                       lights=[{"type": "point", "position": [0, 3, 3], "intensity": [5, 5, 5]},
+                               {"type": "point", "position": [0, 3, 0], "intensity": 0}],
+                       camera={"origin": [0, 5, 5], "target": [0, 0, 0]},
                        render={"shadows": "ray"})
     result = renderlab.render(scene)
     step = next(s for s in result.plan.steps if s.stage == "shadows")
-    assert not step.ran and "convex" in step.why and "lights[0]" in step.why
+    assert not step.ran and "plane" in step.why and "lights[0]" in step.why
+    assert "lights[1]: " in step.why and "intensity" in step.why  # the light's own reason
     assert "shadows" not in result.stats
     plain = renderlab.render(scene.model_copy(update={"render": scene.render.model_copy(
         update={"shadows": "none"})}))
     np.testing.assert_array_equal(result.image, plain.image)
+
+
+def test_a_lone_convex_object_seen_from_inside_shadows_itself():
+    # the eye inside a big sphere, the light outside: the wall the eye sees faces the
+    # light's side of its own plane from within, and the sphere's far side hides it
+    lights = [{"type": "ambient", "intensity": 0.1},
+              {"type": "point", "position": [-6, 0, 0], "intensity": [30, 30, 30]}]
+    scene = make_scene([{"shape": {"type": "sphere", "subdivisions": 3},
+                         "transform": {"scale": 3}}], {"m": {"ka": 1, "kd": 0.7}}, lights,
+                       {"origin": [0, 0, 0], "target": [1, 0, 0], "near": 0.1, "far": 10},
+                       render={"shadows": "ray"})
+    lit = renderlab.render(scene)
+    ambient = renderlab.render(scene.model_copy(update={"lights": scene.lights[:1]}))
+    np.testing.assert_allclose(lit.image, ambient.image, rtol=1e-6, atol=1e-6)
 
 
 def test_a_light_of_its_own_overrides_render_shadows():
