@@ -21,10 +21,11 @@ the validation, so a bad value gets the command line's own one-line error, which
 
 from __future__ import annotations
 
+
 import re
 import types
 import typing
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import annotated_types as at
 from pydantic import BaseModel
@@ -176,6 +177,18 @@ def _model_controls(model: BaseModel, prefix: tuple, group: str, method=None,
     return out
 
 
+def _render_blocks(render):
+    """(name, model) of ``render``'s nested settings blocks other than the methods'
+    options and the depth cue (whose keys only mean something together): shadow maps,
+    ambient occlusion."""
+    out = []
+    for name, info in type(render).model_fields.items():
+        tp, _, _ = _strip(info.annotation, info.metadata)
+        if (isinstance(tp, type) and issubclass(tp, BaseModel) and name != "depth_cue"):
+            out.append((name, tp))
+    return out
+
+
 def scene_controls(scene) -> list[Control]:
     """Every control of ``scene`` (a validated Scene), in form order.
 
@@ -184,6 +197,13 @@ def scene_controls(scene) -> list[Control]:
     list of Control
     """
     out = _model_controls(scene.render, ("render",), "render")
+    for name, model in _render_blocks(scene.render):
+        block = getattr(scene.render, name)
+        controls = _model_controls(block if block is not None else model(), ("render", name),
+                                   name.replace("_", " "))
+        if block is None:  # unset: its keys blank, a value given sets the block
+            controls = [replace(c, value="") for c in controls]
+        out += controls
     for name in list(VISIBILITY.names()) + list(SHADING.names()):
         options = getattr(scene.render, name, None)
         if isinstance(options, BaseModel):
