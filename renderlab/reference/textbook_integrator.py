@@ -14,11 +14,11 @@ V from the point to the eye (``-ray.d``: the constant view direction for orthogr
 cameras). Lights the scene shadows (``render.shadows`` or a light's own, either mode)
 count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``, or where
 some surface is see-through the product of ``1 - opacity`` over the surfaces the ray
-crosses; an area light's ray goes to its own sample point); the
-others are unshadowed, the course's local model. There are no Mitsuba emitters: the
-integrator evaluates the lights itself from plain tables (and, with ambient occlusion, hides
-the ambient term where a cosine-weighted ray meets a surface), so every attenuation ``fatt = 1 / (a0 + a1 d + a2 d^2)``
-is exact and no pi conversion is involved. Area lights are integrated by Monte Carlo over
+crosses; an area light's ray goes to its own sample point); the others are unshadowed,
+the course's local model. There are no Mitsuba emitters: the integrator evaluates the
+lights itself from plain tables (and, with ambient occlusion, hides the ambient term
+where a cosine-weighted ray meets a surface), so every attenuation
+``fatt = 1 / (a0 + a1 d + a2 d^2)`` is exact and no pi conversion is involved. Area lights are integrated by Monte Carlo over
 the rectangle (``L A cos_light / d^2`` per sample), i.e. the limit of the course's
 sub-light grid. Surfaces with opacity a < 1 composite ``a F + (1 - a) B`` over the surfaces
 behind them (up to ``MAX_LAYERS``). Misses add 0; the ``coverage`` AOV (1 - the remaining

@@ -242,7 +242,8 @@ def group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs, verts, fa
 @njit(cache=True, inline="always")
 def _hash01(a, b):
     """A number in [0, 1) from two integers (a fixed integer hash: the same every run)."""
-    h = (np.uint64(a) * np.uint64(0x9E3779B97F4A7C15)) ^ (np.uint64(b) + np.uint64(0x632BE59BD9B4E019))
+    h = np.uint64(a) * np.uint64(0x9E3779B97F4A7C15)
+    h ^= np.uint64(b) + np.uint64(0x632BE59BD9B4E019)
     h ^= h >> np.uint64(31)
     h *= np.uint64(0xBF58476D1CE4E5B9)
     h ^= h >> np.uint64(27)

@@ -41,8 +41,8 @@ reads the edge texels again instead of the neighbouring face.
 Geometry nearer a point light than its cube map's near plane (``TOL.shadow_near_fraction``
 of the far one) casts nothing; points outside the orthographic map (which covers every
 triangle) get visibility 1. Points whose N.L <= 0 (a light behind the surface, or a zero
-normal, or a point at the light) get visibility 1: the illumination model adds nothing from that light there, so no
-map is read for them.
+normal, or a point at the light) get visibility 1: the illumination model adds nothing
+from that light there, so no map is read for them.
 """
 
 from __future__ import annotations

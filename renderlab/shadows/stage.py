@@ -9,9 +9,10 @@ where ``g`` runs over the shadowed lights (an area light is one, all its sub-lig
 together; with ambient occlusion the ambient term is one more), ``v_g(s)`` is the fraction
 of light ``g`` that reaches sample ``s`` (:mod:`.rays` or :mod:`.shadow_map`), and
 ``c_g(s)`` is the colour the same shading method gives the sample with light ``g`` alone
-(a direct light: no ambient; the ambient group: the ambient term alone). ``c_g`` is shaded only for the samples with
-``v_g < 1``, one sample position at a time (a buffer of one sample per pixel, at that
-position), so the method's own interpolation and lighting decide it. Where every light
+(a direct light: no ambient; the ambient group: the ambient term alone). ``c_g`` is
+shaded only for the samples with ``v_g < 1``, one sample position at a time (a buffer of
+one sample per pixel, at that position), so the method's own interpolation and lighting
+decide it. Where every light
 reaches a sample the correction is exactly zero: the pixel is bit for bit the unshadowed
 one.
 
@@ -137,12 +138,11 @@ class Shadows:
 
     def _tree(self):
         """The scene's BVH and the objects' boxes, built (or found) once per render."""
+        from renderlab.scene.derived import derived
         from renderlab.visibility.ray_casting.bvh import scene_bvh
 
         if self._bvh is None:
             self._bvh = scene_bvh(self.geometry)
-            from renderlab.scene.derived import derived
-
             # the boxes depend on which object each face is in, too
             split = hashlib.blake2b(np.ascontiguousarray(self.geometry.face_object, np.int32),
                                     digest_size=12).hexdigest()
