@@ -19,8 +19,8 @@ the shading normal but behind the face's own plane (a smooth normal tilting past
 terminator) gets its ray from that side of the face, and the point's own object counts as
 an occluder: it is the body the surface bounds that stands between.
 
-A ray is first held against the objects' boxes: one that enters none is unblocked with
-no walk of the tree (on a floor beside a few objects, most rays). The point's own object
+A ray is first held against the objects' boxes (in scenes of up to :data:`MAX_BOXES`
+objects): one that enters none is unblocked with no walk of the tree (on a floor beside a few objects, most rays). The point's own object
 is left out where it cannot shadow the point: a plane never shadows itself, and a closed
 convex shape never shadows its outside (the segment between two points of its surface
 stays inside it). Otherwise the walk is :mod:`renderlab.visibility.ray_casting`'s (the
@@ -41,10 +41,13 @@ from numba import njit, prange
 from renderlab.visibility.ray_casting.bvh import slab
 
 __all__ = ["group_visibility", "ambient_visibility", "ray_hits_face", "sample_frames_kernel",
-           "CHUNK"]
+           "CHUNK", "MAX_BOXES"]
 
 #: Points per parallel task: each task allocates one BVH walk stack.
 CHUNK = 256
+#: Scenes of up to this many objects have every ray held against each object's box
+#: before the tree is walked.
+MAX_BOXES = 32
 
 
 @njit(cache=True, inline="always")
@@ -87,8 +90,8 @@ def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, own_obj, safe, verts, faces,
     ix = 1.0 / dx if dx != 0.0 else np.inf
     iy = 1.0 / dy if dy != 0.0 else np.inf
     iz = 1.0 / dz if dz != 0.0 else np.inf
-    near = False
-    for o in range(obj_lo.shape[0]):
+    near = obj_lo.shape[0] > MAX_BOXES  # many objects: the tree's own boxes are faster
+    for o in range(obj_lo.shape[0] if not near else 0):
         if safe and o == own_obj:
             continue
         if slab(obj_lo, obj_hi, o, ox, oy, oz, ix, iy, iz) < tmax:

@@ -248,3 +248,23 @@ def test_a_smooth_normal_past_the_terminator_is_shadowed_by_its_own_body():
     # with the light beside the post instead, the same points are lit
     beside = [scene.lights[0].model_copy(update={"position": (2.0, 1.2, 2.0)})]
     assert (_visibility(geometry, beside, pts, nrm, None, None, obj, safe, snrm) == 1).all()
+
+
+def test_many_objects_skip_the_boxes_and_agree_with_the_reference():
+    from renderlab.shadows.rays import MAX_BOXES
+
+    rng = np.random.default_rng(3)
+    cubes = [{"shape": {"type": "cube"},
+              "transform": {"scale": 0.15, "translate": rng.uniform(-2, 2, 3).tolist()}}
+             for _ in range(MAX_BOXES + 8)]
+    scene = make_scene(cubes, lights=[{"type": "point", "position": [0.3, 4, 0.2],
+                                       "intensity": 1}])
+    geometry = build_geometry(scene)
+    pts = rng.uniform(-2.5, 2.5, (300, 3))
+    nrm = np.tile([0.0, 1.0, 0.0], (300, 1))
+    got = _visibility(geometry, scene.lights, pts, nrm)
+    want = group_visibility_reference(pts, nrm, np.full(300, -1), light_table(scene.lights),
+                                      geometry.vertices, geometry.faces,
+                                      np.ones(len(geometry.faces)), 1e-6)
+    np.testing.assert_array_equal(got, want)
+    assert 0.0 < got.mean() < 1.0
