@@ -312,6 +312,7 @@ _SHADOW_SAMPLE = 100  # shadows, per covered sample of the buffer being shaded: 
 #                      visible fraction 8, its flat index 8 (renderlab/shadows/stage.py)
 _SHADOW_PIXEL = 40   # and per pixel: the colour taken out float64 x 3 24, the touched flag 1,
 #                      a one-sample prim int32 4 and its shaded colour float32 x 3 12 (rounded)
+_EMISSION = 24       # emission, per sample of the buffer being shaded: float64 x 3
 _FIXED = 48 << 20    # not per pixel: bands of rows converted at a time (inks, float64 sRGB),
 #                      encoder and chunk buffers, the kernels' per-thread scratch
 # explain (renderlab/explain/) renders the scene again with recording on and keeps that result
@@ -416,7 +417,8 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     the shading stage also holds, for the buffer it shades (one layer at a time), 100
     bytes per sample and 40 per pixel (``_SHADOW_SAMPLE``, ``_SHADOW_PIXEL``); the BVH and
     the shadow maps are not counted here (the maps are checked against memory on their
-    own, :func:`renderlab.shadows.stage.check_map_memory`).
+    own, :func:`renderlab.shadows.stage.check_map_memory`). A material's emission adds 24
+    bytes per sample there (``_EMISSION``).
     """
     w, h, S = scene.image.width, scene.image.height, scene.render.samples
     P = w * h
@@ -442,6 +444,8 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
         shading = held + by_object * N + rgb * P
     if _shadowed(scene):  # one buffer (one layer) at a time
         shading += _SHADOW_SAMPLE * N + _SHADOW_PIXEL * P
+    if any(max(m.emission) > 0 for m in scene.materials.values()):
+        shading += _EMISSION * N
     stages = {"visibility": frags + ids + built, "shading": shading,
               "composite": held + (_RGB + _RESOLVED + _FINITE + 4 * bool(layers)) * P}
     if scene.render.depth_cue is not None:
