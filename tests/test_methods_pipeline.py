@@ -26,7 +26,7 @@ def test_method_matches_depth_buffer_image(path, method):
     small = ["image.width=64", "image.height=48"]
     z = renderlab.render(renderlab.load_scene(path, small + ["render.visibility=zbuffer"]))
     m = renderlab.render(renderlab.load_scene(path, small + [f"render.visibility={method}"]))
-    if method == "abuffer":  # opaque at 1 sample the pipeline runs the depth buffer
+    if method == "abuffer" and z.plan.samples == 1:  # opaque at 1 sample: the depth buffer
         assert m.stats["visibility"]["method"] == "zbuffer"
         m = renderlab.render(renderlab.load_scene(path, small + ["render.visibility=abuffer",
                                                                  "render.samples=4"]))

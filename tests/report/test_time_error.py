@@ -126,13 +126,19 @@ def test_a_run_json_naming_no_scene_is_listed_without_gates(tmp_path):
 
 
 def test_an_unchanged_rerun_marks_no_regression(tmp_path):
+    # the same runs reported again against their own results: identical times and errors
+    # (a second render's times would move with the machine's load: no test of timing)
     scene = ROOT / "configs/depth-buffer-s1-s2.yaml"
     args = [str(scene), "image.width=48", "image.height=32", "--root", str(tmp_path / "refs"),
             "--no-mitsuba-curve"]
     assert main(["report", *args, "--out", str(tmp_path / "a")]) == 0
-    assert main(["report", *args, "--out", str(tmp_path / "b"),
+    assert main(["report", str(tmp_path / "a" / "runs"), "--no-mitsuba-curve",
+                 "--root", str(tmp_path / "refs"), "--out", str(tmp_path / "b"),
                  "--baseline", str(tmp_path / "a" / "results.json")]) == 0
+    before = json.loads((tmp_path / "a" / "results.json").read_text())
     res = json.loads((tmp_path / "b" / "results.json").read_text())
+    (row,), (old,) = res["rows"], before["rows"]
+    assert row["render_s"] is not None and row["render_s"] == old["render_s"]
     assert res["baseline"]["regressions"] == []
 
 
