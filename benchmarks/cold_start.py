@@ -32,7 +32,7 @@ import json, statistics, sys, time
 t0 = time.perf_counter()
 import renderlab
 import_s = time.perf_counter() - t0
-from renderlab._warmup import tiny_scene
+from renderlab._tiny_scene import tiny_scene
 from renderlab.config.loader import scene_from_dict
 from renderlab.pipeline import render
 from renderlab.registry import SHADING, VISIBILITY

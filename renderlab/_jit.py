@@ -40,6 +40,8 @@ import sys
 import threading
 import warnings
 
+from renderlab import _compile_log
+
 __all__ = ["key_cache_on_imports", "import_closure", "closure_digest", "is_keyed",
            "ImportClosureLocator"]
 
@@ -312,6 +314,8 @@ def key_cache_on_imports(namespace: dict) -> int:
         A kernel of the module already ran: it may have loaded code the key would reject.
     """
     global _user_locators, _warned
+    if os.environ.get(_compile_log.ENV):
+        _compile_log.install()
     name = namespace["__name__"]
     kernels = _cached_kernels(namespace, name)
     if not kernels:

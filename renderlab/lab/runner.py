@@ -58,7 +58,7 @@ def _warm() -> None:
     import tempfile
 
     import renderlab
-    from renderlab._warmup import tiny_scene
+    from renderlab._tiny_scene import tiny_scene
     from renderlab.config.loader import scene_from_dict
     from renderlab.lab.session import explain_api
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from renderlab._warmup import tiny_scene
+from renderlab._tiny_scene import tiny_scene
 from renderlab.config.loader import scene_dir, scene_from_dict
 from renderlab.raster import triangles as T
 from renderlab.scene.build import build_geometry

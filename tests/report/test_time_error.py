@@ -61,13 +61,20 @@ def test_mitsuba_curve_is_measured_not_scored_against_itself(sweep_report):
     assert 0 < section["reference"]["noise_rmse"] < errors[-1]
 
 
-def test_renderlab_times_grow_with_samples(sweep_report):
+def test_renderlab_times_are_the_medians_of_their_repeats(sweep_report):
+    """Each point's plotted time is the spread of its own five timed renders (a time
+    comparison between points would be a wall-clock assertion on a shared machine)."""
+    import statistics
+
     pts = {p["point_id"]: p for p in sweep_report["results"]["sweeps"][0]["points"]}
-    for v in ("zbuffer", "abuffer"):
-        t4 = pts[f"visibility={v},samples=4"]["time"]["median_s"]
-        t16 = pts[f"visibility={v},samples=16"]["time"]["median_s"]
-        assert t16 > t4, (v, t4, t16)
-        assert pts[f"visibility={v},samples=16"]["time"]["n"] == 5
+    assert len(pts) == 6
+    for point_id, p in pts.items():
+        t = p["time"]
+        runs = t["samples_s"]
+        assert t["n"] == len(runs) == 5, point_id
+        assert all(r > 0 for r in runs), (point_id, runs)
+        assert t["median_s"] == pytest.approx(statistics.median(runs)), (point_id, t)
+        assert (t["min_s"], t["max_s"]) == pytest.approx((min(runs), max(runs))), point_id
 
 
 def test_every_point_gets_an_equal_error_entry_or_a_bound(sweep_report):
