@@ -39,11 +39,18 @@ _EXAMPLES = {
   renderlab render configs/*.yaml image.width=160 image.height=120
   renderlab render configs/meshes/house.obj                 a mesh file: its default scene
   renderlab render configs/meshes/house.obj --print-scene > house.yaml   start a scene file
+  renderlab render configs/meshes/teapot.ply --up z         z is up in the file: stand it upright
+  renderlab render --up z teapot.ply render.shading=gouraud --out out/t       (any order)
+
+A mesh file's default scene says why it is smooth or flat and which axis is up (--up, else
+the file's word, else a base at the bottom of an axis, else y): one line each when it
+renders, comments in --print-scene, and run.json's stats.mesh_scene.
 """,
     "validate": """examples:
   renderlab validate configs/*.yaml
   renderlab validate configs/coloured-lights.yaml render.visibility=abuffer   with overrides
   renderlab validate configs/experiments/visibility-methods.yaml   every point of a sweep
+  renderlab validate configs/meshes/teapot.ply --up z        a mesh file's default scene
 """,
     "reference": """examples:
   renderlab reference configs/spheres-shading.yaml
@@ -140,6 +147,10 @@ class _LazyEpilogParser(argparse.ArgumentParser):
             self.epilog = self.epilog()
         return super().format_help()
 
+    def error(self, message: str):
+        """One line, as for an unknown option: the problem and where the help is."""
+        self.exit(2, f"{self.prog}: error: {message} ({self.prog} --help)\n")
+
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -169,12 +180,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--print-scene", action="store_true",
                    help="print the scene (a mesh's default scene, overrides applied) as YAML "
                         "and exit without rendering")
+    _up_option(r)
 
     v = _command(sub, "validate", "check scene files; explain every error",
                  "Validate each scene file (with the overrides given, and every point of a "
                  "sweep); print every problem as file:line:col: field: message. Exit 1 if any.")
-    v.add_argument("targets", nargs="+", metavar="SCENE.yaml | dotted.key=value",
-                   help="scene files, and overrides applied to each")
+    v.add_argument("targets", nargs="+", metavar="SCENE.yaml | MESH | dotted.key=value",
+                   help="scene files or mesh files, and overrides applied to each")
+    _up_option(v)
 
     ref = _command(sub, "reference", "render the Mitsuba ground truth for a scene",
                    "Render the scene's Mitsuba reference into references/<name>/ unless an "
@@ -182,6 +195,7 @@ def _parser() -> argparse.ArgumentParser:
     _one_scene_argument(ref)
     _root_option(ref)
     ref.add_argument("--force", action="store_true", help="re-render even when cached")
+    _up_option(ref)
 
     c = _command(sub, "compare", "render, load or make the reference, print metrics",
                  "Render SCENE with renderlab, compare it with its Mitsuba reference; write "
@@ -195,6 +209,7 @@ def _parser() -> argparse.ArgumentParser:
                         "reference | error, titled, with a colour bar), each written "
                         "atomically over an earlier one")
     _root_option(c)
+    _up_option(c)
 
     sw = _command(sub, "sweep", "render every point of a sweep (cross product of choices)",
                   "Render every point of SCENE's sweep: block, with the choices given "
@@ -267,6 +282,7 @@ def _parser() -> argparse.ArgumentParser:
     ex.add_argument("--root", type=Path, default=None, metavar="DIR",
                     help="reference cache folder: render the Mitsuba reference there when "
                          "missing (default: a cached one under references/, else a stand-in)")
+    _up_option(ex)
 
     lab = _command(sub, "lab", "a local web page to change a scene's methods, lights and "
                    "materials and see render, reference, error and figures",
@@ -331,17 +347,24 @@ def _split_targets(targets):
 
 
 def _render_one(path: Path, overrides, out: Path | None, many: bool,
-                claimed: dict | None = None) -> None:
+                claimed: dict | None = None, up: str | None = None) -> None:
     """Render one scene file into ``out`` (with ``many``, or without ``out``, into a folder
     named after the scene inside it). ``claimed`` maps the output folders already used in
-    this run to their scene files: a second scene aiming at one is refused, naming both."""
+    this run to their scene files: a second scene aiming at one is refused, naming both.
+    ``up``: a mesh file's up axis (``--up``). A mesh file's default scene prints its
+    choices first, one line each."""
     import os
 
     import renderlab
     from renderlab.io.folder_lock import hold_folder
     from renderlab.io.outputs import output_folder_name, write_error_message, write_outputs
 
-    scene = renderlab.load_scene(path, overrides)
+    scene = renderlab.load_scene(path, overrides, up=up)
+    if scene.mesh_scene is not None:
+        from renderlab.config.mesh_scene import note_lines
+
+        for line in note_lines(scene.mesh_scene):
+            print(f"{scene.name}: {line}")
     if out is None or many:  # the name becomes one folder inside out/ (or --out), never above
         out = (Path("out") if out is None else out) / output_folder_name(
             scene.name or path.stem, fallback=path.stem)
@@ -395,11 +418,12 @@ def _cmd_render(args) -> int:
             + (f" (did you mean {p}=VALUE?)" if _KEY_LIKE.fullmatch(str(p))
                and p.suffix.lower() not in MESH_SUFFIXES else "")
             for p in unknown))
+    _check_up(args.up, scenes)
     failed = []
     claimed: dict = {}  # output folder -> the scene file rendered into it in this run
     for path in scenes:
         try:
-            _render_one(path, overrides, args.out, len(scenes) > 1, claimed)
+            _render_one(path, overrides, args.out, len(scenes) > 1, claimed, args.up)
         except RenderlabError as exc:
             failed.append(path)
             for line in str(exc).splitlines():
@@ -407,6 +431,20 @@ def _cmd_render(args) -> int:
                 where = "" if line.startswith(str(path)) else f"{path}: "
                 print(f"renderlab: error: {where}{line}", file=sys.stderr)
     return _exit_status(failed, len(scenes), "scene(s)", quiet=len(scenes) == 1)
+
+
+def _check_up(up, scenes) -> None:
+    """``--up`` is for mesh files: refuse it, before any render, with a scene file."""
+    from renderlab.config.mesh_scene import is_mesh_path
+
+    if up is None:
+        return
+    files = [p for p in scenes if not is_mesh_path(p)]
+    if files:
+        raise RenderlabError(
+            f"--up {up}: stands a mesh file's default scene upright, but {files[0]} is a "
+            f"scene file: rotate its objects there (objects[i].transform.rotate), or give "
+            f"--up with mesh files only")
 
 
 def _exit_status(failed: list, total: int, what: str, quiet: bool = False) -> int:
@@ -426,9 +464,10 @@ def _cmd_validate(args) -> int:
     if not scenes:
         raise RenderlabError("no scene file given (arguments with '=' are overrides)")
     problems = []
+    _check_up(args.up, scenes)
     for path in scenes:
         try:
-            load_scene(path, overrides)
+            load_scene(path, overrides, up=args.up)
         except SceneError as exc:
             problems += exc.problems
     if not problems:  # the schema is fine: also ask the plan (of every point of a sweep)
@@ -461,14 +500,16 @@ def _cmd_reference(args) -> int:
     from renderlab.commands import reference_command
 
     scene, overrides = _one_scene(args.targets, "reference")
-    return reference_command(scene, overrides, args.root, args.force)
+    _check_up(args.up, [scene])
+    return reference_command(scene, overrides, args.root, args.force, up=args.up)
 
 
 def _cmd_compare(args) -> int:
     from renderlab.commands import compare_command
 
     scene, overrides = _one_scene(args.targets, "compare")
-    return compare_command(scene, overrides, args.out, args.root)
+    _check_up(args.up, [scene])
+    return compare_command(scene, overrides, args.out, args.root, up=args.up)
 
 
 def _cmd_print_scene(args) -> int:
@@ -476,22 +517,24 @@ def _cmd_print_scene(args) -> int:
     validated first, so what is printed loads back."""
     import renderlab
     from renderlab.config._yaml import read_yaml
-    from renderlab.config.mesh_scene import is_mesh_path, mesh_scene_data, scene_yaml
+    from renderlab.config.mesh_scene import default_scene, is_mesh_path, scene_yaml
     from renderlab.config.overrides import apply_overrides
 
     scenes, overrides = _split_targets(args.targets)
     if not scenes:
         raise RenderlabError("no scene file given (arguments with '=' are overrides)")
+    _check_up(args.up, scenes)
     for k, path in enumerate(scenes):
-        renderlab.load_scene(path, overrides)            # every problem, located
+        scene = renderlab.load_scene(path, overrides, up=args.up)   # every problem, located
         if is_mesh_path(path):
-            data = mesh_scene_data(path, relative_to=Path.cwd())
+            data = default_scene(path, relative_to=Path.cwd(), up=args.up)[0]
         else:
             data = read_yaml(path, str(path))[0]
         data = apply_overrides(data, overrides)
         if k:
             print("---")
-        print(scene_yaml(data, mesh=path if is_mesh_path(path) else None), end="")
+        print(scene_yaml(data, mesh=path if is_mesh_path(path) else None,
+                         note=scene.mesh_scene), end="")
     return 0
 
 
@@ -590,6 +633,13 @@ def _command(sub, name, help, description):
     (kept as written) after the options."""
     return sub.add_parser(name, help=help, epilog=_EXAMPLES[name], description=description,
                           formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def _up_option(parser) -> None:
+    parser.add_argument("--up", choices=["x", "y", "z"], default=None,
+                        help="a mesh file's up axis, turned to +y in its default scene "
+                             "(default: the file's word - glTF is y-up - else the axis with a "
+                             "base at its bottom, else y; the choice is printed)")
 
 
 def _root_option(parser) -> None:
@@ -721,7 +771,8 @@ def _cmd_explain(args) -> int:
     from renderlab.explain.command import explain_command
 
     scene, overrides = _one_scene(args.targets, "explain")
-    return explain_command(scene, overrides, args.out, args.row, args.root)
+    _check_up(args.up, [scene])
+    return explain_command(scene, overrides, args.out, args.row, args.root, up=args.up)
 
 
 def _cmd_color(args) -> int:

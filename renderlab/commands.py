@@ -20,8 +20,8 @@ __all__ = ["reference_command", "compare_command", "check_expectations",
            "reference_folder_name"]
 
 
-def _scene_and_geometry(scene_path, overrides=()):
-    scene = renderlab.load_scene(scene_path, overrides)
+def _scene_and_geometry(scene_path, overrides=(), up=None):
+    scene = renderlab.load_scene(scene_path, overrides, up=up)
     return scene, build_geometry(scene, scene.base_dir)
 
 
@@ -42,17 +42,18 @@ def reference_folder_name(name: str, digest: str, as_written: str) -> str:
     return name if digest == as_written else f"{name}-{digest[:10]}"
 
 
-def _folder_name(scene, geometry, overrides):
-    """The scene's name; with overrides that change the reference, name + short hash, so a
-    variant never overwrites the reference of the scene as written (e.g. a committed one)."""
-    if not overrides:
+def _folder_name(scene, geometry, overrides, up=None):
+    """The scene's name; with overrides (or a mesh's ``--up``) that change the reference,
+    name + short hash, so a variant never overwrites the reference of the scene as written
+    (e.g. a committed one)."""
+    if not overrides and up is None:
         return scene.name
     digest = reference_hash(scene, geometry)
     return reference_folder_name(scene.name, digest,
                                  reference_hash(*_scene_and_geometry(scene.source)))
 
 
-def reference_command(scene_path, overrides, root, force) -> int:
+def reference_command(scene_path, overrides, root, force, up=None) -> int:
     """Make (or find cached) the reference of one scene and say which.
 
     Parameters
@@ -64,14 +65,16 @@ def reference_command(scene_path, overrides, root, force) -> int:
         The reference cache folder.
     force : bool
         Render even when the cached reference is current.
+    up : {"x", "y", "z"}, optional
+        A mesh file's up axis (``--up``; see :func:`renderlab.load_scene`).
 
     Returns
     -------
     int
         Exit code (0).
     """
-    scene, geometry = _scene_and_geometry(scene_path, overrides)
-    name = _folder_name(scene, geometry, overrides)
+    scene, geometry = _scene_and_geometry(scene_path, overrides, up)
+    name = _folder_name(scene, geometry, overrides, up)
     print(_describe(make_reference(scene, geometry, root, name=name, force=force)))
     return 0
 
@@ -184,10 +187,10 @@ def _method_table(metrics: dict) -> None:
         print(line)
 
 
-def compare_command(scene_path, overrides, out, root) -> int:
+def compare_command(scene_path, overrides, out, root, up=None) -> int:
     """Render a scene, compare it with its reference, print the table, check ``expect``.
 
-    ``scene_path, overrides, root``: as :func:`reference_command` (the reference is
+    ``scene_path, overrides, root, up``: as :func:`reference_command` (the reference is
     rendered in ``root`` when missing or stale).
 
     Parameters
@@ -200,10 +203,10 @@ def compare_command(scene_path, overrides, out, root) -> int:
     int
         Exit code: 1 when an ``expect`` gate fails, else 0.
     """
-    scene = renderlab.load_scene(scene_path, overrides)
+    scene = renderlab.load_scene(scene_path, overrides, up=up)
     result = renderlab.render(scene)
     ref = make_reference(scene, result.geometry, root,
-                         name=_folder_name(scene, result.geometry, overrides))
+                         name=_folder_name(scene, result.geometry, overrides, up))
     print(_describe(ref))
     out = Path(out) if out else Path("out") / output_folder_name(scene.name) / "compare"
     metrics = compare_result(result, ref.images or ref.path, out)

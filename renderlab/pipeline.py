@@ -172,6 +172,8 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
                                     f"(same objects and materials)")
             if s.stage == "geometry" else s for s in plan.steps])
     stats["warnings"] = list(warnings)
+    if scene.mesh_scene is not None:    # a mesh file's default scene: why it looks so
+        stats["mesh_scene"] = scene.mesh_scene
     stats["faces"] = int(geometry.n_faces)
     stats["degenerate_faces_dropped"] = int(geometry.degenerate_faces)
     w, h = scene.image.width, scene.image.height

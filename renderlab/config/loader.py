@@ -36,7 +36,7 @@ from pydantic import ValidationError
 from renderlab.config._messages import format_line, path_text, show_value
 from renderlab.config._pydantic_errors import describe, split_rel, walk_loc
 from renderlab.config._yaml import MAX_NESTING, Builder, parse_value, position, read_yaml
-from renderlab.config.mesh_scene import is_mesh_path, mesh_scene_data
+from renderlab.config.mesh_scene import default_scene, is_mesh_path
 from renderlab.config.overrides import apply_with_origins
 from renderlab.config.schema import Scene, _reference_problems
 from renderlab.errors import SceneError
@@ -255,7 +255,7 @@ def _ordered(lines: list[tuple]) -> list[str]:
 
 
 # --------------------------------------------------------------------------- public API
-def load_scene(path, overrides: Iterable = ()) -> Scene:
+def load_scene(path, overrides: Iterable = (), up: Optional[str] = None) -> Scene:
     """Read, override and validate one scene file.
 
     Parameters
@@ -266,13 +266,17 @@ def load_scene(path, overrides: Iterable = ()) -> Scene:
     overrides : iterable of str or (str, object)
         ``"dotted.path=value"`` strings applied before validation (see
         :func:`renderlab.config.apply_overrides`).
+    up : {"x", "y", "z"}, optional
+        A mesh file's up axis (``--up``), turned to +y in its default scene; unset, it is
+        detected. Only for mesh files.
 
     Returns
     -------
     Scene
         Frozen and validated; ``name`` defaults to the file's stem, ``source`` is the
         file's absolute path, and ``base_dir`` the folder mesh paths are relative to (mesh
-        files must exist there).
+        files must exist there). Loaded from a mesh file, ``mesh_scene`` says why the
+        default scene is smooth or flat and which way is up.
 
     Raises
     ------
@@ -281,10 +285,36 @@ def load_scene(path, overrides: Iterable = ()) -> Scene:
     """
     path = Path(path)
     if is_mesh_path(path):  # a mesh file is a scene too: its default scene
-        return _build(mesh_scene_data(path), None, str(path), path.absolute(), overrides,
-                      check_files=True)
+        return _mesh_scene(path, overrides, up)
+    if up is not None:
+        raise SceneError([f"{path}: --up {up}: stands a mesh file's default scene upright; "
+                          f"a scene file places its objects itself (objects[i].transform."
+                          f"rotate)"])
     data, builder = read_yaml(path, str(path))
     return _build(data, builder, str(path), path.absolute(), overrides, check_files=True)
+
+
+def _mesh_scene(path: Path, overrides: Iterable, up: Optional[str]) -> Scene:
+    """A mesh file's default scene, validated, with its choices (``scene.mesh_scene``);
+    ``overridden`` lists the choices that overrides changed."""
+    if up is not None and up not in ("x", "y", "z"):
+        raise SceneError([f"{path}: --up {up!r}: expected x, y or z"])
+    data, note = default_scene(path, up=up)
+    scene = _build(data, None, str(path), path.absolute(), overrides, check_files=True)
+    obj = scene.objects[0]
+    rotate = [r.model_dump(mode="json") for r in obj.transform.rotations]
+    changed = [name for name, now, was in [
+        ("objects[0].smooth", obj.smooth, data["objects"][0]["smooth"]),
+        ("render.shading", scene.render.shading, data["render"]["shading"]),
+        ("objects[0].transform.rotate", rotate,
+         [_float_rotation(data["objects"][0].get("transform", {}).get("rotate"))]
+         if "transform" in data["objects"][0] else [])] if now != was]
+    scene._mesh_scene = {**note, **({"overridden": changed} if changed else {})}
+    return scene
+
+
+def _float_rotation(rot: dict) -> dict:
+    return {"axis": [float(a) for a in rot["axis"]], "angle": float(rot["angle"])}
 
 
 def scene_from_dict(data, source=None, overrides: Iterable = ()) -> Scene:

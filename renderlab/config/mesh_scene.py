@@ -4,8 +4,13 @@
 :func:`mesh_scene_data` of the file: one object with a grey material, a perspective
 camera framed on the mesh's bounding sphere (``camera.fit: true``, so overrides that move
 or scale the object, or change the image's aspect, stay framed), a key point light above
-and to the left of the camera, and an ambient light. ``renderlab render model.obj
---print-scene`` prints the same data as YAML to start a scene file from.
+and to the left of the camera, and an ambient light. Two choices depend on the mesh:
+smooth normals and Phong shading when it reads as a curved surface, else faceted and flat
+(``config/mesh_curvature.py``), and which of its axes is up, turned to renderlab's +y by
+the object's rotation (``--up``, else the file's word or a base it rests on:
+``config/mesh_up.py``). :func:`default_scene` returns why, for run.json's
+``stats.mesh_scene``. ``renderlab render model.obj --print-scene`` prints the same data as
+YAML, the choices as comments, to start a scene file from.
 """
 
 from __future__ import annotations
@@ -16,17 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["mesh_scene_data", "is_mesh_path", "looks_curved", "scene_yaml",
-           "SMOOTH_MIN_FACES"]
+__all__ = ["mesh_scene_data", "default_scene", "is_mesh_path", "looks_curved",
+           "scene_yaml", "note_lines"]
 
-#: Meshes with at least this many triangles whose creases are few get smooth normals
-#: (a scanned or tessellated curved surface); others (a house of quads, a box, a
-#: low-poly model) stay faceted.
-SMOOTH_MIN_FACES = 64
-#: A crease: adjacent triangles whose normals differ by more than this (degrees).
-_CREASE_DEG = 35.0
-#: At most this fraction of the non-coplanar edges may be creases for smooth normals.
-_CREASE_FRACTION = 0.05
 #: Direction from the target to the camera: in front (+z), a little right and above.
 _VIEW = np.array([0.45, 0.35, 1.0])
 _FOV = 40.0
@@ -51,36 +48,21 @@ def _round(x, digits: int = 6):
 
 
 def looks_curved(vertices, faces) -> bool:
-    """True when a mesh reads as a curved surface: at least :data:`SMOOTH_MIN_FACES`
-    triangles, and among the edges where adjacent triangles are not coplanar, at most
-    :data:`_CREASE_FRACTION` are creases sharper than :data:`_CREASE_DEG` degrees.
-    Vertices are merged first (an STL's triangles share none)."""
-    v = np.asarray(vertices, np.float64)
-    f = np.asarray(faces, np.int64)
-    if len(f) < SMOOTH_MIN_FACES:
-        return False
-    diag = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0))) or 1.0
-    _, first, merged = np.unique(np.round(v / (diag * 1e-7)), axis=0, return_index=True,
-                                 return_inverse=True)
-    f, v = merged.reshape(-1)[f], v[first]
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    length = np.linalg.norm(n, axis=1)
-    keep = length > 0
-    f, n = f[keep], n[keep] / length[keep, None]
-    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    owner = np.tile(np.arange(len(f)), 3)
-    key = edges[:, 0] * (int(merged.max()) + 1) + edges[:, 1]
-    order = np.argsort(key, kind="stable")
-    key, owner = key[order], owner[order]
-    pair = np.flatnonzero(key[1:] == key[:-1])
-    cos = (n[owner[pair]] * n[owner[pair + 1]]).sum(axis=1)
-    bent = cos < math.cos(math.radians(1.0))
-    creases = cos < math.cos(math.radians(_CREASE_DEG))
-    return bool(bent.any()) and creases.sum() <= _CREASE_FRACTION * bent.sum()
+    """True when a mesh reads as a curved surface: most of the edges where adjacent
+    triangles are not coplanar bend gently (``config/mesh_curvature.py``)."""
+    from renderlab.config.mesh_curvature import curvature
+
+    return curvature(vertices, faces).smooth
 
 
-def mesh_scene_data(path, relative_to=None) -> dict:
-    """The default scene of one mesh file, as the YAML would hold it.
+def mesh_scene_data(path, relative_to=None, up=None) -> dict:
+    """The default scene of one mesh file, as the YAML would hold it: the first item of
+    :func:`default_scene`."""
+    return default_scene(path, relative_to, up)[0]
+
+
+def default_scene(path, relative_to=None, up=None) -> tuple[dict, dict]:
+    """The default scene of one mesh file, and why it looks as it does.
 
     Parameters
     ----------
@@ -90,21 +72,34 @@ def mesh_scene_data(path, relative_to=None) -> dict:
         The folder the object's ``shape.path`` is written relative to: the mesh's own
         folder by default (the scene's ``base_dir`` when loaded from the mesh); the
         current folder for ``--print-scene``, so the printed scene works saved there.
+    up : {"x", "y", "z"}, optional
+        The mesh's up axis (``--up``); unset, the file's word or a base it rests on
+        decides, else y (``config/mesh_up.py``).
 
     Returns
     -------
-    dict
+    data : dict
         ``name`` (the file's stem), ``image`` 640 x 480, ``camera`` (perspective, fov 40,
-        ``fit: true``, origin and target already fitted for the file's vertices),
+        ``fit: true``, origin and target already fitted for the file's vertices, y-up),
         ``materials.grey``, one object named after the stem (``smooth`` and Phong shading
-        when the mesh :func:`looks_curved`, else faceted and flat), a point light of intensity (2 r)^2 * 0.8 at 3 r from the centre (about
-        0.8 on the lit side) and an ambient light of 0.12.
+        when the mesh :func:`looks_curved`, else faceted and flat; its
+        ``transform.rotate`` turns the up axis to +y unless that is y), a point light of
+        intensity (2 r)^2 * 0.8 at 3 r from the centre (about 0.8 on the lit side) and an
+        ambient light of 0.12.
+    note : dict
+        run.json's ``stats.mesh_scene``: ``smooth`` (bool), ``up`` ("x", "y" or "z"),
+        ``up_from`` ("option", "file", "detected" or "default") and ``reason``: ``smooth``
+        and ``up``, one sentence each with the numbers.
 
     Raises
     ------
     renderlab.scene.shapes.meshfile.MeshFileError
         The file cannot be used (one line naming it and the fix).
+    ValueError
+        ``up`` is not x, y or z.
     """
+    from renderlab.config.mesh_curvature import curvature
+    from renderlab.config.mesh_up import choose_up
     from renderlab.config.schema import PerspectiveCamera
     from renderlab.scene.camera import bounding_sphere, fit_camera
     from renderlab.scene.shapes.meshfile import load_mesh
@@ -112,8 +107,10 @@ def mesh_scene_data(path, relative_to=None) -> dict:
     path = Path(path)
     vertices, faces, _ = load_mesh(path.name, path.parent, where=str(path))
     used = vertices[np.unique(faces)] if len(faces) else vertices
-    centre, radius = bounding_sphere(used)
-    smooth = looks_curved(vertices, faces)
+    upright = choose_up(path, vertices, faces, up)
+    centre, radius = bounding_sphere(used @ upright.matrix.T)
+    shape = curvature(vertices, faces)
+    smooth = shape.smooth
     view = _VIEW / np.linalg.norm(_VIEW)
     cam = fit_camera(PerspectiveCamera(origin=tuple(centre + view), target=tuple(centre),
                                        fov=_FOV), centre, radius, _WIDTH, _HEIGHT)
@@ -129,21 +126,36 @@ def mesh_scene_data(path, relative_to=None) -> dict:
         shown = str(path)
     else:
         shown = os.path.relpath(path.absolute(), Path(relative_to).absolute())
-    return {
+    obj = {"name": path.stem, "shape": {"type": "mesh", "path": shown}, "material": "grey",
+           "smooth": bool(smooth)}
+    if upright.rotation is not None:
+        obj["transform"] = {"rotate": upright.rotation}
+    data = {
         "name": path.stem,
         "image": {"width": _WIDTH, "height": _HEIGHT, "background": [0.05, 0.05, 0.06]},
         "camera": {"type": "perspective", "origin": _round(cam.origin),
                    "target": _round(cam.target), "up": [0.0, 1.0, 0.0], "fov": _FOV,
                    "fit": True},
         "materials": {"grey": {"kd": 0.7, "ks": 0.25, "shininess": 40}},
-        "objects": [{"name": path.stem, "shape": {"type": "mesh", "path": shown},
-                     "material": "grey", "smooth": bool(smooth)}],
+        "objects": [obj],
         "lights": [
             {"type": "ambient", "intensity": 0.12},
             _key_light(key, radius),
         ],
         "render": {"visibility": "zbuffer", "shading": "phong" if smooth else "flat"},
     }
+    look = "smooth normals, Phong" if smooth else "faceted, flat shading"
+    turned = (f"; objects[0].transform.rotate turns +{upright.axis} to +y"
+              if upright.rotation is not None else "")
+    note = {"smooth": bool(smooth), "up": upright.axis, "up_from": upright.source,
+            "reason": {"smooth": f"{look}: {shape.reason}",
+                       "up": upright.reason + turned}}
+    return data, note
+
+
+def note_lines(note: dict) -> list[str]:
+    """The default scene's choices as short lines (printed, and the YAML's comment)."""
+    return [f"up: {note['reason']['up']}", f"look: {note['reason']['smooth']}"]
 
 
 def _key_light(position, radius: float) -> dict:
@@ -168,9 +180,9 @@ _HEADER = """\
 """
 
 
-def scene_yaml(data: dict, mesh=None) -> str:
+def scene_yaml(data: dict, mesh=None, note=None) -> str:
     """``data`` as block YAML (lists of numbers in flow style), with a comment header when
-    it is a mesh's default scene."""
+    it is a mesh's default scene (and its choices, from ``note``, when given)."""
     import yaml
 
     class _Dumper(yaml.SafeDumper):
@@ -184,4 +196,9 @@ def scene_yaml(data: dict, mesh=None) -> str:
     _Dumper.add_representer(tuple, _list)
     text = yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False,
                      allow_unicode=True, width=100)
-    return (_HEADER.format(mesh=mesh) if mesh is not None else "") + text
+    if mesh is None:
+        return text
+    head = _HEADER.format(mesh=mesh)
+    if note is not None:
+        head += "".join(f"# {line}\n" for line in note_lines(note))
+    return head + text

@@ -26,6 +26,7 @@ from pydantic import (
     Discriminator,
     Field,
     PlainValidator,
+    PrivateAttr,
     Tag,
     ValidationError,
     field_validator,
@@ -810,6 +811,14 @@ class Scene(_Model):
     #: Not a scene-file key, and left out of dumps: run.json and the reference cache's hash
     #: describe the scene, not where it was read.
     source: Optional[Path] = Field(None, exclude=True, repr=False)
+    #: A mesh file's default scene: why it is smooth or flat and which way is up (set by
+    #: the loader; run.json's ``stats.mesh_scene``). Not a field: no scene file holds it.
+    _mesh_scene: Optional[dict] = PrivateAttr(None)
+
+    @property
+    def mesh_scene(self) -> Optional[dict]:
+        """The default scene's choices when loaded from a mesh file, else None."""
+        return self._mesh_scene
 
     @property
     def base_dir(self) -> Path:

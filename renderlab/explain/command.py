@@ -39,7 +39,7 @@ def examples() -> str:
     return _EXAMPLES.format(figures="\n".join(rows))
 
 
-def explain_command(scene_path, overrides, out, row, root) -> int:
+def explain_command(scene_path, overrides, out, row, root, up=None) -> int:
     """Run ``explain`` on one scene file and print what was written.
 
     Parameters
@@ -52,6 +52,8 @@ def explain_command(scene_path, overrides, out, row, root) -> int:
     root : Path or None
         Reference cache folder to render the Mitsuba reference into when missing; None:
         use a cached one under ``references/`` or the stand-in.
+    up : {"x", "y", "z"}, optional
+        A mesh file's up axis (``--up``; see :func:`renderlab.load_scene`).
 
     Returns
     -------
@@ -62,7 +64,7 @@ def explain_command(scene_path, overrides, out, row, root) -> int:
     from renderlab.explain import explain
     from renderlab.io.outputs import output_folder_name
 
-    scene = renderlab.load_scene(scene_path, overrides)
+    scene = renderlab.load_scene(scene_path, overrides, up=up)
     if scene.sweep:  # explain draws one run: name the point, in this command's words
         from renderlab.errors import RenderlabError
 
