@@ -91,29 +91,41 @@ def curvature(vertices, faces) -> Curvature:
 
 def dihedral_angles(vertices, faces) -> np.ndarray:
     """(e,) float64: the angle in degrees between the normals of the two triangles at each
-    edge shared by exactly two triangles, after welding coincident vertices (within
-    ``TOL.merge_vertices`` of the bounding-box diagonal) and dropping triangles of zero
-    area and repeated ones."""
+    edge shared by exactly two triangles, after welding coincident vertices (those in one
+    cell of a 2^20 grid over the bounding box: closer than ~1e-6 of its size) and dropping
+    triangles of zero area and repeated ones."""
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64).reshape(-1, 3)
     if not len(f):
         return np.zeros(0)
-    diag = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0))) or 1.0
-    _, first, merged = np.unique(np.round(v / (diag * TOL.merge_vertices)), axis=0,
+    low = v.min(axis=0)
+    size = float((v.max(axis=0) - low).max()) or 1.0
+    # one int64 key per grid cell (20 bits an axis): a 1-d unique, far faster than rows
+    cell = np.minimum(((v - low) * ((_CELLS - 1) / size)).round().astype(np.int64),
+                      _CELLS - 1)
+    _, first, merged = np.unique((cell[:, 0] << 40) | (cell[:, 1] << 20) | cell[:, 2],
                                  return_index=True, return_inverse=True)
     f, v = merged.reshape(-1)[f], v[first]
     n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     length = np.linalg.norm(n, axis=1)
-    keep = length > TOL.degenerate_area * diag * diag
+    keep = length > TOL.degenerate_area * size * size
     f, n = f[keep], n[keep] / length[keep, None]
-    _, once = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
-    f, n = f[np.sort(once)], n[np.sort(once)]
+    corners = np.sort(f, axis=1)
+    order = np.lexsort(corners.T[::-1])
+    repeat = np.zeros(len(f), bool)
+    repeat[order[1:]] = (np.diff(corners[order], axis=0) == 0).all(axis=1)
+    f, n = f[~repeat], n[~repeat]
     edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     owner = np.tile(np.arange(len(f)), 3)
     key = edges[:, 0] * (len(v) + 1) + edges[:, 1]
-    order = np.argsort(key, kind="stable")
+    order = np.argsort(key)
     key, owner = key[order], owner[order]
-    _, start, count = np.unique(key, return_index=True, return_counts=True)
+    bounds = np.flatnonzero(np.r_[True, key[1:] != key[:-1], True])
+    start, count = bounds[:-1], np.diff(bounds)
     two = start[count == 2]
     cos = (n[owner[two]] * n[owner[two + 1]]).sum(axis=1)
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+#: Grid cells per axis for welding (20 bits each, three in one int64 key).
+_CELLS = 1 << 20

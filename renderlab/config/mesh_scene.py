@@ -107,9 +107,13 @@ def default_scene(path, relative_to=None, up=None) -> tuple[dict, dict]:
     path = Path(path)
     vertices, faces, _ = load_mesh(path.name, path.parent, where=str(path))
     used = vertices[np.unique(faces)] if len(faces) else vertices
-    upright = choose_up(path, vertices, faces, up)
+    key = _file_key(path, up)
+    if key not in _JUDGED:    # a sweep or --print-scene loads a file many times
+        while len(_JUDGED) >= 8:
+            _JUDGED.pop(next(iter(_JUDGED)))
+        _JUDGED[key] = (choose_up(path, vertices, faces, up), curvature(vertices, faces))
+    upright, shape = _JUDGED[key]
     centre, radius = bounding_sphere(used @ upright.matrix.T)
-    shape = curvature(vertices, faces)
     smooth = shape.smooth
     view = _VIEW / np.linalg.norm(_VIEW)
     cam = fit_camera(PerspectiveCamera(origin=tuple(centre + view), target=tuple(centre),
@@ -151,6 +155,15 @@ def default_scene(path, relative_to=None, up=None) -> tuple[dict, dict]:
             "reason": {"smooth": f"{look}: {shape.reason}",
                        "up": upright.reason + turned}}
     return data, note
+
+
+#: (file, its mtime and size, up) -> (UpChoice, Curvature): judged once per file version.
+_JUDGED: dict = {}
+
+
+def _file_key(path: Path, up):
+    stat = path.resolve().stat()
+    return (str(path.resolve()), stat.st_mtime_ns, stat.st_size, up)
 
 
 def note_lines(note: dict) -> list[str]:
