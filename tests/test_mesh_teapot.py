@@ -118,12 +118,23 @@ def test_duplicates_and_degenerate_triangles_change_nothing():
     ("octagonal prism", trimesh.creation.cylinder(1, 1, sections=8), False),
     ("cone", trimesh.creation.cone(1, 2), False),
     ("icosphere of 80 triangles", trimesh.creation.icosphere(1), True),
+    ("icosphere of 81920 triangles, 0.7 deg bends", trimesh.creation.icosphere(6), True),
     ("torus", trimesh.creation.torus(2, 0.6), True),
     ("uv sphere", trimesh.creation.uv_sphere(count=[16, 16]), True),
     ("capsule", trimesh.creation.capsule(), True),
 ])
 def test_curved_or_faceted_by_the_bends_not_the_triangle_count(name, mesh, curved):
     assert looks_curved(*_arrays(mesh)) is curved, name
+
+
+def test_a_fine_box_read_from_float32_far_from_the_origin_stays_flat():
+    """Rounding to float32 tilts a flat face's triangles a little: not bends."""
+    box = trimesh.creation.box()
+    for _ in range(5):
+        box = box.subdivide()
+    v = (np.asarray(box.vertices) * 50 + [300, -200, 120]).astype(np.float32)
+    c = curvature(v.astype(np.float64), box.faces)
+    assert not c.smooth and c.bending == 12 * 32          # the cube's edges, 32 pieces each
 
 
 def test_a_few_bends_are_not_a_curved_surface():

@@ -38,8 +38,11 @@ GENTLE_DEG = 30.0
 SMOOTH_FRACTION = 0.75
 #: Fewer bending edges than this are not a curved surface (a sheet folded a few times).
 MIN_BENDS = 12
-#: Triangles closer to coplanar than this (degrees) do not bend: one flat face.
-COPLANAR_DEG = 1.0
+#: Triangles closer to coplanar than this (degrees) do not bend: one flat face. Far below
+#: a fine tessellation's bends (an icosphere of 330k triangles bends 0.34 deg at each
+#: edge), far above the float32 rounding of a file's flat face (~0.003 deg for triangles
+#: 1/1000 of a size-1 mesh).
+COPLANAR_DEG = 0.05
 
 
 @dataclass(frozen=True)
