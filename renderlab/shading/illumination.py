@@ -531,12 +531,24 @@ def light_source(points, dirs, k):
             dirs[kd, 5], 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, 1.0)
 
 
+#: Light kinds of :func:`_light_sample` (a constant per loop, so each loop carries only
+#: its own kind's arithmetic).
+_ISOTROPIC, _ONE_SIDED, _DIRECTIONAL = 0, 1, 2
+#: Exponent bits of the repeated-squaring power per loop: 7 covers shininess up to 127
+#: (nearly every material) in 7 squarings instead of 11; the rest of [0, 2047] takes 11.
+_SHORT_POWER_BITS = 7
+_POWER_BITS = 11
+
+
 @njit(**_DEVICE)
-def _int_power(x, n):
-    """``x**n`` for x >= 0 and integer-valued 0 <= n <= 2047, branch-free (0**0 = 1)."""
-    k = np.int64(n)
+def _int_power(x, k, bits):
+    """``x**k`` for x >= 0 and integer 0 <= k < 2**bits, branch-free (0**0 = 1).
+
+    The exponent bits above k's highest are 0 and leave r alone, so the result does not
+    depend on ``bits`` past that; a constant ``bits`` lets the loop unroll and vectorize.
+    """
     r = 1.0
-    for bit in range(11):
+    for bit in range(bits):
         r = r * x if (k >> bit) & 1 else r
         x = x * x
     return r
@@ -548,7 +560,7 @@ def specular_power(c, shininess, int_shin):
     an integer in [0, 2047], :func:`integer_shininess`: exact and vectorizable), else
     ``pow``."""
     if int_shin:
-        return _int_power(c, shininess)
+        return _int_power(c, np.int64(shininess), _POWER_BITS)
     return c ** shininess
 
 
@@ -557,10 +569,13 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, polys
                 int_shin, dr, dg, db, sr, sg, sb, overwrite):
     """The lights' diffuse and specular sums over a block of points.
 
-    Branch-free over the points (selects, no early exits) for the point and directional
-    lights, so those loops vectorize; the polygon lights' closed form clips per point and
-    runs after them. Points with a zero normal receive nothing (use that for uncovered
-    samples).
+    The work every light shares is done once per block: the sums are cleared, N.V (for
+    Phong's R.V) and the integer exponents are taken per point, and the largest exponent
+    picks the power's length. Each light is then one loop over the points, specialized
+    to the light's kind (isotropic, one-sided, directional), the specular model and the
+    power, and branch-free over the points (selects, no early exits), so it vectorizes.
+    The polygon lights' closed form clips per point and runs after them. Points with a
+    zero normal receive nothing (use that for uncovered samples).
 
     Parameters
     ----------
@@ -592,60 +607,114 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, polys
         Store the sums (the buffers' old contents are ignored, and set to 0 where there
         are no lights) instead of adding them to what the buffers hold.
     """
-    blinn = model == 1
     spec = model != SPECULAR_NONE
-    nl = points.shape[0] + dirs.shape[0]
-    stored = not overwrite  # the sums hold something to add to
     sums = (dr, dg, db, sr, sg, sb)
-    for k in range(nl):
-        light = light_source(points, dirs, k)
-        if not spec and light[14] == 0.0:
-            continue  # a specular-only sub-light where no specular term is wanted
-        keep = stored
-        stored = True
-        # one loop per case, so that neither tests `spec` inside (they vectorize); both
-        # run the one inlined sample function, whose `with_specular` is then a constant
-        if spec:
-            for t in range(n):
-                _light_sample(t, True, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy,
-                              vz, shin, int_shin, sums)
-        else:  # SPECULAR_NONE: S = 0
-            for t in range(n):
-                _light_sample(t, False, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy,
-                              vz, shin, int_shin, sums)
-    for k in range(polys.shape[0]):
-        keep = stored
-        stored = True
-        for t in range(n):
-            _polygon_sample(t, keep, polys, k, px, py, pz, nx, ny, nz, sums)
-    if not stored:
+    if overwrite:
+        # every light then adds, in the same order: 0 + x is x, so the sums are the same
         for t in range(n):
             dr[t] = dg[t] = db[t] = sr[t] = sg[t] = sb[t] = 0.0
+    shared = spec and points.shape[0] + dirs.shape[0] > 0
+    nv = np.empty(n if shared else 0)
+    ke = np.empty(n if shared and int_shin else 0, np.int64)
+    bits = -1  # -1: pow
+    if shared:
+        for t in range(n):
+            nv[t] = nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]
+        if int_shin:
+            top = 0.0
+            for t in range(n):
+                ke[t] = np.int64(shin[t])
+                top = max(top, shin[t])
+            bits = _SHORT_POWER_BITS if top < 2.0 ** _SHORT_POWER_BITS else _POWER_BITS
+    for k in range(points.shape[0]):
+        if not spec and points[k, 12] == 0.0:
+            continue  # a specular-only sub-light where no specular term is wanted
+        ex, ey, ez = points[k, 9], points[k, 10], points[k, 11]
+        light = (points[k, 0], points[k, 1], points[k, 2], points[k, 3], points[k, 4],
+                 points[k, 5], points[k, 6], points[k, 7], points[k, 8], ex, ey, ez,
+                 points[k, 12])
+        if ex * ex + ey * ey + ez * ez > 0.0:
+            _light_pass(n, _ONE_SIDED, model, bits, light, px, py, pz, nx, ny, nz, vx, vy,
+                        vz, nv, shin, ke, sums)
+        else:
+            _light_pass(n, _ISOTROPIC, model, bits, light, px, py, pz, nx, ny, nz, vx, vy,
+                        vz, nv, shin, ke, sums)
+    for k in range(dirs.shape[0]):
+        light = (-dirs[k, 0], -dirs[k, 1], -dirs[k, 2], dirs[k, 3], dirs[k, 4], dirs[k, 5],
+                 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+        _light_pass(n, _DIRECTIONAL, model, bits, light, px, py, pz, nx, ny, nz, vx, vy,
+                    vz, nv, shin, ke, sums)
+    for k in range(polys.shape[0]):
+        for t in range(n):
+            _polygon_sample(t, polys, k, px, py, pz, nx, ny, nz, sums)
 
 
 @njit(**_DEVICE)
-def _polygon_sample(t, keep, polys, k, px, py, pz, nx, ny, nz, sums):
-    """Polygon light ``k``'s diffuse term ``L N.Phi`` at point ``t``, added to (or, where
-    not ``keep``, stored in) the D sums; S gets nothing (0 where not ``keep``)."""
-    dr, dg, db, sr, sg, sb = sums
+def _light_pass(n, kind, model, bits, light, px, py, pz, nx, ny, nz, vx, vy, vz, nv, shin,
+                ke, sums):
+    """One light over the block's points: one loop per specular model and power length,
+    each calling :func:`_light_sample` with constants, so that no loop tests them."""
+    if model == SPECULAR_NONE:
+        for t in range(n):
+            _light_sample(t, kind, SPECULAR_NONE, 0, light, px, py, pz, nx, ny, nz, vx, vy,
+                          vz, nv, shin, ke, sums)
+    elif model == 1:
+        if bits == _SHORT_POWER_BITS:
+            for t in range(n):
+                _light_sample(t, kind, 1, _SHORT_POWER_BITS, light, px, py, pz, nx, ny, nz,
+                              vx, vy, vz, nv, shin, ke, sums)
+        elif bits == _POWER_BITS:
+            for t in range(n):
+                _light_sample(t, kind, 1, _POWER_BITS, light, px, py, pz, nx, ny, nz, vx,
+                              vy, vz, nv, shin, ke, sums)
+        else:
+            for t in range(n):
+                _light_sample(t, kind, 1, -1, light, px, py, pz, nx, ny, nz, vx, vy, vz,
+                              nv, shin, ke, sums)
+    else:
+        if bits == _SHORT_POWER_BITS:
+            for t in range(n):
+                _light_sample(t, kind, 0, _SHORT_POWER_BITS, light, px, py, pz, nx, ny, nz,
+                              vx, vy, vz, nv, shin, ke, sums)
+        elif bits == _POWER_BITS:
+            for t in range(n):
+                _light_sample(t, kind, 0, _POWER_BITS, light, px, py, pz, nx, ny, nz, vx,
+                              vy, vz, nv, shin, ke, sums)
+        else:
+            for t in range(n):
+                _light_sample(t, kind, 0, -1, light, px, py, pz, nx, ny, nz, vx, vy, vz,
+                              nv, shin, ke, sums)
+
+
+@njit(**_DEVICE)
+def _polygon_sample(t, polys, k, px, py, pz, nx, ny, nz, sums):
+    """Polygon light ``k``'s diffuse term ``L N.Phi`` at point ``t``, added to the D
+    sums."""
+    dr, dg, db, _, _, _ = sums
     e = polygon_irradiance(px[t], py[t], pz[t], nx[t], ny[t], nz[t], polys, k)
-    dr[t] = (dr[t] if keep else 0.0) + polys[k, 12] * e
-    dg[t] = (dg[t] if keep else 0.0) + polys[k, 13] * e
-    db[t] = (db[t] if keep else 0.0) + polys[k, 14] * e
-    if not keep:
-        sr[t] = sg[t] = sb[t] = 0.0
+    dr[t] += polys[k, 12] * e
+    dg[t] += polys[k, 13] * e
+    db[t] += polys[k, 14] * e
 
 
 @njit(**_DEVICE)
-def _light_sample(t, with_specular, blinn, keep, light, px, py, pz, nx, ny, nz, vx, vy, vz,
-                  shin, int_shin, sums):
-    """One light's terms (``light``: :func:`light_source`) at point ``t`` of
-    :func:`light_block`'s buffers, added to (or, where not ``keep``, stored in) its
-    ``sums`` (dr, dg, db, sr, sg, sb); ``with_specular`` False: S gets 0. (Few enough
-    arguments that Python passes them one by one: numba inlines no ``*args`` call.)"""
-    point, lpx, lpy, lpz, ir, ig, ib, a0, a1, a2, ex, ey, ez, one_sided, diffuse = light
+def _light_sample(t, kind, model, bits, light, px, py, pz, nx, ny, nz, vx, vy, vz, nv, shin,
+                  ke, sums):
+    """One light's terms at point ``t`` of :func:`light_block`'s buffers, added to its
+    ``sums`` (dr, dg, db, sr, sg, sb).
+
+    ``light`` is (position or, for a directional light, the unit L; IL; a0, a1, a2;
+    emitter normal; diffuse weight). ``kind``, ``model`` (:data:`SPECULAR_NONE`: S gets
+    0) and ``bits`` (the power's length, -1 for ``pow``) are constants at every call.
+    ``nv`` holds N.V and ``ke`` the integer exponents per point. (Few enough arguments
+    that Python passes them one by one: numba inlines no ``*args`` call.)
+    """
+    lpx, lpy, lpz, ir, ig, ib, a0, a1, a2, ex, ey, ez, diffuse = light
     dr, dg, db, sr, sg, sb = sums
-    if point:
+    if kind == _DIRECTIONAL:
+        lx, ly, lz = lpx, lpy, lpz
+        w = 1.0
+    else:
         lx = lpx - px[t]
         ly = lpy - py[t]
         lz = lpz - pz[t]
@@ -659,35 +728,31 @@ def _light_sample(t, with_specular, blinn, keep, light, px, py, pz, nx, ny, nz, 
         lx *= inv
         ly *= inv
         lz *= inv
-        if one_sided:
+        if kind == _ONE_SIDED:
             c = -(ex * lx + ey * ly + ez * lz)
             w = w * c if c > 0.0 else 0.0
-    else:
-        lx, ly, lz = lpx, lpy, lpz
-        w = 1.0
     ndl = nx[t] * lx + ny[t] * ly + nz[t] * lz
     s = 0.0
-    if with_specular:
-        if blinn:
+    if model != SPECULAR_NONE:
+        if model == 1:
             hx, hy, hz = lx + vx[t], ly + vy[t], lz + vz[t]
             h2 = hx * hx + hy * hy + hz * hz
             hinv = 1.0 / math.sqrt(h2) if h2 > 0.0 else 0.0
             c = (nx[t] * hx + ny[t] * hy + nz[t] * hz) * hinv
         else:
-            c = 2.0 * ndl * (nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]) \
-                - (lx * vx[t] + ly * vy[t] + lz * vz[t])
-        s = specular_power(c if c > 0.0 else 0.0, shin[t], int_shin)
+            c = 2.0 * ndl * nv[t] - (lx * vx[t] + ly * vy[t] + lz * vz[t])
+        c = c if c > 0.0 else 0.0
+        s = _int_power(c, ke[t], bits) if bits > 0 else c ** shin[t]
     lit = ndl > 0.0
     wd = w * ndl if lit else 0.0
     ws = w * s if lit else 0.0
-    # selects, not branches: the old contents may be garbage when not kept
     # diffuse is 1.0 (exact: the same bits) or 0.0, and loop-invariant (hoisted)
-    dr[t] = (dr[t] if keep else 0.0) + (ir * diffuse) * wd
-    dg[t] = (dg[t] if keep else 0.0) + (ig * diffuse) * wd
-    db[t] = (db[t] if keep else 0.0) + (ib * diffuse) * wd
-    sr[t] = (sr[t] if keep else 0.0) + ir * ws
-    sg[t] = (sg[t] if keep else 0.0) + ig * ws
-    sb[t] = (sb[t] if keep else 0.0) + ib * ws
+    dr[t] += (ir * diffuse) * wd
+    dg[t] += (ig * diffuse) * wd
+    db[t] += (ib * diffuse) * wd
+    sr[t] += ir * ws
+    sg[t] += ig * ws
+    sb[t] += ib * ws
 
 
 @njit(**_DEVICE)
