@@ -52,6 +52,7 @@ bench-shadows: $(STAMP) ## shadow rays and shadow maps against the unshadowed re
 
 bench-area-exact: $(STAMP) ## area lights, sampling exact vs grid: time and error by N against the closed form (bench/area_light_exact.json)
 	$(PY) -m benchmarks.area_light_exact
+bench-lights: $(STAMP) ; $(PY) -m benchmarks.light_count ## shading time by point-light count (0 1 2 4 16 64), cost per added light against the first light's (bench/light_count.json)
 
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done

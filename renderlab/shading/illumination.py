@@ -76,6 +76,7 @@ __all__ = [
     "illuminate_points", "BLOCK", "SPECULAR_NONE",
     "specular_materials", "light_source", "specular_power", "combine_block",
     "add_samples", "write_means", "polygon_irradiance", "without_specular_only",
+    "int_power", "power_bits",
 ]
 
 #: Specular models by name, and the integer code the kernels take.
@@ -541,7 +542,7 @@ _POWER_BITS = 11
 
 
 @njit(**_DEVICE)
-def _int_power(x, k, bits):
+def int_power(x, k, bits):
     """``x**k`` for x >= 0 and integer 0 <= k < 2**bits, branch-free (0**0 = 1).
 
     The exponent bits above k's highest are 0 and leave r alone, so the result does not
@@ -555,12 +556,29 @@ def _int_power(x, k, bits):
 
 
 @njit(**_DEVICE)
+def power_bits(shin, n, int_shin, ke):
+    """The power's length for points ``0 .. n - 1``: their exponents' bits.
+
+    Where ``int_shin`` stores each integer exponent in ``ke`` (>= n,) int64 and returns
+    7 if every shininess is below 128, else 11 (the loops of :func:`int_power`); returns
+    -1 (``pow``) otherwise, leaving ``ke`` alone.
+    """
+    if not int_shin:
+        return -1
+    top = 0.0
+    for t in range(n):
+        ke[t] = np.int64(shin[t])
+        top = max(top, shin[t])
+    return _SHORT_POWER_BITS if top < 2.0 ** _SHORT_POWER_BITS else _POWER_BITS
+
+
+@njit(**_DEVICE)
 def specular_power(c, shininess, int_shin):
-    """``c**n`` for a cosine c >= 0: :func:`_int_power` where ``int_shin`` (every shininess
+    """``c**n`` for a cosine c >= 0: :func:`int_power` where ``int_shin`` (every shininess
     an integer in [0, 2047], :func:`integer_shininess`: exact and vectorizable), else
     ``pow``."""
     if int_shin:
-        return _int_power(c, np.int64(shininess), _POWER_BITS)
+        return int_power(c, np.int64(shininess), _POWER_BITS)
     return c ** shininess
 
 
@@ -620,12 +638,7 @@ def light_block(n, px, py, pz, nx, ny, nz, vx, vy, vz, shin, points, dirs, polys
     if shared:
         for t in range(n):
             nv[t] = nx[t] * vx[t] + ny[t] * vy[t] + nz[t] * vz[t]
-        if int_shin:
-            top = 0.0
-            for t in range(n):
-                ke[t] = np.int64(shin[t])
-                top = max(top, shin[t])
-            bits = _SHORT_POWER_BITS if top < 2.0 ** _SHORT_POWER_BITS else _POWER_BITS
+        bits = power_bits(shin, n, int_shin, ke)
     for k in range(points.shape[0]):
         if not spec and points[k, 12] == 0.0:
             continue  # a specular-only sub-light where no specular term is wanted
@@ -742,7 +755,7 @@ def _light_sample(t, kind, model, bits, light, px, py, pz, nx, ny, nz, vx, vy, v
         else:
             c = 2.0 * ndl * nv[t] - (lx * vx[t] + ly * vy[t] + lz * vz[t])
         c = c if c > 0.0 else 0.0
-        s = _int_power(c, ke[t], bits) if bits > 0 else c ** shin[t]
+        s = int_power(c, ke[t], bits) if bits > 0 else c ** shin[t]
     lit = ndl > 0.0
     wd = w * ndl if lit else 0.0
     ws = w * s if lit else 0.0

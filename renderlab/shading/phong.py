@@ -48,6 +48,8 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
     per_block = max(1, BLOCK // ns)  # pixels per block
     cap = per_block * ns
     single_material = mats.shape[0] == 1
+    # ambient light alone needs neither N nor V: the first light pays for them
+    lit = points.shape[0] + dirs.shape[0] + polys.shape[0] > 0
     for i in prange(h):
         # A block's covered samples, compacted, as structure-of-arrays buffers: P (0:3),
         # N (3:6), V (6:9), shininess (9), D (10:13), S (13:16); each one's material and
@@ -124,7 +126,9 @@ def _phong_kernel(prim, bary, verts, vnorms, faces, fmat, mats, ambient, points,
                     n += 1
             if n > 0:
                 # 2. normalize N, view vectors (vectorizes; one division for both)
-                if perspective:
+                if not lit:
+                    pass
+                elif perspective:
                     for t in range(n):
                         nx, ny, nz = buf[3, t], buf[4, t], buf[5, t]
                         vx, vy, vz = ex - buf[0, t], ey - buf[1, t], ez - buf[2, t]

@@ -135,10 +135,10 @@ from numba import njit, prange
 
 from renderlab._threads import threads_for
 from renderlab.shading.illumination import (KERNEL, add_samples, combine_block, face_side,
-                                            illuminate, integer_shininess, light_source,
-                                            pack_camera, pack_lights, pack_materials,
-                                            polygon_irradiance, specular_code,
-                                            specular_materials, specular_power,
+                                            illuminate, int_power, integer_shininess,
+                                            light_source, pack_camera, pack_lights,
+                                            pack_materials, polygon_irradiance, power_bits,
+                                            specular_code, specular_materials,
                                             view_vector, without_specular_only,
                                             write_means)
 from renderlab.tolerances import TOL
@@ -475,6 +475,8 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, vnorms, fa
         val = np.empty((nq, w))     # the quadratics at each covered sample of the row
         sums = np.empty((6, w))     # D (0:3), S (3:6), then I (0:3)
         shin = np.empty(w)
+        rn = np.empty(w)            # 1/|N|
+        ke = np.empty(w, np.int64)  # integer exponents
         mb = np.empty(w, np.int32)
         col = np.empty(w, np.int32)
         fc = np.empty(w, np.int32)
@@ -548,37 +550,21 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, vnorms, fa
             for t in range(n):
                 sums[0, t] = sums[1, t] = sums[2, t] = 0.0
                 sums[3, t] = sums[4, t] = sums[5, t] = 0.0
+            # what every light shares: 1/|N| and the integer exponents, once per sample
+            for t in range(n):
+                nn = val[0, t]
+                rn[t] = 1.0 / math.sqrt(nn) if nn > 0.0 else 0.0
+            bits = power_bits(shin, n, int_shin, ke)
             for lk in range(nl):
                 (_, _, _, _, ir, ig, ib, a0, a1, a2, _, _, _, one_sided,
                  dw) = light_source(points, dirs, lk)
                 if dw == 0.0 and not rspec:
                     continue  # a specular-only sub-light where every ks is 0
-                idr, idg, idb = ir * dw, ig * dw, ib * dw
-                rln = 1 + _PER_LIGHT * lk
-                for t in range(n):
-                    nn = val[0, t]
-                    ll = val[rln + 1, t]
-                    d = math.sqrt(ll) if ll > 0.0 else 0.0
-                    den = a0 + a1 * d + a2 * ll
-                    qq = 1.0 / (d * den) if ll > 0.0 else 0.0
-                    inv = den * qq  # 1/|L|
-                    wgt = d * qq    # fatt
-                    if one_sided:
-                        ce = -val[rln + 3, t] * inv
-                        wgt = wgt * ce if ce > 0.0 else 0.0
-                    rn = 1.0 / math.sqrt(nn) if nn > 0.0 else 0.0
-                    ndl = val[rln, t] * inv * rn  # L.N / (|L| |N|)
-                    c = val[rln + 2, t]
-                    sp = specular_power(min(max(c, 0.0), 1.0), shin[t], int_shin)
-                    lit = ndl > 0.0
-                    wd = wgt * ndl if lit else 0.0
-                    ws = wgt * sp if lit else 0.0
-                    sums[0, t] += idr * wd
-                    sums[1, t] += idg * wd
-                    sums[2, t] += idb * wd
-                    sums[3, t] += ir * ws
-                    sums[4, t] += ig * ws
-                    sums[5, t] += ib * ws
+                light = (1 + _PER_LIGHT * lk, ir, ig, ib, a0, a1, a2, dw)
+                if one_sided:
+                    _light_pass(n, True, bits, light, val, rn, shin, ke, sums)
+                else:
+                    _light_pass(n, False, bits, light, val, rn, shin, ke, sums)
             # 2b. exact area lights' diffuse term, at the screen-affine P and N
             if npoly > 0:
                 for t in range(n):
@@ -617,6 +603,53 @@ def _shade_kernel(prim, bary, offsets, slot, coef, nq, screen, verts, vnorms, fa
             add_samples(n, col, sums, 0, acc)
         write_means(acc, w, inv_ns, out, i, 0)
         runs[i] = nrun
+
+
+@njit(**_DEV)
+def _light_pass(n, one_sided, bits, light, val, rn, shin, ke, sums):
+    """One light's terms over the row's samples ``0 .. n - 1``, added to ``sums``: one
+    loop per power length, each calling :func:`_light_sample` with constants (so that
+    no loop tests them, and each vectorizes)."""
+    if bits == 7:
+        for t in range(n):
+            _light_sample(t, one_sided, 7, light, val, rn, shin, ke, sums)
+    elif bits == 11:
+        for t in range(n):
+            _light_sample(t, one_sided, 11, light, val, rn, shin, ke, sums)
+    else:
+        for t in range(n):
+            _light_sample(t, one_sided, -1, light, val, rn, shin, ke, sums)
+
+
+@njit(**_DEV)
+def _light_sample(t, one_sided, bits, light, val, rn, shin, ke, sums):
+    """Light ``light`` = (its first quadratic's row, IL, a0, a1, a2, diffuse weight) at
+    sample ``t`` from the quadratics ``val``: diffuse and specular terms added to
+    ``sums`` rows 0:3 and 3:6. ``bits`` is :func:`int_power`'s length (-1: ``pow``);
+    ``rn`` holds 1/|N| and ``ke`` the integer exponents per sample."""
+    rln, ir, ig, ib, a0, a1, a2, dw = light
+    ll = val[rln + 1, t]
+    d = math.sqrt(ll) if ll > 0.0 else 0.0
+    den = a0 + a1 * d + a2 * ll
+    qq = 1.0 / (d * den) if ll > 0.0 else 0.0
+    inv = den * qq  # 1/|L|
+    wgt = d * qq    # fatt
+    if one_sided:
+        ce = -val[rln + 3, t] * inv
+        wgt = wgt * ce if ce > 0.0 else 0.0
+    ndl = val[rln, t] * inv * rn[t]  # L.N / (|L| |N|)
+    c = min(max(val[rln + 2, t], 0.0), 1.0)
+    sp = int_power(c, ke[t], bits) if bits > 0 else c ** shin[t]
+    lit = ndl > 0.0
+    wd = wgt * ndl if lit else 0.0
+    ws = wgt * sp if lit else 0.0
+    # diffuse weight 1.0 (exact: the same bits) or 0.0, loop-invariant (hoisted)
+    sums[0, t] += (ir * dw) * wd
+    sums[1, t] += (ig * dw) * wd
+    sums[2, t] += (ib * dw) * wd
+    sums[3, t] += ir * ws
+    sums[4, t] += ig * ws
+    sums[5, t] += ib * ws
 
 
 @njit(**_DEV)
