@@ -35,8 +35,8 @@ validate: $(STAMP) ## validate every scene in configs/
 docs: $(STAMP) ## regenerate docs/scene-format.md from the schema and the method registries
 	$(PY) -m renderlab.config.docs
 
-test: $(STAMP) ## run the test suite
-	$(PY) -m pytest -q
+test: $(STAMP) ## run the test suite, one process per core (large cases and full-strength properties: make stress)
+	$(PY) -m pytest -q -n auto --dist loadfile
 
 bench: $(STAMP) ## frame time per method, llvmpipe in the same run, scaling, peak memory -> bench/results.json (BENCH_QUICK=1: short)
 	$(PY) -m benchmarks.frame_time
@@ -57,8 +57,9 @@ bench-lights: $(STAMP) ; $(PY) -m benchmarks.light_count ## shading time by poin
 references: $(STAMP) ## render (or confirm cached) Mitsuba references for configs/
 	@for f in $(CONFIGS); do $(VENV)/bin/renderlab reference $$f || exit 1; done
 
-stress: $(STAMP) ## numerical stress cases at full strength (STRESS_EXAMPLES=200 per property, 4096^2) and their measurements
+stress: $(STAMP) ## numerical stress cases at full strength and their measurements, then every property at its full count and the large cases
 	STRESS=1 STRESS_EXAMPLES=$(or $(STRESS_EXAMPLES),200) $(PY) -m pytest -q -p no:cacheprovider tests/stress
+	STRESS=1 $(PY) -m pytest -q -p no:cacheprovider -n auto --dist loadfile -m "slow or hypothesis" tests --ignore=tests/stress
 
 fuzz: $(STAMP) ## fuzz validate + render with thousands of valid and mutated scenes (FUZZ_EXAMPLES=3000)
 	$(PY) -m tests.test_scene_fuzz --examples $(or $(FUZZ_EXAMPLES),3000)

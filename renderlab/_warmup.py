@@ -130,12 +130,15 @@ def _command(argv: list) -> None:
 
 def _project_commands(root: Path) -> list:
     """The renders the project's own commands make: every scene of ``configs/`` (``make
-    render``), every sweep of ``configs/experiments/`` (``make experiments``), and explain
-    with every visibility method (its figures' kernels)."""
+    render``), the teapot mesh file, every sweep of ``configs/experiments/`` (``make
+    experiments``), and explain with every visibility method (its figures' kernels)."""
     from renderlab.registry import VISIBILITY
 
     tasks = [(f"render {p.relative_to(root)}", "command", ["render", str(p)])
              for p in sorted((root / "configs").glob("*.yaml"))]
+    teapot = root / "configs" / "meshes" / "teapot.ply"   # the README's mesh-file example
+    if teapot.exists():
+        tasks.append((f"render {teapot.relative_to(root)}", "command", ["render", str(teapot)]))
     tasks += [(f"sweep {p.relative_to(root)}", "command", ["sweep", str(p)])
               for p in sorted((root / "configs" / "experiments").glob("*.yaml"))]
     scene = root / "configs" / "coloured-lights.yaml"

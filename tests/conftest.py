@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, STRESS
 
 _GEOMETRY_CACHE: list = []
 
@@ -18,6 +18,16 @@ def pytest_configure(config):
         folder = tempfile.mkdtemp(prefix="renderlab-test-geometry-")
         _GEOMETRY_CACHE.append(folder)
         os.environ["RENDERLAB_GEOMETRY_CACHE_DIR"] = folder
+
+
+def pytest_collection_modifyitems(config, items):
+    """``make test`` skips the large cases (``@pytest.mark.slow``); ``make stress`` runs them."""
+    if STRESS:
+        return
+    skip = pytest.mark.skip(reason="a large case: make stress runs it")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
 
 
 def pytest_unconfigure(config):

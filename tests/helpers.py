@@ -10,6 +10,7 @@ numpy ray/triangle intersection and the illumination model written out from its 
 from __future__ import annotations
 
 import math
+import os
 import types
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,16 @@ from renderlab.scene.lights import LightTable, MaterialTable
 from renderlab.tolerances import TOL
 
 ROOT = Path(__file__).resolve().parent.parent
+
+#: ``make stress`` (``STRESS=1``): every property at its full count of hypothesis examples,
+#: and the large cases marked ``slow`` (``make test`` skips them).
+STRESS = os.environ.get("STRESS", "") not in ("", "0")
+
+
+def examples_in_suite(full: int) -> int:
+    """A property's hypothesis examples: ``full`` under ``make stress``, a quarter of it (at
+    least 5) in ``make test``."""
+    return full if STRESS else max(5, full // 4)
 #: The example scenes, every test's shared real-world input.
 CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
 

@@ -1,6 +1,6 @@
 """The project's own work, run in one fresh process for ``tests/test_warm_after_venv.py``.
 
-    python -m tests.warm_probe render OUT       every scene of configs/ (make render)
+    python -m tests.warm_probe render OUT       every scene of configs/ (make render), the teapot
     python -m tests.warm_probe sweeps OUT       every sweep of configs/experiments/, compared
     python -m tests.warm_probe explain OUT      explain of configs/coloured-lights.yaml with
                                                 every visibility method
@@ -30,7 +30,8 @@ def _cli(*argv) -> int:
 
 
 def render(out: Path) -> int:
-    return _cli("render", *sorted((ROOT / "configs").glob("*.yaml")), "--out", out)
+    return _cli("render", *sorted((ROOT / "configs").glob("*.yaml")),
+                ROOT / "configs" / "meshes" / "teapot.ply", "--out", out)
 
 
 def sweeps(out: Path) -> int:

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from renderlab.config import load_scene, scene_from_dict
 from renderlab.config.schema import SHAPE_TYPES
 from renderlab.errors import SceneError
+from tests.helpers import examples_in_suite
 
 
 def test_unknown_key_with_suggestion_and_position(write, minimal, problem):
@@ -334,7 +335,7 @@ _DATA = st.recursive(_SCALARS, lambda kids: st.one_of(
     st.lists(kids, max_size=4), st.dictionaries(_KEYS, kids, max_size=5)), max_leaves=30)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples_in_suite(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.dictionaries(_KEYS, _DATA, max_size=6))
 def test_random_data_gives_scene_error_only(data):
     try:
@@ -343,7 +344,7 @@ def test_random_data_gives_scene_error_only(data):
         assert exc.problems and all(isinstance(p, str) and "\n" not in p for p in exc.problems)
 
 
-@settings(max_examples=200, deadline=None,
+@settings(max_examples=examples_in_suite(200), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(text=st.text(alphabet=st.sampled_from(list("ab:- {}[],&*!|>'\"#\n\t.0123xyz<")),
                     max_size=60))

@@ -15,7 +15,7 @@ from renderlab.scene.shapes import cube, icosphere
 from renderlab.scene.transform import (flips_winding, normal_matrix, rotation_matrix,
                                        transform_matrix, transform_mesh, transform_normals,
                                        transform_points)
-from tests.helpers import make_scene, tol
+from tests.helpers import examples_in_suite, make_scene, tol
 
 
 def test_rotation_is_right_handed_degrees():
@@ -49,7 +49,7 @@ vec = st.tuples(*[st.floats(-3, 3, allow_nan=False)] * 3)
 scale = st.tuples(*[st.one_of(st.floats(0.2, 4), st.floats(-4, -0.2))] * 3)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples_in_suite(60), deadline=None)
 @given(scale, vec, st.floats(-360, 360), vec, vec)
 def test_inverse_transpose_normals_stay_perpendicular(s, axis, angle, t1, t2):
     if np.linalg.norm(axis) < 1e-3 or np.linalg.norm(np.cross(t1, t2)) < 1e-3:

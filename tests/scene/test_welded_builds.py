@@ -26,13 +26,13 @@ from renderlab.scene import normals
 from renderlab.scene.shapes import SHAPE_BUILDERS, ShapeMesh, cube, cylinder, uv_sphere
 from renderlab.scene.shapes.uv_sphere import uv_sphere_separation, uv_sphere_welded
 from renderlab.scene.transform import transform_matrix, transform_points
-from tests.helpers import make_scene
+from tests.helpers import examples_in_suite, make_scene
 
 stacks_st = st.integers(2, 40)
 slices_st = st.integers(3, 60)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples_in_suite(60), deadline=None)
 @given(stacks_st, slices_st)
 def test_welded_uv_sphere_is_the_merged_canonical_one(stacks, slices):
     v, f, p = uv_sphere(stacks, slices)
@@ -53,7 +53,8 @@ def test_welded_uv_sphere_is_the_merged_canonical_one(stacks, slices):
     assert 0 < uv_sphere_separation(stacks, slices) <= d.min()
 
 
-@pytest.mark.parametrize("stacks, slices", [(4096, 3), (2, 4096), (600, 1300)])
+@pytest.mark.parametrize("stacks, slices", [
+    (4096, 3), (2, 4096), pytest.param(600, 1300, marks=pytest.mark.slow)])
 def test_separation_bound_at_the_schema_limits(stacks, slices):
     wv = uv_sphere_welded(stacks, slices)[0]
     sep = uv_sphere_separation(stacks, slices)
@@ -93,7 +94,7 @@ scale_st = st.tuples(*[st.sampled_from([1.0, -1.0, 2.5, 1e-3, -7e2, 1e-9, 1e6, 1
 axis_st = st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: sum(x * x for x in a) > 1e-3)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples_in_suite(40), deadline=None)
 @given(st.integers(2, 24), st.integers(3, 30), scale_st, axis_st, st.floats(-360, 360),
        st.sampled_from([0.0, 1.0, -3e3, 1e9, 1e14]), st.booleans(),
        st.sampled_from(["angle", "area"]))
@@ -129,7 +130,7 @@ def test_the_shortcut_is_taken_and_falls_back(monkeypatch):
     assert taken == [True, True, False]
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples_in_suite(40), deadline=None)
 @given(st.integers(2, 12), st.integers(3, 16), scale_st, st.floats(-1, 1))
 def test_volume_shortcut_agrees_with_signed_volume(stacks, slices, scale, jitter):
     v, f, _ = uv_sphere(stacks, slices)

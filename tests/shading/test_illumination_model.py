@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from renderlab.shading.illumination import (
     BLOCK, illuminate, illuminate_points, illuminate_two_sided, integer_shininess,
     light_block, pack_lights, pack_materials, power, specular_code)
-from tests.helpers import tol
+from tests.helpers import examples_in_suite, tol
 
 
 def scalar(P, N, V, mats, lts, specular="phong", m=0, two_sided=False):
@@ -143,7 +143,7 @@ unit = st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: np.linalg.norm(v) > 0
 coord = st.floats(-3, 3)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples_in_suite(150), deadline=None)
 @given(P=st.tuples(coord, coord, coord), N=unit, V=unit,
        pts=st.lists(st.tuples(st.tuples(coord, coord, coord),
                               st.tuples(*[st.floats(0, 5)] * 3),

@@ -22,9 +22,8 @@ from hypothesis import HealthCheck, settings
 
 from renderlab.config.loader import scene_from_dict
 from renderlab.registry import SHADING, VISIBILITY
+from tests.helpers import STRESS  # make stress: full strength
 
-#: ``make stress``: full strength.
-STRESS = os.environ.get("STRESS", "") not in ("", "0")
 #: hypothesis examples per property under ``make stress``.
 STRESS_EXAMPLES = int(os.environ.get("STRESS_EXAMPLES", "200"))
 

@@ -31,11 +31,11 @@ from renderlab.raster.fragment_lists import FragmentLists
 from renderlab.visibility.abuffer import abuffer
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (CONFIGS, ROOT, config_view, cube, look_at, mesh, pixel_ortho,
-                           raster_to_world, stack, tol)
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, examples_in_suite, look_at, mesh,
+                           pixel_ortho, raster_to_world, stack, tol)
 
 W, H = 96, 72
-HYP = settings(max_examples=25, deadline=None,
+HYP = settings(max_examples=examples_in_suite(25), deadline=None,
                suppress_health_check=[HealthCheck.too_slow])
 
 

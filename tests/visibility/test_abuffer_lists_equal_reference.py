@@ -16,7 +16,7 @@ from renderlab.scene.lights import light_table, material_table
 from renderlab.shading.composite import composite
 from renderlab.visibility.abuffer import abuffer
 from renderlab.visibility.abuffer.kernel import BAND_H
-from tests.helpers import CONFIGS, config_view, look_at, mesh
+from tests.helpers import CONFIGS, config_view, examples_in_suite, look_at, mesh
 
 #: what the shading stage reads of the lists (composite walks them per sample)
 LIST_FIELDS = ("pixel_start", "frag_tri", "frag_face", "frag_z", "frag_mask", "coef",
@@ -42,7 +42,7 @@ def _both(g, cam, samples, opacity):
     return a, b
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples_in_suite(15), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 40),
        samples=st.sampled_from([1, 4, 8]), transparent=st.sampled_from([0.0, 0.3, 1.0]))
 def test_random_scenes_same_lists_as_reference(seed, n, samples, transparent):

@@ -27,7 +27,7 @@ from renderlab.raster.samples import sample_offsets
 from renderlab.raster.triangles import triangle_list
 from renderlab.visibility.area_subdivision import STOP_CONDITIONS, area_subdivision
 from renderlab.visibility.area_subdivision import kernel as asd
-from tests.helpers import look_at, mesh, pixel_ortho, raster_square, stack
+from tests.helpers import examples_in_suite, look_at, mesh, pixel_ortho, raster_square, stack
 
 
 def _edge_in(E, TL, t, k, px, py):
@@ -67,7 +67,7 @@ def _set_up(tris, samples, w=32, h=32):
 _C = st.one_of(st.floats(-6.0, 40.0), st.sampled_from([k / 2.0 for k in range(-4, 76)]))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples_in_suite(60), deadline=None)
 @given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
        st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
 def test_two_corner_classifier_equals_four_corner_count(tris, area, samples):
@@ -108,7 +108,7 @@ def _check_children(E, TL, box, valid, off, i0, i1, j0, j1):
             assert [int(got[c]) for c in present] == want, (t, (i0, i1, j0, j1), pix)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples_in_suite(60), deadline=None)
 @given(st.lists(st.tuples(*[_C] * 6), min_size=1, max_size=8),
        st.tuples(*[st.integers(0, 31)] * 4), st.sampled_from([1, 4, 16]))
 def test_four_children_at_once_equal_classify_per_child(tris, area, samples):
@@ -193,7 +193,7 @@ def _compare(g, cam, samples, plain=True):
     return fb
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples_in_suite(20), deadline=None)
 @given(st.lists(st.tuples(*[st.floats(-3.0, 3.0)] * 9), min_size=1, max_size=30),
        st.sampled_from([1, 4]), st.sampled_from([(40, 32), (73, 19), (1, 9), (128, 96)]))
 def test_parallel_top_levels_equal_one_descent(tris, samples, size):

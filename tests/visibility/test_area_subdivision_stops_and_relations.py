@@ -11,8 +11,8 @@ from renderlab.visibility.area_subdivision import STOP_CONDITIONS, area_subdivis
 from renderlab.visibility.area_subdivision.kernel import classify_triangle
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (CONFIGS, ROOT, config_view, cube, look_at, mesh, pixel_ortho,
-                           raster_square, raster_to_world, stack)
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, examples_in_suite, look_at, mesh,
+                           pixel_ortho, raster_square, raster_to_world, stack)
 
 
 def _check_equal(g, cam, front_mask=None, samples=1):
@@ -56,7 +56,7 @@ def _cube(center, size, angles):
     return cube(center, size, rx @ ry, interleaved=False)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(st.lists(st.tuples(*[st.floats(-3.0, 3.0)] * 9), min_size=1, max_size=14),
        st.sampled_from([1, 4]))
 def test_random_triangles_equal_zbuffer(tris, samples):
@@ -68,7 +68,7 @@ def test_random_triangles_equal_zbuffer(tris, samples):
     _check_equal(g, cam, None, samples)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(st.lists(st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(-2.0, 1.0),
                           st.floats(0.2, 0.9), st.floats(0, 3.0), st.floats(0, 3.0)),
                 min_size=1, max_size=5),
@@ -235,7 +235,7 @@ def test_classifier_edge_ties_follow_top_left_rule():
 _COORD = st.one_of(st.floats(-4.0, 36.0), st.sampled_from([k / 2.0 for k in range(-2, 70)]))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(st.lists(_COORD, min_size=6, max_size=6),
        st.tuples(st.integers(0, 31), st.integers(0, 31), st.integers(0, 31),
                  st.integers(0, 31)),

@@ -11,8 +11,8 @@ from renderlab.visibility.backface import front_facing
 from renderlab.visibility.depth_sort import depth_sort
 from renderlab.visibility.depth_sort.kernel import _records, _split
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (CONFIGS, ROOT, config_view, cube, interpenetrating_pair, look_at,
-                           mesh, stack, tol)
+from tests.helpers import (CONFIGS, ROOT, config_view, cube, examples_in_suite,
+                           interpenetrating_pair, look_at, mesh, stack, tol)
 
 CONFIGS = CONFIGS + [ROOT / "configs/bench/sphere-20k.yaml"]
 STAT_KEYS = ("comparisons", "reorders", "splits", "unresolved", "pieces", "passed_depth",
@@ -74,7 +74,7 @@ _cell = st.tuples(st.integers(0, 2), st.integers(0, 2), st.integers(0, 1))
 _angle = st.tuples(*[st.floats(0, 2 * np.pi)] * 3)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(cells=st.lists(_cell, min_size=2, max_size=6, unique=True),
        data=st.data(), cull=st.booleans(), samples=st.sampled_from([1, 4]))
 def test_random_cubes_equal_zbuffer(cells, data, cull, samples):
@@ -92,7 +92,7 @@ def test_random_cubes_equal_zbuffer(cells, data, cull, samples):
 _pt = st.tuples(st.floats(-2, 2), st.floats(-2, 2))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(tris=st.lists(st.tuples(_pt, _pt, _pt), min_size=2, max_size=10),
        depths=st.data())
 def test_random_parallel_triangles_no_split_needed(tris, depths):
@@ -119,7 +119,7 @@ def _near_ties_only(a, b, rel=tol.f32, max_count=3):
     return bad
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(pts=st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)),
                     min_size=6, max_size=27), samples=st.sampled_from([1, 4]))
 # found by hypothesis: a false cycle after a split (moved flags kept across it) painted a

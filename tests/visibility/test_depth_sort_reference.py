@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from renderlab.visibility.depth_sort import depth_sort
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (cyclic_bars, interpenetrating_pair, look_at, mesh, pixel_ortho,
-                           random_triangles, raster_square, stack)
+from tests.helpers import (cyclic_bars, examples_in_suite, interpenetrating_pair, look_at, mesh,
+                           pixel_ortho, random_triangles, raster_square, stack)
 
 W, H = 24, 18
 
@@ -78,7 +78,7 @@ def test_coplanar_overlap_is_a_tie_group(samples):
     assert k.stats["tie_groups"] == r.stats["tie_groups"] == 1
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples_in_suite(15), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 12), split=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_triangles(seed, n, split, samples):

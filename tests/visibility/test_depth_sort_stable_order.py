@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from renderlab.visibility.depth_sort.kernel import _stable_argsort_desc
+from tests.helpers import examples_in_suite
 
 # few distinct values (many ties), both zeros, infinities, tiny and huge magnitudes
 _VALUES = st.one_of(st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, np.inf, -np.inf, 5e-324,
@@ -16,7 +17,7 @@ _VALUES = st.one_of(st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, np.inf, -np.inf,
                     st.floats(allow_nan=False, allow_infinity=False))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples_in_suite(300), deadline=None)
 @given(st.lists(_VALUES, max_size=300))
 def test_decreasing_order_keeps_ties_in_index_order(values):
     a = np.array(values, np.float64)

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from renderlab.visibility.depth_sort import depth_sort
 from renderlab.visibility.depth_sort.kernel import paint as _paint, run as _depth_sort
-from tests.helpers import CONFIGS, config_view, look_at, mesh
+from tests.helpers import CONFIGS, config_view, examples_in_suite, look_at, mesh
 
 #: the counters that depend on how many pairs were looked at (binning looks at fewer)
 _WORK = {"comparisons", "passed_depth", "passed_x", "passed_y", "passed_behind",
@@ -39,7 +39,7 @@ def _same(g, cam, samples=1, split=True, tile=0):
     return a
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples_in_suite(40), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 40),
        size=st.sampled_from([0.05, 0.2, 0.6, 1.5]), samples=st.sampled_from([1, 4]),
        split=st.booleans(), tile=st.sampled_from([0, 1, 3, 16]))

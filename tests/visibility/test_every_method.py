@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 from renderlab.registry import VISIBILITY, Method
 from renderlab.visibility.backface import front_facing
-from tests.helpers import (cyclic_bars, interpenetrating_pair, look_at, mesh, pixel_ortho,
-                           random_cubes, random_triangles, raster_square, stack)
+from tests.helpers import (cyclic_bars, examples_in_suite, interpenetrating_pair, look_at, mesh,
+                           pixel_ortho, random_cubes, random_triangles, raster_square, stack)
 
 W, H = 24, 18
 
@@ -107,7 +107,7 @@ def test_cyclic_overlap_of_three_bars():
 
 
 # --------------------------------------------------------------------------- generated
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=examples_in_suite(12), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 20),
        kind=st.sampled_from(["perspective", "orthographic"]), samples=st.sampled_from([1, 4]))
 def testrandom_triangles(seed, n, kind, samples):
@@ -116,7 +116,7 @@ def testrandom_triangles(seed, n, kind, samples):
     check_every_method(random_triangles(seed, n), cam, None, samples)
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=examples_in_suite(12), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 5), cull=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_intersecting_cubes(seed, n, cull, samples):

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.scanline import scanline
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (CONFIGS, ROOT, config_view, interpenetrating_pair, look_at,
-                           mesh, pixel_ortho, random_cubes, random_triangles, raster_quad,
+from tests.helpers import (CONFIGS, ROOT, config_view, examples_in_suite, interpenetrating_pair,
+                           look_at, mesh, pixel_ortho, random_cubes, random_triangles, raster_quad,
                            raster_to_world, stack)
 
 W, H = 96, 72
@@ -42,7 +42,7 @@ def test_configs_equal_zbuffer(path):
             assert (ref.prim >= 0).any()
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 30),
        kind=st.sampled_from(["perspective", "orthographic"]), samples=st.sampled_from([1, 4]))
 def test_random_triangles_equal_zbuffer(seed, n, kind, samples):
@@ -52,7 +52,7 @@ def test_random_triangles_equal_zbuffer(seed, n, kind, samples):
     _same(g, cam, None, samples)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples_in_suite(25), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 6), cull=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_cubes_equal_zbuffer(seed, n, cull, samples):

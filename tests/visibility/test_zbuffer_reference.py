@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from renderlab.visibility.backface import front_facing
 from renderlab.visibility.zbuffer import zbuffer
-from tests.helpers import (cyclic_bars, look_at, mesh, pixel_ortho, random_cubes,
+from tests.helpers import (cyclic_bars, examples_in_suite, look_at, mesh, pixel_ortho, random_cubes,
                            random_triangles, raster_square, stack)
 
 W, H = 24, 18
@@ -57,7 +57,7 @@ def test_cyclic_bars():
         _same(cyclic_bars(), cam, None, samples)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=examples_in_suite(10), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 20),
        kind=st.sampled_from(["perspective", "orthographic"]), samples=st.sampled_from([1, 4]))
 def test_random_triangles(seed, n, kind, samples):
@@ -66,7 +66,7 @@ def test_random_triangles(seed, n, kind, samples):
     _same(random_triangles(seed, n), cam, None, samples)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=examples_in_suite(10), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 5), cull=st.booleans(),
        samples=st.sampled_from([1, 4]))
 def test_random_intersecting_cubes(seed, n, cull, samples):
