@@ -13,9 +13,9 @@ compiled for the argument types real renders pass it and its machine code lands 
 cache (``cache=True``: ``__pycache__`` beside each module, or ``NUMBA_CACHE_DIR`` when set;
 keyed on the sources each module imports, see ``renderlab/_jit.py``).
 
-The work runs in one process per core (``--jobs``): first the renders every later one
-builds on (the depth buffer with each shading method), then groups that compile disjoint
-kernels (one visibility method each, shadows, the project's commands) side by side. Each
+The work runs in one process per core (``--jobs``), in groups that compile disjoint
+kernels where they can (the depth buffer with flat and Phong shading first, one visibility
+method each, fast Phong, shadows, then the project's commands), side by side. Each
 step prints a line as it ends. At the end :func:`record_path` records when it finished and
 a hash of the sources it compiled (``tests/test_warm_after_venv.py`` checks that the
 project's work then compiles nothing).
@@ -153,18 +153,21 @@ def _project_commands(root: Path) -> list:
     return tasks
 
 
-#: The order the groups are handed out in: longest compile first (measured with numba's
-#: compile events on 2 cores), so that the last group to end is a short one.
-_ORDER = ("fast_phong", "area_subdivision", "abuffer", "depth_sort", "ray", "scanline",
+#: The order the groups are handed out in after the first: longest compile first
+#: (measured with numba's compile events on 2 cores), so that the last group to end is a
+#: short one. The area subdivision's group starts beside the first: it shares the least
+#: with it (not the depth buffer's rasterizer).
+_ORDER = ("area_subdivision", "fast_phong", "abuffer", "depth_sort", "ray", "scanline",
           "bsp_tree", "ray_casting", "shading", "shadow_map", "backface_only", "zbuffer")
 
 
 def _groups(root: Path | None) -> tuple[list, list]:
-    """The warm-up's work: a first group every later one builds on (scene building,
+    """The warm-up's work: a first group most later ones build on (scene building,
     projection, the depth buffer's rasterizer, flat and Phong shading, resolve), then groups
     that compile disjoint kernels where they can (one per visibility method, per costly
     shading method and per shadow mode, longest first), then the project's commands, which
-    mostly load what those compiled.
+    mostly load what those compiled. Two processes that compile one kernel at once compile
+    it for the same arguments (the same tiny scene) and write the same cache entry.
 
     Returns
     -------
@@ -344,19 +347,17 @@ def main(argv=None) -> int:
           f"each line below is one step done)", flush=True)
     ctx = get_context("spawn")
     init = (ctx.Value("i", 0), n, time.time())
-    _worker_init(*init)
+    failed = None
     try:
-        failed = _run_group(first)
-        if failed is None:
-            with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init,
-                                     initargs=init) as pool:
-                futures = [pool.submit(_run_group, g) for g in groups]
-                for fut in as_completed(futures):
-                    failed = fut.result()
-                    if failed is not None:
-                        for other in futures:
-                            other.cancel()
-                        break
+        with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init,
+                                 initargs=init) as pool:
+            futures = [pool.submit(_run_group, g) for g in [first, *groups]]
+            for fut in as_completed(futures):
+                failed = fut.result()
+                if failed is not None:
+                    for other in futures:
+                        other.cancel()
+                    break
     except KeyboardInterrupt:
         print("renderlab: warm-up interrupted; what it compiled is cached, the rest compiles "
               "on first use (or run `python -m renderlab._warmup` again)", file=sys.stderr,

@@ -54,9 +54,11 @@ def test_the_projects_work_compiles_nothing_after_the_warm_up(work, record, tmp_
     log = tmp_path / "compile.log"
     env = dict(os.environ, **{ENV: str(log)})
     env.pop("NUMBA_NUM_THREADS", None)
-    run = subprocess.run([sys.executable, "-m", "tests.warm_probe", work, str(tmp_path / "out")],
-                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
-    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    probe = subprocess.Popen([sys.executable, "-m", "tests.warm_probe", work,
+                              str(tmp_path / "out")], cwd=ROOT, env=env, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out, err = probe.communicate(timeout=900)
+    assert probe.returncode == 0, out[-2000:] + err[-2000:]
     events = _events(log)
     compiled = sorted({f"{e['function']}{e['args']}" for e in events if e["event"] == "compile"})
     assert not compiled, f"{work} compiled {len(compiled)} kernels after the warm-up:\n" + \
@@ -67,8 +69,8 @@ def test_the_projects_work_compiles_nothing_after_the_warm_up(work, record, tmp_
                    if "renderlab" in p and os.path.getmtime(p) > record["finished"])
     assert not newer, (f"{work} loaded {len(newer)} kernels cached after the warm-up "
                        f"(compiled by something else since):\n" + "\n".join(newer[:20]))
-    if work in ("lab", "batch"):      # their jobs ran in processes of their own
-        assert len({e["pid"] for e in events}) > 1
+    if work in ("lab", "batch"):      # their jobs ran in processes of their own, logged too
+        assert {e["pid"] for e in events} - {probe.pid}
 
 
 def test_the_compile_log_sees_a_compile(tmp_path):
