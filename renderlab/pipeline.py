@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -133,7 +134,7 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
     """
     from renderlab.culling import (cull_objects, describe_culling, outside_frustum,
                                    reachable_lights, seen_faces)
-    from renderlab.raster.resolve import resolve
+    from renderlab.raster.resolve import resolve_frame
     from renderlab.registry import SHADING, VISIBILITY
     from renderlab.scene.build import build_geometry_report, describe_sources
     from renderlab.scene.camera import camera_from_config, fit_to_geometry
@@ -252,23 +253,36 @@ def render(scene, geometry=None, *, geometry_from: str | None = None,
         timer.times["shadows"] = shadows.seconds
         stats["shadows"] = shadows.stats
     with timer("composite"):
-        image, coverage, depth, object_id = resolve(
-            fragments, rgb, geometry.face_object, scene.image.background, alpha)
-        alpha = coverage if alpha is None else alpha
+        # the image goes over the shading's buffer unless something besides this frame
+        # (a shading method's cache, say) still holds it: getrefcount's own argument and
+        # this frame's name are the two references of a buffer nothing else holds
+        mine = sys.getrefcount(rgb) <= 2
+        frame = resolve_frame(fragments, rgb, geometry.face_object, scene.image.background,
+                              alpha, out=mine)
+        del rgb
+        image, depth, object_id = frame.image, frame.depth, frame.object_id
+        alpha = frame.alpha if alpha is None else alpha
+    counts = (frame.bad, frame.bad_depth)
     if scene.render.depth_cue is not None:  # the plan's depth_cue step; skipped when unset
         from renderlab.color.depth_cue import apply_depth_cue
 
-        with timer("depth_cue"):
-            image = apply_depth_cue(image, depth, scene.image.background, scene.render.depth_cue)
-    _refuse_nonfinite(image, alpha, depth, object_id)
+        with timer("depth_cue"):  # in place: the image is this render's own
+            image = apply_depth_cue(image, depth, scene.image.background, scene.render.depth_cue,
+                                    out=image)
+        counts = None
+    _refuse_nonfinite(image, alpha, depth, object_id, counts)
     return Result(image=image, alpha=alpha, depth=depth, object_id=object_id,
                   fragments=fragments, timings=timer.times, plan=plan, stats=stats,
                   scene=scene, geometry=geometry, camera=camera, record=recorded)
 
 
 # --------------------------------------------------------------------------- output guard
-def _refuse_nonfinite(image, alpha, depth, object_id) -> None:
+def _refuse_nonfinite(image, alpha, depth, object_id, counts=None) -> None:
     """The last check before any file is written: no NaN or Inf pixel leaves the pipeline.
+
+    ``counts``: ``(bad, bad_depth)`` of :func:`renderlab.raster.resolve.nonfinite_counts`
+    over these very arrays when already counted (the resolve pass counts them); else they
+    are counted here.
 
     The loader bounds every scene number (``TOL.max_magnitude``), but products of bright
     lights, large coefficients and small attenuations can still pass float32's 3.4e38, and
@@ -277,7 +291,8 @@ def _refuse_nonfinite(image, alpha, depth, object_id) -> None:
     from renderlab.errors import RenderlabError
     from renderlab.raster.resolve import nonfinite_counts
 
-    bad, bad_depth = nonfinite_counts(image, alpha, depth, object_id)  # one compiled pass
+    bad, bad_depth = (nonfinite_counts(image, alpha, depth, object_id) if counts is None
+                      else counts)
     if not bad and not bad_depth:
         return
     nan = int(np.isnan(image).any(axis=-1).sum())

@@ -25,6 +25,9 @@ untouched, and a pixel with no surface (pixel == bg) stays the background whatev
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
+
+from renderlab._threads import threads_for
 
 __all__ = ["depth_cue_factor", "apply_depth_cue", "cue_parameters"]
 
@@ -55,7 +58,25 @@ def depth_cue_factor(depth, cue) -> np.ndarray:
     return hi + (lo - hi) * t
 
 
-def apply_depth_cue(image, depth, background, cue) -> np.ndarray:
+@njit(cache=True, parallel=True)
+def _cue(image, depth, bg, near, far, lo, hi, out):
+    """:func:`depth_cue_factor` and the blend per pixel in float64 scalars, the same
+    operations in the same order as the numpy expressions (so the same float32 result)
+    without their full-size float64 temporaries. ``out`` may be ``image``."""
+    h, w = depth.shape
+    span = far - near
+    for i in prange(h):
+        for j in range(w):
+            d = np.float64(depth[i, j])
+            if np.isnan(d):
+                d = np.inf
+            t = min(max((d - near) / span, 0.0), 1.0)
+            f = hi + (lo - hi) * t
+            for c in range(3):
+                out[i, j, c] = bg[c] + f * (np.float64(image[i, j, c]) - bg[c])
+
+
+def apply_depth_cue(image, depth, background, cue, *, out=None) -> np.ndarray:
     """Blend each pixel's surface part toward the background by its depth's factor.
 
     Parameters
@@ -66,6 +87,8 @@ def apply_depth_cue(image, depth, background, cue) -> np.ndarray:
         See :func:`depth_cue_factor`.
     background : (3,) float
     cue : DepthCue or dict
+    out : (H, W, 3) float32, optional
+        Where to write the result (``image`` itself: cued in place); default a new array.
 
     Returns
     -------
@@ -73,7 +96,20 @@ def apply_depth_cue(image, depth, background, cue) -> np.ndarray:
         ``background + f(depth) * (image - background)``, i.e. ``f c + (1 - f) background``
         for the surface colour c of a fully covered pixel.
     """
-    img = np.asarray(image, np.float64)
-    bg = np.asarray(background, np.float64).reshape(1, 1, 3)
-    f = depth_cue_factor(depth, cue)[..., None]
-    return (bg + f * (img - bg)).astype(np.float32)
+    near, far, lo, hi = cue_parameters(cue)
+    depth = np.asarray(depth)
+    h, w = depth.shape
+    if out is None:
+        out = np.empty((h, w, 3), np.float32)
+    elif out.dtype != np.float32 or out.shape != (h, w, 3) or not out.flags.c_contiguous:
+        raise ValueError("apply_depth_cue: out must be a C-contiguous (H, W, 3) float32 "
+                         "array; pass none to get a new one")
+    with threads_for(h * w):
+        _cue(np.ascontiguousarray(image).reshape(h, w, 3), np.ascontiguousarray(depth),
+             np.asarray(background, np.float64).reshape(3), near, far, lo, hi, out)
+    return out
+
+
+from renderlab._jit import key_cache_on_imports  # noqa: E402  (after the kernels)
+
+key_cache_on_imports(globals())

@@ -1,18 +1,28 @@
-"""Per-pixel resolve: coverage alpha, background, nearest depth, visible object id."""
+"""Per-pixel resolve: coverage alpha, background, nearest depth, visible object id.
+
+One compiled pass over the samples writes all four per-pixel images and counts what the
+pipeline's output guard counts (:func:`nonfinite_counts`), so the guard needs no pass of
+its own; the colour can be written over the shading stage's own buffer (``out``), which
+saves a fresh (H, W, 3) allocation per render (first-touch page faults on large images).
+"""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from renderlab._threads import threads_for
 
-__all__ = ["resolve", "nonfinite_counts"]
+__all__ = ["resolve", "resolve_frame", "Resolved", "nonfinite_counts"]
 
 
 @njit(cache=True, parallel=True)
 def _resolve(prim, depth, rgb, face_object, bg, given_alpha, use_given, image, alpha, zmin,
-             obj):
+             obj, bad):
+    """``bad`` (H, 2) int64 receives each row's guard counts (colour + alpha, depth).
+    ``image`` may be ``rgb``: each pixel is read before it is written."""
     h, w, s = prim.shape
     for i in prange(h):
         for j in range(w):
@@ -32,6 +42,83 @@ def _resolve(prim, depth, rgb, face_object, bg, given_alpha, use_given, image, a
             obj[i, j] = face_object[first] if first >= 0 else -1
             for c in range(3):
                 image[i, j, c] = rgb[i, j, c] + (1.0 - a) * bg[c]
+        # the guard over the row just written (still in cache), on the stored float32
+        # values; x * 0 is 0 for finite x and NaN for +-inf and NaN
+        n_bad = 0
+        n_bad_depth = 0
+        for j in range(w):
+            x = image[i, j, 0] * 0 + image[i, j, 1] * 0 + image[i, j, 2] * 0
+            n_bad += (x != 0) + (alpha[i, j] * 0 != 0)
+            z32 = zmin[i, j]
+            n_bad_depth += (z32 != z32) | ((obj[i, j] >= 0) & (z32 * 0 != 0))
+        bad[i, 0] = n_bad
+        bad[i, 1] = n_bad_depth
+
+
+class Resolved(NamedTuple):
+    """The per-pixel images of :func:`resolve_frame` and the output guard's counts."""
+
+    #: (H, W, 3) float32 ``rgb + (1 - alpha) * background``.
+    image: np.ndarray
+    #: (H, W) float32 the given alpha, else the covered fraction of the samples.
+    alpha: np.ndarray
+    #: (H, W) float32 nearest depth over the samples; +inf where none is covered.
+    depth: np.ndarray
+    #: (H, W) int32 object seen by the first sample; -1 for background.
+    object_id: np.ndarray
+    #: Pixels with a non-finite colour channel plus pixels with a non-finite alpha.
+    bad: int
+    #: Pixels whose depth is NaN, or non-finite where an object is seen.
+    bad_depth: int
+
+
+def _writable_over(rgb, h, w) -> bool:
+    return (isinstance(rgb, np.ndarray) and rgb.dtype == np.float32 and rgb.shape == (h, w, 3)
+            and rgb.flags.c_contiguous and rgb.flags.writeable and rgb.flags.owndata)
+
+
+def resolve_frame(fragments, rgb: np.ndarray, face_object: np.ndarray, background,
+                  alpha=None, *, out: bool = False) -> Resolved:
+    """Composite shaded samples over the background, summarize each pixel, count the
+    non-finite ones, in one pass.
+
+    Parameters
+    ----------
+    fragments : FragmentBuffer
+        ``prim`` and ``depth`` (H, W, S).
+    rgb : (H, W, 3) float32
+        Shaded colour averaged over samples, uncovered samples contributing 0.
+    face_object : (nf,) int32
+    background : (3,) float
+    alpha : (H, W) float, optional
+        Opacity-weighted coverage from the A-buffer's compositing; default: the fraction of
+        covered samples.
+    out : bool
+        The caller hands ``rgb`` over (nothing else holds it): the image is written over
+        it when it is a writable C-contiguous (H, W, 3) float32 array owning its memory (not
+        a view of another), else into a new one.
+
+    Returns
+    -------
+    Resolved
+        ``image, alpha, depth, object_id`` as :func:`resolve` returns them, and the
+        counts of :func:`nonfinite_counts` over them.
+    """
+    h, w, _ = fragments.prim.shape
+    rgb = np.ascontiguousarray(rgb, np.float32)
+    image = rgb if out and _writable_over(rgb, h, w) else np.empty((h, w, 3), np.float32)
+    alpha_out = np.empty((h, w), np.float32)
+    depth = np.empty((h, w), np.float32)
+    obj = np.empty((h, w), np.int32)
+    bad = np.zeros((h, 2), np.int64)
+    given = np.zeros((1, 1), np.float32) if alpha is None else np.ascontiguousarray(alpha, np.float32)
+    with threads_for(fragments.prim.size):
+        _resolve(fragments.prim, fragments.depth, rgb,
+                 np.ascontiguousarray(face_object, np.int32),
+                 np.asarray(background, np.float32), given, alpha is not None, image,
+                 alpha_out, depth, obj, bad)
+    n_bad, n_bad_depth = (int(x) for x in bad.sum(axis=0))
+    return Resolved(image, alpha_out, depth, obj, n_bad, n_bad_depth)
 
 
 def resolve(fragments, rgb: np.ndarray, face_object: np.ndarray, background, alpha=None):
@@ -42,7 +129,7 @@ def resolve(fragments, rgb: np.ndarray, face_object: np.ndarray, background, alp
     fragments : FragmentBuffer
         ``prim`` and ``depth`` (H, W, S).
     rgb : (H, W, 3) float32
-        Shaded colour averaged over samples, uncovered samples contributing 0.
+        Shaded colour averaged over samples, uncovered samples contributing 0; left as it is.
     face_object : (nf,) int32
     background : (3,) float
     alpha : (H, W) float, optional
@@ -60,18 +147,7 @@ def resolve(fragments, rgb: np.ndarray, face_object: np.ndarray, background, alp
     object_id : (H, W) int32
         Object seen by the first sample; -1 for background.
     """
-    h, w, _ = fragments.prim.shape
-    image = np.empty((h, w, 3), np.float32)
-    alpha_out = np.empty((h, w), np.float32)
-    depth = np.empty((h, w), np.float32)
-    obj = np.empty((h, w), np.int32)
-    given = np.zeros((1, 1), np.float32) if alpha is None else np.ascontiguousarray(alpha, np.float32)
-    with threads_for(fragments.prim.size):
-        _resolve(fragments.prim, fragments.depth, np.ascontiguousarray(rgb, np.float32),
-                 np.ascontiguousarray(face_object, np.int32),
-                 np.asarray(background, np.float32), given, alpha is not None, image,
-                 alpha_out, depth, obj)
-    return image, alpha_out, depth, obj
+    return resolve_frame(fragments, rgb, face_object, background, alpha)[:4]
 
 
 @njit(cache=True, parallel=True)

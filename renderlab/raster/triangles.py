@@ -281,7 +281,7 @@ def fragments_at_points(tris: TriangleList, tri: np.ndarray, px: np.ndarray, py:
 
 
 def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None = None,
-                       lists=None, *, reuse_ids: bool = False) -> FragmentBuffer:
+                       lists=None, *, reuse_ids: bool = False, out=None) -> FragmentBuffer:
     """FragmentBuffer from the visible triangle of every sample.
 
     Parameters
@@ -297,6 +297,10 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
         ``ids`` is the caller's scratch: when it is C-contiguous int32 its storage becomes
         ``prim`` (overwritten in place; each sample's id is read before its face is
         written), which saves a fresh (H, W, S) allocation and its first-touch page faults.
+    out : (prim, depth, bary), optional
+        C-contiguous (H, W, S) int32, (H, W, S) float32 and (H, W, S, 2) float32 arrays to
+        write into (the A-buffer's compositing: one layer of its stacked buffers); they
+        become the FragmentBuffer's. Not with ``reuse_ids``.
 
     Returns
     -------
@@ -305,13 +309,23 @@ def fragments_from_ids(tris: TriangleList, ids: np.ndarray, stats: dict | None =
         face, perspective-correct.
     """
     h, w, s = ids.shape
-    if reuse_ids and ids.dtype == np.int32 and ids.flags.c_contiguous and ids.flags.writeable:
+    if out is not None:
+        ids = np.ascontiguousarray(ids, np.int32)
+        prim, zout, bout = out
+        if not (prim.shape == ids.shape and zout.shape == ids.shape
+                and bout.shape == ids.shape + (2,) and prim.dtype == np.int32
+                and zout.dtype == np.float32 and bout.dtype == np.float32
+                and all(a.flags.c_contiguous for a in out)):
+            raise ValueError("fragments_from_ids: out must be C-contiguous (H, W, S) int32, "
+                             "(H, W, S) float32 and (H, W, S, 2) float32 arrays")
+    elif reuse_ids and ids.dtype == np.int32 and ids.flags.c_contiguous and ids.flags.writeable:
         prim = ids
     else:
         ids = np.ascontiguousarray(ids, np.int32)
         prim = np.empty((h, w, s), np.int32)
-    zout = np.empty((h, w, s), np.float32)
-    bout = np.empty((h, w, s, 2), np.float32)
+    if out is None:
+        zout = np.empty((h, w, s), np.float32)
+        bout = np.empty((h, w, s, 2), np.float32)
     m = len(tris)
     if m and m * _NSETUP <= 2 * ids.size:
         # set-up rows at most about the size of the outputs (19 float64 per triangle): the

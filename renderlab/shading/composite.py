@@ -31,6 +31,7 @@ from numba import njit, prange
 from renderlab.raster.fragment_lists import FragmentLists, sample_order
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.triangles import fragments_at_points, fragments_from_ids
+from renderlab.scratch import POOL
 
 __all__ = ["composite", "layer_ids"]
 
@@ -164,7 +165,7 @@ def _add_between(lists, between, geometry, camera, materials, lights, specular, 
     alpha.reshape(-1)[:] = acc
 
 
-def layer_ids(fragments, tri_alpha: np.ndarray):
+def layer_ids(fragments, tri_alpha: np.ndarray, *, take=None):
     """Front-to-back layers of every sample, up to the first opaque fragment.
 
     Parameters
@@ -173,6 +174,9 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
         With ``lists`` (from :func:`renderlab.visibility.abuffer.abuffer`).
     tri_alpha : (m,) float64
         Opacity of every screen triangle (``TriangleList`` order), in [0, 1].
+    take : callable, optional
+        ``take(shape, dtype)`` gives the buffers (the compositing's scratch leases);
+        default ``np.empty``.
 
     Returns
     -------
@@ -181,6 +185,7 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     weight : (L, H, W, S) float64
         Its compositing weight ``T_k * a_k``.
     """
+    take = np.empty if take is None else take
     lists = _lists_of(fragments)
     h, w, S = lists.height, lists.width, lists.samples
     offsets = np.ascontiguousarray(lists.tris.offsets, np.float64)
@@ -188,15 +193,59 @@ def layer_ids(fragments, tri_alpha: np.ndarray):
     tri_alpha = np.ascontiguousarray(tri_alpha, np.float64)
     args = (lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef, tri_alpha,
             offsets, w, h, maxlen)
-    nl = np.zeros((h, w, S), np.int32)
+    L = 0
     if maxlen:  # first pass: how many layers
+        nl = take((h, w, S), np.int32)  # every sample's count is written
         _walk_layers(*args, nl, np.empty((0, 1, 1, 1), np.int32), np.empty((0, 1, 1, 1)))
-    L = int(nl.max()) if nl.size else 0
-    ids = np.empty((L, h, w, S), np.int32)
-    weight = np.empty((L, h, w, S), np.float64)
+        L = int(nl.max()) if nl.size else 0
+        nl_pass = nl
+    else:
+        nl_pass = np.zeros((0, 0, 0), np.int32)
+    ids = take((L, h, w, S), np.int32)
+    weight = take((L, h, w, S), np.float64)
     if L:
-        _walk_layers(*args, nl, ids, weight)
+        _walk_layers(*args, nl_pass, ids, weight)
     return ids, weight
+
+
+def _composite_layers(fragments, lists, tri_alpha, geometry, camera, materials, lights,
+                      specular, shade, stats, take):
+    """:func:`composite`'s work, its full-size temporaries from ``take(shape, dtype)``;
+    returns new rgb (H, W, 3) float32 and alpha (H, W) float32 arrays."""
+    tris = lists.tris
+    ids, weight = layer_ids(fragments, tri_alpha, take=take)
+    L = ids.shape[0]
+    h, w, S = lists.height, lists.width, lists.samples
+    exact = between = None
+    if lists.frag_area is not None:
+        exact, between = _exact(lists, tri_alpha, ids, weight)
+    rgb = np.zeros((h, w, 3), np.float32)
+    alpha = np.zeros((h, w), np.float32)
+    if L:
+        prim = take((L, h, w, S), np.int32)
+        depth = take((L, h, w, S), np.float32)
+        bary = take((L, h, w, S, 2), np.float32)
+        for k in range(L):  # one compiled pass per layer, into its slice of the stack
+            fragments_from_ids(tris, ids[k], out=(prim[k], depth[k], bary[k]))
+        stacked = FragmentBuffer(prim=prim.reshape(L * h, w * S, 1),
+                                 depth=depth.reshape(L * h, w * S, 1),
+                                 bary=bary.reshape(L * h, w * S, 1, 2),
+                                 offsets=np.array([[0.5, 0.5]]))
+        shade_stats = {}
+        col = shade(stacked, geometry, camera, materials, lights, specular, stats=shade_stats)
+        col = np.ascontiguousarray(col, np.float32).reshape(L, h, w, S, 3)
+        _accumulate(col, weight, rgb, alpha)
+        if stats is not None:
+            stats.update(shade_stats)
+    if between is not None and len(between[0]):
+        _add_between(lists, between, geometry, camera, materials, lights, specular, shade,
+                     rgb, alpha)
+    if stats is not None and exact is not None:
+        stats.update(exact)
+    if stats is not None:
+        stats["composite_layers"] = int(L)
+        stats["samples_composited"] = int(np.count_nonzero(ids >= 0))
+    return rgb, alpha
 
 
 def composite(fragments, geometry, camera, materials, lights, specular="phong",
@@ -239,39 +288,18 @@ def composite(fragments, geometry, camera, materials, lights, specular="phong",
     face_alpha = _face_alpha(lists, geometry, materials)
     tris = lists.tris
     tri_alpha = face_alpha[tris.face] if len(tris) else np.empty(0)
-    ids, weight = layer_ids(fragments, tri_alpha)
-    L = ids.shape[0]
-    h, w, S = lists.height, lists.width, lists.samples
-    exact = between = None
-    if lists.frag_area is not None:
-        exact, between = _exact(lists, tri_alpha, ids, weight)
-    rgb = np.zeros((h, w, 3), np.float32)
-    alpha = np.zeros((h, w), np.float32)
-    if L:
-        prim = np.empty((L, h, w, S), np.int32)
-        depth = np.empty((L, h, w, S), np.float32)
-        bary = np.empty((L, h, w, S, 2), np.float32)
-        for k in range(L):  # one compiled pass per layer
-            fb = fragments_from_ids(tris, ids[k])
-            prim[k], depth[k], bary[k] = fb.prim, fb.depth, fb.bary
-        stacked = FragmentBuffer(prim=prim.reshape(L * h, w * S, 1),
-                                 depth=depth.reshape(L * h, w * S, 1),
-                                 bary=bary.reshape(L * h, w * S, 1, 2),
-                                 offsets=np.array([[0.5, 0.5]]))
-        shade_stats = {}
-        col = shade(stacked, geometry, camera, materials, lights, specular, stats=shade_stats)
-        col = np.ascontiguousarray(col, np.float32).reshape(L, h, w, S, 3)
-        _accumulate(col, weight, rgb, alpha)
-        if stats is not None:
-            stats.update(shade_stats)
-    if between is not None and len(between[0]):
-        _add_between(lists, between, geometry, camera, materials, lights, specular, shade,
-                     rgb, alpha)
-    if stats is not None and exact is not None:
-        stats.update(exact)
-    if stats is not None:
-        stats["composite_layers"] = int(L)
-        stats["samples_composited"] = int(np.count_nonzero(ids >= 0))
+    leased: list = []
+
+    def take(shape, dtype):
+        a = POOL.take(shape, dtype)
+        leased.append(a)
+        return a
+
+    try:  # every leased buffer stays inside this call: back to the pool at its end
+        rgb, alpha = _composite_layers(fragments, lists, tri_alpha, geometry, camera,
+                                       materials, lights, specular, shade, stats, take)
+    finally:
+        POOL.give(*leased)
     return rgb, alpha
 
 

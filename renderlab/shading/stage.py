@@ -9,11 +9,14 @@ every layer.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.registry import SHADING
 from renderlab.shading.composite import composite
+from renderlab.shading.emission import add_emission
 
 __all__ = ["shade"]
 
@@ -46,11 +49,10 @@ def _with_emission(shade_buffer):
     shading methods return them)."""
     def shade_emitting(frags, geometry, camera, materials, lights, specular, *, stats):
         rgb = shade_buffer(frags, geometry, camera, materials, lights, specular, stats=stats)
-        prim = frags.prim
-        seen = prim >= 0
-        own = np.zeros(prim.shape + (3,))
-        own[seen] = materials.emission[np.asarray(geometry.face_material)[prim[seen]]]
-        return (rgb + own.mean(axis=2)).astype(np.float32)
+        # over the shaded buffer when nothing but this frame holds it (getrefcount's
+        # argument and the name rgb): the methods return a new array each call
+        return add_emission(rgb, frags.prim, geometry.face_material, materials.emission,
+                            in_place=sys.getrefcount(rgb) <= 2)
     return shade_emitting
 
 
