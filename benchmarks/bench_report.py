@@ -155,13 +155,16 @@ class Printer:
             if not s or not s["points"]:
                 continue
             rows = [[f"{p['x']:,}", _f(p["render_ms"]), _f(p["whole_ms"]),
-                     _f(p["visibility_ms"]), _f(p["shading_ms"])] for p in s["points"]]
+                     _f(p["visibility_ms"]), _f(p["shading_ms"]), _f(p.get("composite_ms"))]
+                    for p in s["points"]]
             footer = [f"log-log slope: render {_f(s['slope_render'], '{:.2f}')}, whole "
                       f"{_f(s['slope_whole'], '{:.2f}')}, visibility "
                       f"{_f(s['slope_visibility'], '{:.2f}')}, shading "
-                      f"{_f(s['slope_shading'], '{:.2f}')} (1.0 = linear in {label})"]
+                      f"{_f(s['slope_shading'], '{:.2f}')}, composite "
+                      f"{_f(s.get('slope_composite'), '{:.2f}')} (1.0 = linear in {label})"]
             self.table(f"Scaling with {label} (depth buffer + Phong)",
-                       [label, "render ms", "whole ms", "vis ms", "shade ms"], rows, footer)
+                       [label, "render ms", "whole ms", "vis ms", "shade ms", "composite ms"],
+                       rows, footer)
 
     def _memory(self, cases, goal):
         rows = []

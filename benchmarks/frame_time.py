@@ -14,8 +14,10 @@ Sections (all at 1024x1024 unless said):
   targets' times, the ratio to the faster, both covered pixel counts and the ratio to the
   frame's physical limit (``benchmarks/physical_limit.py``, the machine measured in the
   same run) are printed, or "llvmpipe not available (reason)"; no remembered figure, ever;
-* scaling: UV spheres of 10k..1M triangles, and the 20k sphere at 256^2..2048^2, with the
-  log-log slope (``np.polyfit`` on the logs) of time against triangles and pixels;
+* scaling: UV spheres of 10k..1M triangles, and the 20k sphere at 256^2..2048^2 (and
+  4096^2 with ``--pixels-4096``: about 1.7 GB peak RSS at one sample, a few seconds a
+  render), with the log-log slope (``np.polyfit`` on the logs) of time against triangles
+  and pixels, per stage (visibility, shading, composite) and of the whole render;
 * memory: every case's peak RSS beside its mesh and frame-buffer bytes; and, for the 1M
   spheres (the 20k one with ``--quick``), a probe (``bench_child.memory_probe``) that
   separates what renderlab's runtime holds before the scene (Python, numba, LLVM and the
@@ -27,6 +29,7 @@ Writes ``bench/results.json`` (atomically; ``bench/`` is machine output, gitigno
 prints tables (rich on a terminal, plain lines when piped). Asserts nothing.
 
     python -m benchmarks.frame_time [--quick] [--rounds N] [--timeout S] [--only SECTION]
+                                    [--pixels-4096]
 
 Environment: ``BENCH_QUICK=1`` (methods on the 20k sphere only, short scaling, 1 round,
 no cold start: 15 cases, about a minute on an idle machine), ``BENCH_ROUNDS``,
@@ -52,6 +55,8 @@ SECTIONS = ("methods", "scaling", "memory", "cold_start")
 
 TRIANGLES = (10_000, 30_000, 100_000, 300_000, 1_000_000)
 PIXELS = (256, 512, 1024, 2048)
+#: Added by ``--pixels-4096`` (BENCH_4096=1).
+BIG_PIXELS = (4096,)
 QUICK_TRIANGLES = (10_000, 30_000, 100_000)
 QUICK_PIXELS = (256, 512, 1024)
 #: The memory goal: peak RSS of the 1M sphere at most this times mesh + frame buffers.
@@ -71,7 +76,7 @@ def _key(case) -> tuple:
             case["triangles"], case.get("probe"))
 
 
-def plan_cases(quick: bool, rounds: int, sections) -> list[dict]:
+def plan_cases(quick: bool, rounds: int, sections, big: bool = False) -> list[dict]:
     """The cases, each once (a case two sections share runs once)."""
     from renderlab.registry import SHADING, VISIBILITY
 
@@ -89,7 +94,7 @@ def plan_cases(quick: bool, rounds: int, sections) -> list[dict]:
         for t in QUICK_TRIANGLES if quick else TRIANGLES:
             cases.append(_case("uv-sphere", triangles=t, rounds=rounds,
                                section="scaling-triangles"))
-        for p in QUICK_PIXELS if quick else PIXELS:
+        for p in (QUICK_PIXELS if quick else PIXELS) + (BIG_PIXELS if big else ()):
             cases.append(_case("sphere-20k", size=p, rounds=rounds, section="scaling-pixels"))
     if "memory" in sections:
         probes = ((("sphere-20k", None),) if quick
@@ -198,13 +203,17 @@ def scaling(results: list[dict]) -> dict:
         out[name] = {"points": [{"x": r[x], "render_ms": r["render_ms"],
                                  "whole_ms": r["whole_ms"],
                                  "visibility_ms": r["stages_ms"].get("visibility"),
-                                 "shading_ms": r["stages_ms"].get("shading")} for r in rows],
+                                 "shading_ms": r["stages_ms"].get("shading"),
+                                 "composite_ms": r["stages_ms"].get("composite")}
+                                for r in rows],
                      "slope_render": slope(xs, [r["render_ms"] for r in rows]),
                      "slope_whole": slope(xs, [r["whole_ms"] for r in rows]),
                      "slope_visibility": slope(xs, [r["stages_ms"].get("visibility")
                                                     for r in rows]),
                      "slope_shading": slope(xs, [r["stages_ms"].get("shading")
-                                                 for r in rows])}
+                                                 for r in rows]),
+                     "slope_composite": slope(xs, [r["stages_ms"].get("composite")
+                                                   for r in rows])}
     return out
 
 
@@ -248,6 +257,9 @@ def main(argv=None) -> int:
                     or None, help="seconds per case (default 150, quick 60)")
     ap.add_argument("--only", choices=SECTIONS, action="append",
                     help="run only these sections (repeatable)")
+    ap.add_argument("--pixels-4096", action="store_true",
+                    default=os.environ.get("BENCH_4096") not in (None, "", "0"),
+                    help="the pixel scaling also at 4096^2 (about 1.7 GB; BENCH_4096=1)")
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
     rounds = args.rounds or (1 if args.quick else 7)
@@ -258,7 +270,7 @@ def main(argv=None) -> int:
     from renderlab.io.atomic import write_text_atomic
 
     printer = Printer()
-    cases = plan_cases(args.quick, rounds, sections)
+    cases = plan_cases(args.quick, rounds, sections, args.pixels_4096)
     printer.note(f"make bench: {len(cases)} cases, each in a fresh process; median of "
                  f"{rounds} round(s) after a first render; timeout {timeout:g} s per case"
                  + (" (BENCH_QUICK)" if args.quick else ""))

@@ -53,6 +53,12 @@ def child(size: int, rounds: int) -> dict:
         del r
     out = {k: 1e3 * statistics.median(v) for k, v in stages.items()}
     out["minor_faults"] = statistics.median(faults)
+    try:
+        with open("/proc/self/status") as fh:
+            out["peak_rss_mb"] = next(int(ln.split()[1]) / 1024 for ln in fh
+                                      if ln.startswith("VmHWM"))
+    except (OSError, StopIteration):
+        pass
     return out
 
 
@@ -112,10 +118,11 @@ def main(argv=None) -> int:
         stages = [s for s in ("visibility", "shading", "composite", "depth_cue", "total")
                   if any(s in r for r in rows.values())]
         print(f"{name} ({trees[name]})")
-        print("  size    " + "".join(f"{s:>12s}" for s in stages) + "   faults")
+        print("  size    " + "".join(f"{s:>12s}" for s in stages) + "   faults  peak MB")
         for size, r in rows.items():
             print(f"  {size:5d}^2 " + "".join(f"{r.get(s, float('nan')):12.1f}" for s in stages)
-                  + f"   {r.get('minor_faults', float('nan')):6.0f}")
+                  + f"   {r.get('minor_faults', float('nan')):6.0f}"
+                  + f"  {r.get('peak_rss_mb', float('nan')):7.0f}")
         px = [s * s for s in rows]
         sl = {s: slope(px, [r.get(s) for r in rows.values()]) for s in stages}
         doc["slopes"][name] = sl

@@ -5,14 +5,22 @@ the kernel and returns them at ``free``; every render at 2048^2 and above then p
 first touch (page faults and zeroing) of each full-size temporary again. A buffer leased
 from :data:`POOL` comes back warm from an earlier render of the same shape.
 
-Only buffers that never leave the render are leased: a leased array is the lessee's until
-the ``with`` block ends and then goes back to the pool, to be overwritten by the next
-render; anything returned to a caller (images, the FragmentBuffer) is allocated fresh.
+Two ways out of the pool:
+
+* :meth:`ScratchPool.lease` for buffers that never leave the render: the lessee's until
+  the ``with`` block ends, then back to the pool, to be overwritten by the next render;
+* :meth:`ScratchPool.lend` for buffers that are returned to the caller (the Result's
+  images, the FragmentBuffer): the memory goes back to the pool only when the last array
+  using it is garbage (a view or a ``np.asarray`` of it keeps it), so a Result someone
+  holds is never overwritten; a render after the previous Result was dropped reuses its
+  pages.
 """
 
 from __future__ import annotations
 
+import ctypes
 import threading
+import weakref
 from collections import OrderedDict
 from contextlib import contextmanager
 
@@ -37,7 +45,9 @@ class ScratchPool:
         self.max_bytes = int(max_bytes)
         self._free: OrderedDict = OrderedDict()  # (shape, dtype str) -> list of arrays
         self._held = 0
-        self._lock = threading.Lock()
+        # re-entrant: a lent buffer can come back from a garbage collection that runs
+        # while this thread is inside take or give
+        self._lock = threading.RLock()
 
     @property
     def held_bytes(self) -> int:
@@ -74,6 +84,20 @@ class ScratchPool:
                 self._held -= free.pop(0).nbytes
                 if not free:
                     del self._free[key]
+
+    def lend(self, shape, dtype) -> np.ndarray:
+        """An uninitialized C-contiguous array that may leave the render.
+
+        Its memory returns to the pool when no array using it is left: the array is a view
+        of a holder object (``np.frombuffer`` over a ctypes view of the pooled buffer) that
+        every view of it keeps alive, and the holder's finalizer gives the buffer back.
+        """
+        storage = self.take(shape, dtype)
+        if storage.nbytes < MIN_BYTES or storage.nbytes > self.max_bytes:
+            return storage
+        holder = (ctypes.c_byte * storage.nbytes).from_buffer(storage.reshape(-1).view(np.uint8))
+        weakref.finalize(holder, self.give, storage)
+        return np.frombuffer(holder, storage.dtype).reshape(storage.shape)
 
     @contextmanager
     def lease(self, *specs):

@@ -35,3 +35,19 @@ def test_limit_drops_the_least_recently_returned():
     small = pool.take((16,), np.uint8)
     pool.give(small)                                # below MIN_BYTES: not kept
     assert pool.held_bytes == 0
+
+
+def test_a_lent_buffer_comes_back_only_when_no_array_uses_it():
+    pool = ScratchPool(64 * MIN_BYTES)
+    a = pool.lend((512, 1024), np.float32)
+    a[:] = 1.0
+    view = a[3:9, 5]
+    del a
+    assert pool.held_bytes == 0                  # the view still uses the memory
+    again = pool.lend((512, 1024), np.float32)   # so this is other memory
+    assert not np.shares_memory(again, view)
+    again[:] = 2.0
+    np.testing.assert_array_equal(view, 1.0)
+    nbytes = again.nbytes
+    del view
+    assert pool.held_bytes == nbytes

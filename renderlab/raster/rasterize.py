@@ -53,6 +53,7 @@ from renderlab._threads import threads_for
 from renderlab.raster.core import edge_inside, edge_setup, plane_depth, triangle_setup
 from renderlab.raster.fragments import FragmentBuffer
 from renderlab.raster.setup import CLIP, DRAW, ScreenTriangles, prepare, triangle_bbox
+from renderlab.scratch import POOL
 from renderlab.tolerances import TOL
 
 __all__ = ["rasterize", "draw_faces", "coverage_counts", "fill_bins", "raster_bands",
@@ -389,9 +390,11 @@ def _run(tris: ScreenTriangles, mode: int):
     s = len(tris.offsets)
     with threads_for(len(tris.status)):
         band_ptr, items = _bins(tris)
-    prim = np.empty((h, w, s), np.int32)
-    depth = np.empty((h, w, s), np.float32)
-    bary = np.empty((h, w, s, 2), np.float32)
+    # lent (renderlab.scratch): the FragmentBuffer leaves in the Result, and its pages come
+    # back warm for a later render once that is dropped
+    prim = POOL.lend((h, w, s), np.int32)
+    depth = POOL.lend((h, w, s), np.float32)
+    bary = POOL.lend((h, w, s, 2), np.float32)
     counters = np.zeros((tris.nbands, 3), np.int64)
     if h * w * s:
         with threads_for(h * w * s + len(items)):

@@ -3,7 +3,8 @@
 One compiled pass over the samples writes all four per-pixel images and counts what the
 pipeline's output guard counts (:func:`nonfinite_counts`), so the guard needs no pass of
 its own; the colour can be written over the shading stage's own buffer (``out``), which
-saves a fresh (H, W, 3) allocation per render (first-touch page faults on large images).
+saves a fresh (H, W, 3) allocation per render (first-touch page faults on large images);
+the other three come from :data:`renderlab.scratch.POOL` (``lend``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from renderlab._threads import threads_for
+from renderlab.scratch import POOL
 
 __all__ = ["resolve", "resolve_frame", "Resolved", "nonfinite_counts"]
 
@@ -107,9 +109,10 @@ def resolve_frame(fragments, rgb: np.ndarray, face_object: np.ndarray, backgroun
     h, w, _ = fragments.prim.shape
     rgb = np.ascontiguousarray(rgb, np.float32)
     image = rgb if out and _writable_over(rgb, h, w) else np.empty((h, w, 3), np.float32)
-    alpha_out = np.empty((h, w), np.float32)
-    depth = np.empty((h, w), np.float32)
-    obj = np.empty((h, w), np.int32)
+    # lent: they leave in the Result, and their pages come back warm once it is dropped
+    alpha_out = POOL.lend((h, w), np.float32)
+    depth = POOL.lend((h, w), np.float32)
+    obj = POOL.lend((h, w), np.int32)
     bad = np.zeros((h, 2), np.int64)
     given = np.zeros((1, 1), np.float32) if alpha is None else np.ascontiguousarray(alpha, np.float32)
     with threads_for(fragments.prim.size):
