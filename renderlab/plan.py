@@ -293,17 +293,17 @@ def _names(xs, limit=6) -> str:
 # tables and the libraries (about 250 MB) are not counted: they do not grow with the image.
 _FRAGMENTS = 16      # FragmentBuffer: prim int32 4 + depth float32 4 + bary 2 x float32 8 /sample
 _RGB = 12            # (H, W, 3) float32 shaded colour /pixel
-_RESOLVED = 24       # resolve: image 12 + alpha 4 + depth 4 + object id 4 /pixel
+_RESOLVED = 24       # resolve: image 12 (written over the shading's colour) + alpha 4 +
+#                      depth 4 + object id 4 /pixel
 _FINITE = 5          # pipeline._refuse_nonfinite: isfinite (H, W, 3) bool 3 + reductions 2
-_DEPTH_CUE = 80      # apply_depth_cue: float64 image 24 + factor 8 + two float64 temporaries 48
 _BY_OBJECT = 6       # shading, several methods: mask 1 + covered ids 4 + compare 1 /sample,
 #                      plus 4 per character of the longest method name (numpy str array)
 _LIST_PIXEL = 40     # A-buffer build: counts, start, cursor, new start, kept, int64 /pixel
 _LIST_FRAGMENT = 48  # build (tri 4, z 8, mask 8) + keep 1 + compacted copy 20 + face 4, rounded
 _AREA = 8            # coverage: exact, frag_area float64 /fragment
 _LIST_KEPT = (8, 24)  # what stays: pixel_start 8 /pixel; tri, face 4 + 4, z 8, mask 8 /fragment
-_LAYER = 56          # composite, per layer and sample: ids 4 + weight 8 + stacked prim, depth,
-#                      bary 16 + colour 12 + one layer's fragments_from_ids 16
+_LAYER = 40          # composite, per layer and sample: ids 4 + weight 8 + stacked prim, depth,
+#                      bary 16 (each layer's fragments_from_ids writes into them) + colour 12
 _WRITE = {"png": 7, "exr": 1, "tiff_cmyk": 10}  # png: codes 3 + Pillow's 4-byte pixels;
 #   exr: written from the image itself (OpenEXR's chunk buffers); tiff: inks 4 + Pillow 4 +
 #   one separation 1 + its Pillow copy 1
@@ -312,7 +312,8 @@ _SHADOW_SAMPLE = 100  # shadows, per covered sample of the buffer being shaded: 
 #                      visible fraction 8, its flat index 8 (renderlab/shadows/stage.py)
 _SHADOW_PIXEL = 40   # and per pixel: the colour taken out float64 x 3 24, the touched flag 1,
 #                      a one-sample prim int32 4 and its shaded colour float32 x 3 12 (rounded)
-_EMISSION = 24       # emission, per sample of the buffer being shaded: float64 x 3
+_EMISSION = 12       # emission, per pixel of the buffer being shaded: its float32 colour, when
+#                      the shading's own cannot be written over
 _FIXED = 48 << 20    # not per pixel: bands of rows converted at a time (inks, float64 sRGB),
 #                      encoder and chunk buffers, the kernels' per-thread scratch
 # explain (renderlab/explain/) renders the scene again with recording on and keeps that result
@@ -410,15 +411,16 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     lists also hold the fragments between the samples; counted in the shading stage too, an
     overestimate there), whose fragments also hold their area, float64 8 bytes.
     Its shading stage (the peak with transparency)
-    holds, besides those, the sample ids 4 bytes/sample, per layer and sample 56 bytes (ids
-    int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12, one layer's
-    fragments 16; plus the object-id terms when objects use several shading methods), and
+    holds, besides those, the sample ids 4 bytes/sample, per layer and sample 40 bytes (ids
+    int32 4, weight float64 8, the stacked fragments 16, colour float32 x 3 12; plus the
+    object-id terms when objects use several shading methods), and
     the composited colour and alpha 12 + 4 bytes/pixel. With shadows or ambient occlusion
     the shading stage also holds, for the buffer it shades (one layer at a time), 100
     bytes per sample and 40 per pixel (``_SHADOW_SAMPLE``, ``_SHADOW_PIXEL``); the BVH and
     the shadow maps are not counted here (the maps are checked against memory on their
-    own, :func:`renderlab.shadows.stage.check_map_memory`). A material's emission adds 24
-    bytes per sample there (``_EMISSION``).
+    own, :func:`renderlab.shadows.stage.check_map_memory`). A material's emission adds 12
+    bytes per pixel there (``_EMISSION``). The resolve writes the image over the shading's
+    colour, and the depth cue works in place.
     """
     w, h, S = scene.image.width, scene.image.height, scene.render.samples
     P = w * h
@@ -445,11 +447,11 @@ def estimate_memory(scene, visibility_run: str, object_shading) -> MemoryEstimat
     if _shadowed(scene):  # one buffer (one layer) at a time
         shading += _SHADOW_SAMPLE * N + _SHADOW_PIXEL * P
     if any(max(m.emission) > 0 for m in scene.materials.values()):
-        shading += _EMISSION * N
+        shading += _EMISSION * P
     stages = {"visibility": frags + ids + built, "shading": shading,
-              "composite": held + (_RGB + _RESOLVED + _FINITE + 4 * bool(layers)) * P}
-    if scene.render.depth_cue is not None:
-        stages["depth_cue"] = held + (_RGB + _RESOLVED + _DEPTH_CUE) * P
+              "composite": held + (_RESOLVED + _FINITE + 4 * bool(layers)) * P}
+    if scene.render.depth_cue is not None:  # in place
+        stages["depth_cue"] = held + _RESOLVED * P
     writing = max((_WRITE.get(f, 0) for f in scene.output.formats), default=0)
     stages["write"] = held + (_RESOLVED + writing) * P
     stages = {k: v + _FIXED for k, v in stages.items()}

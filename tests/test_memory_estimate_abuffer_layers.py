@@ -34,13 +34,13 @@ def test_abuffer_estimate_is_the_documented_sum():
     fragment = 4 + 4 + 2 * 4                    # prim int32, depth float32, 2 bary float32
     list_pixel = 8                              # pixel_start int64
     list_layer = 4 + 4 + 8 + 8                  # tri int32, face int32, z float64, mask uint64
-    composite_layer = 4 + 8 + 16 + 12 + 16      # ids, weight, stacked fragments, colour, one
-    #                                             layer's fragments, per layer and sample
+    composite_layer = 4 + 8 + 16 + 12           # ids, weight, stacked fragments, colour, per
+    #                                             layer and sample
     shading = (fragment * N + (list_pixel + list_layer * layers) * P + 4 * N
                + composite_layer * layers * N + (12 + 4) * P + (48 << 20))
     assert memory.layers == layers
     assert memory.stage == "shading" and memory.stages["shading"] == shading
-    assert memory.bytes == shading and round(shading / 1e9, 2) == 1.46
+    assert memory.bytes == shading and round(shading / 1e9, 2) == 1.12
 
 
 def test_each_transparent_object_adds_two_layers_to_the_estimate():
@@ -49,4 +49,4 @@ def test_each_transparent_object_adds_two_layers_to_the_estimate():
     lists = [make_plan(scene_from_dict(d)).memory for d in (opaque, data)]
     assert [m.layers for m in lists] == [1, 5]
     per_layer = (lists[1].stages["shading"] - lists[0].stages["shading"]) / 4
-    assert per_layer == (4 + 4 + 8 + 8) * 64 * 64 + (4 + 8 + 16 + 12 + 16) * 64 * 64 * 4
+    assert per_layer == (4 + 4 + 8 + 8) * 64 * 64 + (4 + 8 + 16 + 12) * 64 * 64 * 4
