@@ -96,7 +96,7 @@ class ScratchPool:
         if storage.nbytes < MIN_BYTES or storage.nbytes > self.max_bytes:
             return storage
         holder = (ctypes.c_byte * storage.nbytes).from_buffer(storage.reshape(-1).view(np.uint8))
-        weakref.finalize(holder, self.give, storage)
+        weakref.finalize(holder, self.give, storage).atexit = False
         return np.frombuffer(holder, storage.dtype).reshape(storage.shape)
 
     @contextmanager

@@ -51,8 +51,9 @@ def _with_emission(shade_buffer):
         rgb = shade_buffer(frags, geometry, camera, materials, lights, specular, stats=stats)
         # over the shaded buffer when nothing but this frame holds it (getrefcount's
         # argument and the name rgb): the methods return a new array each call
+        mine = sys.getrefcount(rgb) <= 2
         return add_emission(rgb, frags.prim, geometry.face_material, materials.emission,
-                            in_place=sys.getrefcount(rgb) <= 2)
+                            in_place=mine)
     return shade_emitting
 
 
