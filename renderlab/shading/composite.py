@@ -194,17 +194,14 @@ def layer_ids(fragments, tri_alpha: np.ndarray, *, take=None):
     args = (lists.pixel_start, lists.frag_tri, lists.frag_mask, lists.coef, tri_alpha,
             offsets, w, h, maxlen)
     L = 0
-    if maxlen:  # first pass: how many layers
-        nl = take((h, w, S), np.int32)  # every sample's count is written
+    if maxlen:  # first pass: how many layers (every sample's count is written)
+        nl = take((h, w, S), np.int32)
         _walk_layers(*args, nl, np.empty((0, 1, 1, 1), np.int32), np.empty((0, 1, 1, 1)))
         L = int(nl.max()) if nl.size else 0
-        nl_pass = nl
-    else:
-        nl_pass = np.zeros((0, 0, 0), np.int32)
     ids = take((L, h, w, S), np.int32)
     weight = take((L, h, w, S), np.float64)
     if L:
-        _walk_layers(*args, nl_pass, ids, weight)
+        _walk_layers(*args, nl, ids, weight)
     return ids, weight
 
 
