@@ -185,13 +185,16 @@ def _groups(root: Path | None) -> tuple[list, list]:
     named = {}
     last = []
     for vis in VISIBILITY.names():
+        # the group beside the first leaves Phong, which the first is compiling, to the end
+        now = [sh for sh in shadings if vis != _ORDER[0] or sh != "phong"]
         group = [(f"{vis} x {sh}, samples {s}", "case",
                   dict(visibility=vis, shading=sh, samples=s))
-                 for sh in shadings for s in (1, 4) if vis != "zbuffer"]
+                 for sh in now for s in (1, 4) if vis != "zbuffer"]
         if vis != "zbuffer":
             group.append((f"{vis}, near-plane clipping", "step", ("_near_plane", vis)))
-            last += [(f"{vis} x fast_phong, samples {s}", "case",
-                      dict(visibility=vis, shading="fast_phong", samples=s)) for s in (1, 4)]
+            last += [(f"{vis} x {sh}, samples {s}", "case",
+                      dict(visibility=vis, shading=sh, samples=s))
+                     for sh in ("fast_phong", "phong") if sh not in now for s in (1, 4)]
         if vis == "abuffer":
             group += [(f"abuffer x {sh}, transparent, samples {s}", "case",
                        dict(visibility="abuffer", shading=sh, samples=s, transparent=True))

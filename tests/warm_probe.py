@@ -59,7 +59,7 @@ def lab(out: Path) -> int:
     import os
 
     os.chdir(ROOT)                      # scene ids are paths from the lab's folder
-    session = LabSession(SceneRoots([Path("configs")]), out, [],
+    session = LabSession(SceneRoots([Path("configs")]), out, [], worker="processes",
                          reference_roots=[ROOT / "references"])
     try:
         job = session.submit("configs/spheres-shading.yaml", ["render.shading=gouraud"])

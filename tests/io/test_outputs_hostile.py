@@ -291,8 +291,10 @@ def test_memory_estimate_in_plan_and_run_json(tmp_path):
     steps = {s["stage"]: s for s in record["plan"]["steps"]}
     assert steps["memory"]["ran"] and "bytes/pixel" in steps["memory"]["why"]
     memory = record["plan"]["memory"]
-    # zbuffer, one shading method, 1 sample: fragments 16 + colour 12 + resolved 24 + 5
-    assert memory["bytes_per_pixel"] == 57 and memory["bytes"] > 64 * 64 * 57
+    # zbuffer, one shading method, 1 sample, PNG: the peak is the writing, fragments 16 +
+    # resolved 24 (the image written over the shaded colour) + PNG 7 (the composite holds
+    # fragments 16 + resolved 24 + the finite check 5)
+    assert memory["bytes_per_pixel"] == 16 + 24 + 7 and memory["bytes"] > 64 * 64 * 47
 
 
 def test_memory_estimate_grows_with_samples():
