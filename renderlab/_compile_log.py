@@ -48,10 +48,17 @@ def install() -> bool:
     if not path:
         return False
     if _installed:
-        return True
+        return _installed[0] is not None
+    try:
+        write = _writer(path)
+    except OSError as exc:    # a log nobody can write must not stop the render it watches
+        _installed.append(None)
+        print(f"renderlab: warning: {ENV}={path}: cannot be written ({exc.strerror}); "
+              f"nothing is logged: point it at a file in a writable folder",
+              file=sys.stderr, flush=True)
+        return False
     from numba.core import event
 
-    write = _writer(path)
 
     class _Compiles(event.Listener):
         def on_start(self, ev):

@@ -341,7 +341,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-project", action="store_true",
                     help="skip the project's own scenes, sweeps and explain figures")
     args = ap.parse_args(argv)
-    jobs = max(1, args.jobs)
+    if args.jobs < 1:
+        ap.error(f"--jobs {args.jobs}: give 1 or more processes")
+    jobs = args.jobs
     t0 = time.perf_counter()
     first, groups = _groups(None if args.no_project else _project_root())
     n = len(first) + sum(len(g) for g in groups)

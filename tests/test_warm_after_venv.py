@@ -84,3 +84,14 @@ def test_the_compile_log_sees_a_compile(tmp_path):
     subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=120)
     kinds = [e["event"] for e in _events(log)]
     assert kinds == ["compile"]
+
+
+def test_a_log_that_cannot_be_written_is_one_warning_and_the_render_goes_on(tmp_path):
+    code = ("from renderlab import _compile_log\n"
+            "print(_compile_log.install(), _compile_log.install())\n")
+    env = dict(os.environ, **{ENV: str(tmp_path / "missing" / "log")})
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.split() == ["False", "False"]
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and ENV in lines[0] and "writable folder" in lines[0]
