@@ -950,9 +950,11 @@ def _units() -> list[str]:
         "**References.** The Mitsuba 3 reference (`reference:`) computes the same "
         "quantities: the `textbook` kind evaluates this model itself at each ray's first "
         "hit, so its numbers are the course's with no change of units. Only the "
-        "`physical` kind hands the lights to Mitsuba's own emitters, at pi times these "
-        "intensities (Mitsuba's diffuse surface divides by pi); it needs point lights "
-        "with inverse-square attenuation and has no ambient term.",
+        "path-traced kinds (`physical`, and `direct`, the same stopped at depth 2) hand "
+        "the lights to Mitsuba's own emitters, at pi times these intensities (Mitsuba's "
+        "diffuse surface divides by pi); they need point lights with inverse-square "
+        "attenuation and have no ambient term. An emissive material becomes an area "
+        "emitter of radiance `emission` itself (the camera sees radiance unscaled).",
         "",
     ]
 

@@ -41,7 +41,7 @@ __all__ = [
     "Scene", "Image", "PerspectiveCamera", "OrthographicCamera", "Material", "Transform",
     "Rotation", "SceneObject", "AmbientLight", "PointLight", "DirectionalLight", "AreaLight",
     "RenderSettings", "DepthCue", "Output", "Reference", "Expect", "SHAPE_TYPES",
-    "MAX_IMAGE_SIDE",
+    "MAX_IMAGE_SIDE", "PATH_TRACED_KINDS",
 ]
 
 #: Largest image side accepted unless ``image.max_side`` raises it: a typo such as
@@ -246,7 +246,9 @@ class Material(_Model):
     #: (``render.visibility: abuffer``) renders.
     opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
     #: Light the surface itself sends to the eye, per channel, added to what it reflects
-    #: (a lamp's shade, a screen): the camera sees it, but it lights nothing else.
+    #: (a lamp's shade, a screen): the camera sees it, but it lights nothing else (in the
+    #: ``physical`` and ``direct`` references it is a Mitsuba area emitter, which does
+    #: light the scene, from the front of each face only).
     emission: Color = (0.0, 0.0, 0.0)
 
     @property
@@ -749,16 +751,31 @@ class Reference(_Model):
 
     #: ``textbook``: the course's illumination model on the same triangles, ray cast;
     #: ``analytic``: the same on Mitsuba's exact shapes where a shape has one; ``physical``:
-    #: Mitsuba's path tracer, with shadows and indirect light.
-    kind: Literal["textbook", "analytic", "physical"] = "textbook"
+    #: Mitsuba's path tracer, with shadows and indirect light; ``direct``: the same path
+    #: tracer stopped at depth 2, i.e. direct light with shadows plus the emissive surfaces
+    #: the camera sees (no indirect light; opaque materials only).
+    kind: Literal["textbook", "analytic", "physical", "direct"] = "textbook"
     #: Samples per pixel of the reference render.
     spp: int = Field(256, ge=1, le=1 << 16)
     #: Mitsuba's variant: ``auto`` takes the fast ``llvm_ad_rgb`` where it works here,
     #: else ``scalar_rgb``.
     variant: Literal["auto", "llvm_ad_rgb", "scalar_rgb"] = "auto"
-    #: The longest light path the ``physical`` kind's path tracer follows; the other kinds
-    #: ignore it.
+    #: The longest light path the ``physical`` kind's path tracer follows; ``textbook`` and
+    #: ``analytic`` ignore it, and ``kind: direct`` (always depth 2) refuses it.
     max_depth: int = Field(8, ge=1, le=64, description="path depth for kind: physical")
+
+    @model_validator(mode="after")
+    def _depth_of_direct(self):
+        # set explicitly, a depth with kind direct is a misunderstanding: it would be ignored
+        if self.kind == "direct" and "max_depth" in self.model_fields_set:
+            raise ValueError(f"max_depth: kind direct always traces depth 2 (direct light "
+                             f"only), so max_depth {self.max_depth} would be ignored; remove "
+                             f"reference.max_depth or use kind physical")
+        return self
+
+
+#: The reference kinds Mitsuba's ``path`` integrator renders with its own emitters.
+PATH_TRACED_KINDS = ("physical", "direct")
 
 
 class Expect(_Model):

@@ -92,7 +92,8 @@ def terminator_mask(position, sh_normal, geo_normal, camera, lights, valid=None)
     There the shading normal faces the light but the geometric normal does not (or the
     reverse), both first negated where the viewer sees the geometric surface's back.
     Mitsuba's own BSDFs return 0 there while the course's model lights the pixel, so
-    metrics against ``kind: physical`` references mask them (``mitsuba-reference-notes.md``).
+    metrics against the path-traced references (``kind: physical`` or ``direct``) mask
+    them (``mitsuba-reference-notes.md``).
 
     Parameters
     ----------

@@ -7,8 +7,10 @@ and background, the specular model, ``scene.reference`` (kind, spp, variant, max
 ``render.depth_cue`` when it is set (the reference applies the same
 blend to its own depth; an unset cue adds nothing, so older hashes stay valid), the lights
 that cast shadows when any does (the textbook reference casts shadow rays to them),
-:data:`CONVENTIONS_VERSION` and the mitsuba / drjit versions. It leaves out what only
-renderlab's own render reads (visibility method, shading method, samples, outputs).
+for the path-traced kinds whether emissive materials become Mitsuba emitters (only when
+some material glows), :data:`CONVENTIONS_VERSION` and the mitsuba / drjit versions. It
+leaves out what only renderlab's own render reads (visibility method, shading method,
+samples, outputs).
 
 A reference folder holds ``reference.exr`` (linear RGBA, composited over the background),
 ``aov.exr`` (pixel-centre ``Z`` = depth along the camera's forward axis, ``P.*`` position,
@@ -119,7 +121,7 @@ class ReferenceImages:
         Scene object index seen through the pixel centre, -1 for background.
     terminator : (H, W) bool
         Shading and geometric normals disagree about facing a light (mask these when
-        comparing with Mitsuba's own BSDFs, i.e. ``kind: physical``).
+        comparing with Mitsuba's own BSDFs, i.e. ``kind: physical`` or ``direct``).
     meta : dict
     path : pathlib.Path or None
     """
@@ -192,6 +194,11 @@ def _hash_inputs(scene) -> dict:
         inputs["shadowed_lights"] = shadowed
     if scene.render.ambient_occlusion is not None:  # and hides the ambient term
         inputs["ambient_occlusion_distance"] = scene.render.ambient_occlusion.distance
+    from renderlab.reference.convert import shows_emitters
+
+    if shows_emitters(scene, scene.reference.kind):
+        # path-traced references made before emission became an emitter lack the glow
+        inputs["emission_emitters"] = "area"
     return inputs
 
 
@@ -298,6 +305,11 @@ def _locked(path: Path, problem: "ReferenceUnusable | None" = None):
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
+#: What stands in for the course's ambient term, per kind (``meta.json``'s ``ambient``).
+_AMBIENT = {"physical": "omitted (path tracing computes indirect light)",
+            "direct": "omitted (direct light only: no ambient, no indirect light)"}
+
+
 def _warn(text: str) -> None:
     print(f"renderlab: warning: {text}", file=sys.stderr, flush=True)
 
@@ -378,11 +390,10 @@ def _make_locked(scene, geometry, path: Path, digest: str, force: bool, timeout)
     meta = {"hash": digest, "name": path.name, "kind": scene.reference.kind,
             "variant": info["variant"], "variant_requested": scene.reference.variant,
             "spp": info["spp"], "spp_requested": scene.reference.spp,
-            "batches": info["batches"], "max_depth": scene.reference.max_depth,
+            "batches": info["batches"], "max_depth": info.get("max_depth"),
             "width": scene.image.width, "height": scene.image.height,
             "analytic_objects": info["analytic_objects"], "mesh_objects": info["mesh_objects"],
-            "ambient": "omitted (path tracing computes indirect light)"
-            if scene.reference.kind == "physical" else "Ia * Ka at the first hit",
+            "ambient": _AMBIENT.get(scene.reference.kind, "Ia * Ka at the first hit"),
             "conventions": CONVENTIONS_VERSION, "versions": versions(),
             **({"depth_cue": info["depth_cue"]} if "depth_cue" in info else {}),
             "seconds": {**info["seconds"], "make_reference": time.perf_counter() - t0},

@@ -5,8 +5,13 @@ every Mitsuba shape maps back to its scene object. ``textbook`` converts each ob
 of the merged :class:`~renderlab.scene.geometry.Geometry` into one ``mi.Mesh`` (vertex
 normals for smooth objects, face normals for faceted ones); ``analytic`` uses Mitsuba's
 exact ``sphere`` / ``rectangle`` / ``cube`` / ``cylinder`` + ``disk`` where the object's
-transform allows it, else the mesh; ``physical`` adds emitters carrying pi times the
-course's intensities (``mitsuba-reference-notes.md``) and the BSDFs of ``textbook_bsdf``.
+transform allows it, else the mesh; the path-traced kinds (``physical``, ``direct``) add
+emitters carrying pi times the course's intensities (``mitsuba-reference-notes.md``) and
+the BSDFs of ``textbook_bsdf``, and give each object whose material has an ``emission``
+an ``area`` emitter of that radiance, unscaled: the camera sees an emitter's radiance as
+its pixel value, with no BSDF (and no 1/pi) in between. Mitsuba's area emitter sends light
+from the front of each face only (the side its normal points to); renderlab's emission is
+seen from both sides.
 
 Call these functions only in the process that renders, after ``variant.import_mitsuba``.
 """
@@ -17,6 +22,7 @@ import math
 
 import numpy as np
 
+from renderlab.config.schema import PATH_TRACED_KINDS
 from renderlab.errors import RenderlabError
 from renderlab.reference.textbook_bsdf import register as register_bsdf, textbook_bsdf_dict
 from renderlab.reference.textbook_integrator import TextbookSetup
@@ -24,7 +30,7 @@ from renderlab.scene.camera import CameraModel
 from renderlab.scene.transform import rotation_matrix, transform_matrix
 
 __all__ = ["object_matrix", "object_mesh_arrays", "sensor_dict", "scene_dict",
-           "textbook_setup", "camera_to_world"]
+           "textbook_setup", "camera_to_world", "check_path_traced", "shows_emitters"]
 
 
 # --------------------------------------------------------------------------- transforms
@@ -101,11 +107,13 @@ def object_mesh_arrays(geometry, index: int):
             geometry.normals[used].astype(np.float32))
 
 
-def _mesh(mi, name: str, geometry, index: int, bsdf):
+def _mesh(mi, name: str, geometry, index: int, bsdf, emitter=None):
     v, f, n = object_mesh_arrays(geometry, index)
     smooth = bool(geometry.object_smooth[index])
     props = mi.Properties()
     props["bsdf"] = bsdf
+    if emitter is not None:
+        props["emitter"] = emitter
     if not smooth:
         props["face_normals"] = True
     mesh = mi.Mesh(name, len(v), len(f), props, has_vertex_normals=smooth)
@@ -159,9 +167,9 @@ def _analytic(mi, obj, index: int, bsdf) -> dict | None:
     return None
 
 
-def _bsdf(mi, material, specular: str, physical: bool):
+def _bsdf(mi, material, specular: str, traced: bool):
     """The shape's BSDF: only path tracing reads it (the textbook integrator has tables)."""
-    if physical and any(c > 0 for c in material.ks):
+    if traced and any(c > 0 for c in material.ks):
         register_bsdf()
         d = textbook_bsdf_dict(material.kd, material.ks, material.shininess, specular)
     else:
@@ -178,15 +186,17 @@ def _rgb(value, scale=1.0) -> dict:
 
 
 def _emitters(mi, lights) -> dict:
-    """Mitsuba emitters for ``kind: physical`` (pi times the course's units; no ambient)."""
+    """Mitsuba emitters for the path-traced kinds (pi times the course's units; no
+    ambient)."""
     out = {}
     for i, light in enumerate(lights):
         if light.type == "point":
             a0, a1, a2 = light.attenuation
             if a0 != 0 or a1 != 0:
                 raise RenderlabError(
-                    f"lights[{i}].attenuation {list(light.attenuation)}: reference.kind physical "
-                    "needs inverse-square attenuation [0, 0, a2]; use kind textbook")
+                    f"lights[{i}].attenuation {list(light.attenuation)}: reference.kind "
+                    "physical or direct needs inverse-square attenuation [0, 0, a2]; use kind "
+                    "textbook")
             out[f"light{i}"] = {"type": "point", "position": [float(c) for c in light.position],
                                 "intensity": _rgb(light.intensity, math.pi / a2)}
         elif light.type == "directional":
@@ -203,6 +213,48 @@ def _emitters(mi, lights) -> dict:
                                 "emitter": {"type": "area",
                                             "radiance": _rgb(light.radiance, math.pi)}}
     return out
+
+
+def _emissive(scene) -> list[str]:
+    """Names of the materials some object uses that have an emission."""
+    used = {o.material for o in scene.objects}
+    return [m for m in scene.materials if m in used and max(scene.materials[m].emission) > 0]
+
+
+def shows_emitters(scene, kind: str) -> bool:
+    """Whether the path tracer shows the camera the emitters it hits: only where some
+    object glows, since the rectangles of area lights are emitters too and renderlab draws
+    no lights."""
+    return kind in PATH_TRACED_KINDS and bool(_emissive(scene))
+
+
+def check_path_traced(scene, kind: str) -> None:
+    """Refuse what the path-traced kinds cannot render like renderlab (before any worker).
+
+    Raises
+    ------
+    RenderlabError
+        One line per problem: an area light beside an emissive material (the camera would
+        see the light's rectangle), a see-through material under ``kind: direct`` (its
+        two bounces end at the surface behind).
+    """
+    if kind not in PATH_TRACED_KINDS:
+        return
+    bad = []
+    glowing = _emissive(scene)
+    if glowing:
+        bad += [f"lights[{i}]: reference.kind {kind} shows emissive materials "
+                f"({', '.join(glowing)}) to the camera, and would show this area light's "
+                f"rectangle too; use kind textbook, or a point light in its place"
+                for i, light in enumerate(scene.lights) if light.type == "area"]
+    if kind == "direct":
+        used = {o.material for o in scene.objects}
+        bad += [f"materials.{m}.opacity: reference.kind direct stops at depth 2, so nothing "
+                f"behind a see-through surface is lit; use kind physical (max_depth of 3 "
+                f"per layer) or textbook"
+                for m, mat in scene.materials.items() if m in used and mat.opacity < 1.0]
+    if bad:
+        raise RenderlabError("\n".join(bad))
 
 
 def textbook_setup(scene, geometry) -> TextbookSetup:
@@ -274,14 +326,15 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
     scene : renderlab.config.schema.Scene
     geometry : renderlab.scene.geometry.Geometry
     camera : CameraModel
-    kind : {"textbook", "analytic", "physical"}, optional
+    kind : {"textbook", "analytic", "physical", "direct"}, optional
         Defaults to ``scene.reference.kind``.
     spp : int
         Sampler count (a perfect square: the stratified sampler rounds up).
     pixel_centres : bool
         One un-jittered ray per pixel centre.
     emitters : bool
-        Add the lights (physical only; the textbook integrator reads its own tables).
+        Add the lights and the emissive objects' area emitters (path-traced kinds only;
+        the textbook integrator reads its own tables).
 
     Returns
     -------
@@ -291,18 +344,21 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
         Which objects became exact shapes: ``{"analytic": [index, ...], "mesh": [...]}``.
     """
     kind = kind or scene.reference.kind
+    traced = kind in PATH_TRACED_KINDS
     d = {"type": "scene", "sensor": sensor_dict(mi, camera, spp=spp, pixel_centres=pixel_centres)}
     exact, meshed = [], []
     for i, obj in enumerate(scene.objects):
-        bsdf = _bsdf(mi, scene.materials[obj.material], scene.render.specular,
-                     kind == "physical")
+        material = scene.materials[obj.material]
+        bsdf = _bsdf(mi, material, scene.render.specular, traced)
         shapes = _analytic(mi, obj, i, bsdf) if kind == "analytic" else None
         if shapes is not None:
             d.update(shapes)
             exact.append(i)
         elif len(geometry.object_faces(i)):
-            d[f"o{i}_0"] = _mesh(mi, f"o{i}_0", geometry, i, bsdf)
+            glow = (mi.load_dict({"type": "area", "radiance": _rgb(material.emission)})
+                    if traced and emitters and max(material.emission) > 0 else None)
+            d[f"o{i}_0"] = _mesh(mi, f"o{i}_0", geometry, i, bsdf, glow)
             meshed.append(i)
-    if kind == "physical" and emitters:
+    if traced and emitters:
         d.update(_emitters(mi, scene.lights))
     return d, {"analytic": exact, "mesh": meshed}

@@ -106,7 +106,7 @@ def measure_curve(scene, geometry, spps=CURVE_SPP, *, repeat: int | None = None,
     ----------
     scene : renderlab.config.schema.Scene
         Rendered with ``scene.reference.kind``'s integrator (the textbook one unless
-        ``physical``), as its reference is.
+        ``physical`` or ``direct``, Mitsuba's ``path``), as its reference is.
     geometry : renderlab.scene.geometry.Geometry
     spps : sequence of int
         Sample counts; each must be a perfect square.

@@ -30,10 +30,15 @@ from pathlib import Path
 
 import numpy as np
 
+from renderlab.config.schema import PATH_TRACED_KINDS
 from renderlab.errors import RenderlabError
 
 __all__ = ["ReferenceJob", "render_job", "batch_plan", "run_job", "cue_depth",
-           "load_job_scene", "composite"]
+           "load_job_scene", "composite", "path_depth"]
+
+#: The path depth of ``kind: direct``: the camera ray's hit and one light-sampling step
+#: (Mitsuba counts the emitter the camera sees as depth 1).
+DIRECT_DEPTH = 2
 
 #: Seconds one worker may run before it is stopped.
 WORKER_TIMEOUT = 3600
@@ -49,7 +54,7 @@ class ReferenceJob:
     geometry : renderlab.scene.geometry.Geometry
     variant : {"llvm_ad_rgb", "scalar_rgb"}
         Already resolved (``variant.resolve_variant``).
-    kind : {"textbook", "analytic", "physical"}
+    kind : {"textbook", "analytic", "physical", "direct"}
     spp : int
         Samples per pixel wanted (rounded, see :func:`batch_plan`).
     pixel_centres : bool
@@ -79,6 +84,11 @@ def batch_plan(spp: int) -> tuple[int, int]:
             return b, s
     root = max(1, round(math.sqrt(spp)))
     return 1, root * root
+
+
+def path_depth(job: ReferenceJob) -> int:
+    """The ``path`` integrator's ``max_depth`` for a path-traced ``job``."""
+    return DIRECT_DEPTH if job.kind == "direct" else int(job.scene.reference.max_depth)
 
 
 def cue_depth(depth, alpha) -> np.ndarray:
@@ -136,19 +146,20 @@ def load_job_scene(mi, job: ReferenceJob, camera, spp: int):
     -------
     mscene : mitsuba.Scene
     integrator : mitsuba.Integrator
-        The textbook integrator (``kind`` textbook or analytic) or ``path``.
+        The textbook integrator (``kind`` textbook or analytic) or ``path``
+        (:func:`path_depth`).
     parts : dict
         ``analytic`` / ``mesh``: the objects Mitsuba sees as true shapes and as meshes.
     """
-    from renderlab.reference.convert import scene_dict, textbook_setup
+    from renderlab.reference.convert import scene_dict, shows_emitters, textbook_setup
     from renderlab.reference.textbook_integrator import make_integrator
 
     d, parts = scene_dict(mi, job.scene, job.geometry, camera, kind=job.kind, spp=spp,
                           pixel_centres=job.pixel_centres)
     mscene = mi.load_dict(d)
-    if job.kind == "physical":
-        integ = mi.load_dict({"type": "path", "max_depth": int(job.scene.reference.max_depth),
-                              "hide_emitters": True})
+    if job.kind in PATH_TRACED_KINDS:
+        integ = mi.load_dict({"type": "path", "max_depth": path_depth(job),
+                              "hide_emitters": not shows_emitters(job.scene, job.kind)})
     else:
         integ = make_integrator(mscene, textbook_setup(job.scene, job.geometry))
     return mscene, integ, parts
@@ -171,7 +182,7 @@ def composite(job: ReferenceJob, image) -> tuple[np.ndarray, np.ndarray]:
     alpha : (H, W) float64
     """
     img = np.asarray(image, np.float64)
-    alpha = img[..., 4] if job.kind != "physical" else img[..., 3]
+    alpha = img[..., 3] if job.kind in PATH_TRACED_KINDS else img[..., 4]
     bg = np.asarray(job.scene.image.background, np.float64)
     return img[..., :3] + (1.0 - alpha[..., None]) * bg, alpha
 
@@ -204,6 +215,7 @@ def _render_child(job: ReferenceJob) -> dict:
     info = {"variant": mi.variant(), "batches": batches, "spp_per_batch": per,
             "spp": batches * per, "pixel_centres": job.pixel_centres,
             "analytic_objects": parts["analytic"], "mesh_objects": parts["mesh"],
+            "max_depth": path_depth(job) if job.kind in PATH_TRACED_KINDS else None,
             "seconds": {"import": t_import, "load": t_load, "render": t_render}}
     cue = scene.render.depth_cue
     aov = None
@@ -325,7 +337,10 @@ def render_job(scene, geometry, *, kind: str | None = None, spp: int | None = No
     """
     from renderlab.reference.variant import resolve_variant
 
+    from renderlab.reference.convert import check_path_traced
+
     ref = scene.reference
+    check_path_traced(scene, kind or ref.kind)
     job = ReferenceJob(scene=scene, geometry=geometry,
                        variant=resolve_variant(variant or ref.variant),
                        kind=kind or ref.kind, spp=int(spp or ref.spp),

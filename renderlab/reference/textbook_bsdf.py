@@ -12,9 +12,9 @@ surface (``si.n . wi < 0``) the shading normal is negated. In the local frame ``
 points to the viewer, ``wo`` to the light; negating N maps z -> -z for both, and leaves
 R.V unchanged. Shininess 0 gives spec = 1 wherever N.L > 0 (0^0 = 1).
 
-Sampling is cosine-weighted on the viewer's side, so path tracing (``kind: physical``) and
-area lights stay consistent. The classes need a Mitsuba variant: call :func:`register`
-after :func:`renderlab.reference.variant.import_mitsuba`.
+Sampling is cosine-weighted on the viewer's side, so path tracing (``kind: physical``,
+``direct``) and area lights stay consistent. The classes need a Mitsuba variant: call
+:func:`register` after :func:`renderlab.reference.variant.import_mitsuba`.
 """
 
 from __future__ import annotations

@@ -114,3 +114,15 @@ def test_renderlab_only_settings_keep_the_hash():
     v, f = quad(3.0)
     per_object = [dict(polygon_object(v, f, name="floor"), shading="flat")]
     assert reference_hash(_scene(objects=per_object), _geo()) == base
+
+
+def test_each_kind_has_its_own_hash():
+    hashes = {kind: reference_hash(_scene(reference={"spp": 4, "kind": kind}), _geo())
+              for kind in ("textbook", "analytic", "physical", "direct")}
+    assert len(set(hashes.values())) == len(hashes)
+
+
+def test_direct_meta_says_what_it_traced(tmp_path):
+    meta = make_reference(_scene(reference={"spp": 4, "kind": "direct"}), _geo(), tmp_path).meta
+    assert meta["kind"] == "direct" and meta["max_depth"] == 2
+    assert meta["ambient"].startswith("omitted (direct light only")
