@@ -190,7 +190,7 @@ def outside_frustum(geometry, camera, reasons: list | None = None) -> np.ndarray
 _LIGHT_MARGIN = 1e-9
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _facing(nx, ny, nz, dx, dy, dz, scale2):
     """N.D > -margin |N| sqrt(scale2) or nearly: the light may be on N's side (N.L > 0
     possible). Without square roots: for N.D < 0 the test is (N.D)^2 < margin^2 |N|^2
@@ -205,7 +205,7 @@ def _facing(nx, ny, nz, dx, dy, dz, scale2):
     return dot * dot < _LIGHT_MARGIN * _LIGHT_MARGIN * nn2 * scale2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _towards_light(kind, lx, ly, lz, px, py, pz):
     """D, from the point P towards the light (``kind`` 0: a point light at (lx, ly, lz);
     else a parallel light travelling along it), and :func:`_facing`'s ``scale2`` there."""

@@ -57,7 +57,7 @@ NCOMP = 9
 MAX_POLY = 9
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def clip_dist(x, y, z, w, plane, guard):
     """Signed distance (inside >= 0) of a clip-space point from plane ``plane``.
 
@@ -83,7 +83,7 @@ def clip_dist(x, y, z, w, plane, guard):
     return w - z
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def outcode(x, y, z, w, guard):
     """Outcode of one clip-space point: bit ``1 << p`` set where ``clip_dist(p) < 0``,
     plus the viewport bits 64 (x < -w), 128 (x > w), 256 (y < -w), 512 (y > w)."""
@@ -102,7 +102,7 @@ def outcode(x, y, z, w, guard):
     return c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lex_less(a, b):
     for k in range(4):
         if a[k] < b[k]:

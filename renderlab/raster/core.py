@@ -89,7 +89,7 @@ def table_of(tris):
     return E, TL, inva, valid, np.ascontiguousarray(tris.z, np.float64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def covers(E, TL, t, px, py):
     """Whether triangle ``t`` covers the sample point ``(px, py)``, and its edge values.
 
@@ -107,7 +107,7 @@ def covers(E, TL, t, px, py):
     return inside, e0, e1, e2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def depth_at(z, inva, t, e0, e1, e2):
     """NDC depth of triangle ``t`` where its edge values are ``e0, e1, e2``.
 
@@ -116,7 +116,7 @@ def depth_at(z, inva, t, e0, e1, e2):
     return plane_depth(e0, e1, e2, z[t, 0], z[t, 1], z[t, 2], inva[t])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def nearer(z, t, best_z, best_t):
     """Whether a hit of triangle ``t`` at depth ``z`` replaces the best so far: nearer, or
     as near and listed earlier (the depth buffer keeps the first submitted)."""
@@ -127,7 +127,7 @@ def nearer(z, t, best_z, best_t):
 # The same decisions on scalars, for kernels that keep the edge values in registers (the
 # rasterizer hoists each row's term out of its column loop) or their own tables.
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def edge_setup(xa, ya, xb, yb, sign):
     """Canonical edge a -> b: ``E(p) = A (py - oy) - B (px - ox)``, inside positive.
 
@@ -158,7 +158,7 @@ def edge_setup(xa, ya, xb, yb, sign):
     return a, b, ox, oy, (b < 0.0) | ((b == 0.0) & (a > 0.0))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def triangle_setup(x0, y0, x1, y1, x2, y2):
     """One row of :func:`triangle_table` from the raster corners.
 
@@ -181,13 +181,13 @@ def triangle_setup(x0, y0, x1, y1, x2, y2):
     return (ok, inva, a0, b0, ox0, oy0, t0, a1, b1, ox1, oy1, t1, a2, b2, ox2, oy2, t2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def edge_inside(e, topleft):
     """The fill rule on one edge value: inside when positive, or zero on a top-left edge."""
     return (e > 0.0) | ((e == 0.0) & topleft)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def plane_depth(e0, e1, e2, z0, z1, z2, inva):
     """NDC depth from the three edge values and the corners' NDC z (see :func:`depth_at`)."""
     return (e0 * z0 + e1 * z1 + e2 * z2) * inva

@@ -81,7 +81,7 @@ class FragmentLists:
         return np.diff(self.pixel_start).reshape(self.height, self.width)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def edge_values(coef, t, px, py):
     """The three edge values of triangle ``t`` at (px, py): the rasterizer's expressions."""
     e0 = coef[t, 0] * (py - coef[t, 3]) - coef[t, 1] * (px - coef[t, 2])
@@ -90,14 +90,14 @@ def edge_values(coef, t, px, py):
     return e0, e1, e2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sample_z(coef, t, px, py):
     """NDC z of triangle ``t``'s plane at raster point (px, py), bitwise as the depth buffer."""
     e0, e1, e2 = edge_values(coef, t, px, py)
     return (e0 * coef[t, 12] + e1 * coef[t, 13] + e2 * coef[t, 14]) * coef[t, 15]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sample_order(pixel_start, frag_tri, frag_mask, coef, p, s, px, py, zs, ts):
     """Fragments of pixel ``p`` covering sample ``s``, sorted by (z at the sample, tri).
 

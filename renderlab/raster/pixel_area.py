@@ -28,7 +28,7 @@ __all__ = ["MAX_VERTICES", "clip_halfplane", "clip_to_pixel", "clip_by_triangle"
 MAX_VERTICES = 32
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def clip_halfplane(px, py, n, a, b, c, axis, value, qx, qy):
     """Sutherland-Hodgman step: the part of polygon ``(px, py)[:n]`` where
     ``a x + b y + c >= 0``, written to ``(qx, qy)``.
@@ -62,7 +62,7 @@ def clip_halfplane(px, py, n, a, b, c, axis, value, qx, qy):
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def polygon_area(px, py, n):
     """|shoelace area| of polygon ``(px, py)[:n]`` (any winding)."""
     s = 0.0
@@ -113,7 +113,7 @@ def clip_by_triangle(px, py, n, xy, t, i, j, qx, qy):
     return n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _inside_closed(x0, y0, x1, y1, x2, y2, x, y):
     """(x, y) inside or on the triangle (either winding)."""
     d0 = (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0)

@@ -113,7 +113,7 @@ _SPAN_MIN_WIDTH = 6
 _SPAN_SLOPE = TOL.span_slope
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _span(er, a, b, ox, dxs, jl, jr):
     """Narrow the column range [jl, jr] of one sample row to where edge E >= 0 may hold.
 
@@ -132,7 +132,7 @@ def _span(er, a, b, ox, dxs, jl, jr):
     return jl, jr
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def row_terms(py, dxs, a0, b0, ox0, oy0, a1, b1, ox1, oy1, a2, b2, ox2, oy2, j0, j1, wide):
     """One sample row of a triangle: the row's part ``A (py - oy)`` of its three edge
     functions, and the columns ``[jl, jr]`` of ``[j0, j1]`` that may be inside (narrowed
@@ -164,7 +164,7 @@ def row_terms(py, dxs, a0, b0, ox0, oy0, a1, b1, ox1, oy1, a2, b2, ox2, oy2, j0,
     return e0r, e1r, e2r, jl, jr
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _inside_at(px, e0r, b0, ox0, t0, e1r, b1, ox1, t1, e2r, b2, ox2, t2):
     """The raster core's inside test at column ``px`` of a sample row whose edge terms
     ``A (py - oy)`` are ``e0r, e1r, e2r`` (:func:`renderlab.raster.core.covers` with the

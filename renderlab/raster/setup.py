@@ -45,7 +45,7 @@ _NSTATUS = 5
 _BAND_SAMPLES = 32768
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def clip_coords(m, px, py, pz):
     """World point -> clip coordinates (x, y, z, w) with the (4, 4) matrix ``m``."""
     x = m[0, 0] * px + m[0, 1] * py + m[0, 2] * pz + m[0, 3]
@@ -55,7 +55,7 @@ def clip_coords(m, px, py, pz):
     return x, y, z, w
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def to_screen(x, y, z, w, width, height):
     """Clip coordinates (w > 0) -> raster x (column), raster y (row, down), NDC z, 1/w.
 
@@ -67,7 +67,7 @@ def to_screen(x, y, z, w, width, height):
     return sx, sy, z * iw, iw
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def canonical_area2(x0, y0, x1, y1, x2, y2):
     """Twice the signed screen area, as the canonical edge function of v0->v1 at v2.
 
@@ -84,7 +84,7 @@ def canonical_area2(x0, y0, x1, y1, x2, y2):
     return -r if sw else r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sample_bbox(xmin, xmax, ymin, ymax, oxmin, oxmax, oymin, oymax, width, height):
     """Pixel rows/columns whose samples may lie in [xmin, xmax] x [ymin, ymax].
 
@@ -103,7 +103,7 @@ def sample_bbox(xmin, xmax, ymin, ymax, oxmin, oxmax, oymin, oymax, width, heigh
     return int(i0), int(i1), int(j0), int(j1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def triangle_bbox(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax, width, height):
     """:func:`sample_bbox` of the triangle with raster corners ``(x0, y0), (x1, y1),
     (x2, y2)``."""
@@ -112,7 +112,7 @@ def triangle_bbox(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax, width, hei
                        oxmin, oxmax, oymin, oymax, width, height)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def triangle_sample_box(x0, y0, x1, y1, x2, y2, oxmin, oxmax, oymin, oymax, width, height):
     """:func:`triangle_bbox`, and empty (``i0 > i1``) when the triangle's canonical area is
     zero (it covers no sample)."""

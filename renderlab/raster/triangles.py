@@ -160,7 +160,7 @@ def _setup_rows(xy, invw, depth, bary, rows):
             rows[t, 16 + c] = bary[t, c, 2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _perspective_weights(px, py, x0, y0, ux, uy, vx, vy, area, w0, w1, w2):
     """Perspective-correct barycentrics at ``(px, py)`` of the triangle with corner
     ``(x0, y0)``, edges ``u = p1 - p0`` and ``v = p2 - p0``, doubled area ``area`` and
@@ -173,7 +173,7 @@ def _perspective_weights(px, py, x0, y0, ux, uy, vx, vy, area, w0, w1, w2):
     return m0 / norm, m1 / norm, m2 / norm
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _write_sample(prim, zout, bout, i, j, k, f, m, d0, d1, d2, u0, u1, u2, v0, v1, v2):
     """Store face ``f``, its depth and original-face barycentrics at sample (i, j, k),
     interpolated with the weights ``m`` from the corners' depths ``d`` and barycentrics

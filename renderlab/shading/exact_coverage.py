@@ -53,7 +53,7 @@ MAX_HIDERS = 8
 _OVERLAP = TOL.coverage_overlap
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _slot_of(frag_tri, ps, pe, t):
     """Index in the pixel's list ``ps..pe`` of triangle ``t`` (a triangle meets a pixel
     once)."""

@@ -224,11 +224,13 @@ def pack_camera(camera):
 
 
 # --------------------------------------------------------------------------- device functions
-# Small device functions are inlined into the kernels at numba-IR level (inline="always"):
-# an out-of-line call per sample costs as much as the arithmetic. error_model="numpy"
-# drops Python's ZeroDivisionError checks (each division here is guarded or its result
-# masked), which the vectorizer needs.
-_DEVICE = dict(cache=True, inline="always", error_model="numpy")
+# Device functions are compiled once each and left to LLVM to inline into the loops that
+# call them. numba's own IR-level inlining (inline="always") deep-copies the callee's IR
+# into every call site before typing: on the light loops' 21 specialized call sites that
+# is most of a minute of compiling, for about a tenth less time per added light.
+# error_model="numpy" drops Python's ZeroDivisionError checks (each division here is
+# guarded or its result masked), which the vectorizer needs.
+_DEVICE = dict(cache=True, error_model="numpy")
 #: Options of every kernel that calls the device functions.
 KERNEL = dict(cache=True, error_model="numpy")
 

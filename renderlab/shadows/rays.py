@@ -50,7 +50,7 @@ CHUNK = 256
 MAX_BOXES = 32
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
     """Whether the ray ``o + t d``, 0 < t < tmax, crosses face ``f`` (Moller-Trumbore,
     edges and corners included)."""
@@ -79,7 +79,7 @@ def ray_hits_face(ox, oy, oz, dx, dy, dz, tmax, verts, faces, f):
     return 0.0 < t < tmax
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _transmitted(ox, oy, oz, dx, dy, dz, tmax, own, own_obj, safe, verts, faces, passes,
                  face_obj, obj_lo, obj_hi, lo, hi, left, right, start, count, order, stack):
     """The fraction of light the faces between ``o`` and ``o + tmax d`` let through.
@@ -242,7 +242,7 @@ def group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs, verts, fa
     return rays.sum()
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _hash01(a, b):
     """A number in [0, 1) from two integers (a fixed integer hash: the same every run)."""
     h = np.uint64(a) * np.uint64(0x9E3779B97F4A7C15)

@@ -297,10 +297,9 @@ class ShadowMaps:
                 "bias_rule": _BIAS_RULE, "lights": [dict(r) for r in self._records]}
 
 
-# inlined at numba-IR level: an out-of-line call per point costs as much as the lookup;
 # no division can be by zero (each divisor is checked or a positive constant), so
 # error_model="numpy" drops numba's per-division checks
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _fraction(depth, frames, eye, cube, half, p, n, pcf, max_slope):
     """Visible fraction at point ``p`` with normal ``n`` (see the module docstring)."""
     size = depth.shape[1]

@@ -70,7 +70,7 @@ def classify(normal, view) -> str:
     return "edge-on"
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dot_and_norms(vertices, faces, normals, eye, forward, perspective, f):
     """V.N and |V| |N| of face ``f``: V from the eye to its first corner (perspective) or
     the view direction (orthographic)."""

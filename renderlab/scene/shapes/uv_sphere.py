@@ -56,14 +56,14 @@ def uv_sphere(stacks: int = 16, slices: int = 32):
                            int(stacks), int(slices))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _poles(v):
     """Rows 0 and 1 of the vertices: the north (+y) and south (-y) poles."""
     v[0, 0], v[0, 1], v[0, 2] = 0.0, 1.0, 0.0
     v[1, 0], v[1, 1], v[1, 2] = 0.0, -1.0, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ring_point(out, k, st, ct, cp, sp, i, j):
     """Row ``k`` of ``out``: ring ``i``'s point at column ``j``, from the rings' sines and
     cosines (st, ct by ring; cp, sp by column)."""

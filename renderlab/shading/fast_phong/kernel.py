@@ -145,7 +145,7 @@ from renderlab.tolerances import TOL
 
 __all__ = ["shade_fast_phong", "taylor_coefficients"]
 
-_DEV = dict(cache=True, inline="always", error_model="numpy")
+_DEV = dict(cache=True, error_model="numpy")
 
 #: Per-face table layout: mode (0 raster, 1 barycentric), the expansion point (x_c, y_c),
 #: the face side (+-1), the raster edges x1 - x0, x2 - x0, y1 - y0, y2 - y0 and the corners'

@@ -106,7 +106,7 @@ def bin_bands(bbox, band_h, nbands):
 
 
 # --------------------------------------------------------------------------- small steps
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _columns(E, t, py, dxs, jl, jr):
     """Narrow ``jl..jr`` to the columns whose sample ``(j + dxs, py)`` may be inside
     triangle ``t``: the rasterizer's span of each edge
@@ -117,7 +117,7 @@ def _columns(E, t, py, dxs, jl, jr):
     return jl, jr
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _plane_z(tab, t, px, py):
     """NDC z of triangle ``t``'s plane at ``(px, py)``, covered or not (raster core)."""
     E, TL, inva, zc = tab
@@ -125,7 +125,7 @@ def _plane_z(tab, t, px, py):
     return depth_at(zc, inva, t, e0, e1, e2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _seen(z, t, oz, ot):
     """Whether a fragment of triangle ``t`` at depth ``z`` shows at a sample whose nearest
     opaque fragment is ``(oz, ot)``: none there, nearer or as near and listed no later, or
@@ -133,7 +133,7 @@ def _seen(z, t, oz, ot):
     return ot == _NONE or z < oz or (z == oz and t <= ot) or not (z == z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _list_start(loc, in_place, i, j, r0, width, nloc):
     """Pixel ``(i, j)``'s index in its band and in the image; without ``in_place`` its
     list's first slot counted from the band's first (``nloc``) goes to ``loc``."""
@@ -143,7 +143,7 @@ def _list_start(loc, in_place, i, j, r0, width, nloc):
     return (i - r0) * width + j, p
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _slot(in_place, cursor, p, wpos, wend, n, full):
     """Where pixel ``p``'s ``n`` fragments go: at ``cursor[p]``, or next in the thread's
     buffer while it has room (else ``full``). Returns (first slot, next free, full)."""
@@ -154,7 +154,7 @@ def _slot(in_place, cursor, p, wpos, wend, n, full):
     return wpos, wpos + n, full
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sort_by_depth(g_z, g_t, g_m, n):
     """Sort ``n`` fragments by (centre z, triangle) in place (insertion: lists are short
     and arrive in submission order, which equal depths keep)."""
@@ -514,7 +514,7 @@ def _emit_opaque(r0, r1, tab, offsets, width, in_place, bcnt, loc, cursor, frag_
 
 
 # --------------------------------------------------------------------------- one band
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _band_counters(band_stats, band, covered, dropped, late, held, bcnt, npb, out):
     """A band's row of :func:`build_lists`'s ``band_stats``: its arrivals' counters, the
     fragments built per pixel (``bcnt``) and the emit's ``out`` (kept, most kept,

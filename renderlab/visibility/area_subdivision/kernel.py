@@ -183,14 +183,14 @@ def _offset_bounds(offsets):
 
 
 # ------------------------------------------------------------------ 2. the four relations
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _edge_in(E, TL, t, k, px, py):
     """Whether the point ``(px, py)`` is on the inner side of triangle t's edge k."""
     return edge_inside(E[t, k, 0] * (py - E[t, k, 3]) - E[t, k, 1] * (px - E[t, k, 2]),
                        TL[t, k])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _relation(hit, allin, hold, within):
     """The relation from the tests of :func:`classify`: not separated (``hit``), every
     extreme sample inside every edge (``allin``), the sample box holds the area (``hold``)
@@ -246,7 +246,7 @@ def candidates(rel):
     return keep.astype(np.int32), rel[keep]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _edge_in_children(a, b, ox, oy, tl, xs, ys):
     """One edge ``a (py - oy) - b (px - ox)`` at the extreme sample corners of an area's
     four children, the products shared between children (each value is the expression of
@@ -279,7 +279,7 @@ def _edge_in_children(a, b, ox, oy, tl, xs, ys):
             edge_inside(hb - hr, tl), edge_inside(lb - lr, tl))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys):
     """Relations of triangle t to the four children of area [i0, i1] x [j0, j1] split at
     row ``im`` and column ``jm`` (children 0..3 row-major; a child that does not exist
@@ -338,7 +338,7 @@ def _children_relations(E, TL, box, t, i0, i1, j0, j1, im, jm, xs, ys):
             _relation(h3, l3, hold_b and hold_r, in_b and in_r))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _pixels_in(E, TL, box, t, im, jm, xs, ys):
     """:func:`_children_relations` where every child is one pixel with one sample (an area
     of at most 2 x 2 pixels, S = 1): SURROUNDING where the sample is inside, else OUTSIDE,
@@ -361,7 +361,7 @@ def _pixels_in(E, TL, box, t, im, jm, xs, ys):
     return np.int8(h0) * s, np.int8(h1) * s, np.int8(h2) * s, np.int8(h3) * s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def split(E, TL, box, t, r, i0, i1, j0, j1, im, jm, xs, ys, pix):
     """Relations of triangle t (relation ``r`` to the parent, not outside) to the four
     children of the parent split at row ``im`` and column ``jm``: (r0, r1, r2, r3) int8.
@@ -381,7 +381,7 @@ def split(E, TL, box, t, r, i0, i1, j0, j1, im, jm, xs, ys, pix):
 
 
 # ------------------------------------------------------------------ 3. the stopping tests
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mark_leaf(leaf_at, leaf_cond, i0, i1, j0, j1, cond):
     """Recording: the leaf's top-left pixel (``i0 * W + j0``) and its stopping test on
     every pixel of the leaf; nothing when the record arrays are empty (a plain render)."""
@@ -405,7 +405,7 @@ def _plane_range(plane, t, cx0, cx1, cy0, cy1):
     return min(min(a, b), min(c, d)), max(max(a, b), max(c, d))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def obscuring(pool_t, pool_r, start, top, plane, zmin, zerr, cx0, cx1, cy0, cy1):
     """The surrounding surface of the area's list ``pool_t[start:top]`` that obscures all
     the others over the area, whose sample box corners are ``cx0..cx1`` x ``cy0..cy1``, or
@@ -437,7 +437,7 @@ def obscuring(pool_t, pool_r, start, top, plane, zmin, zerr, cx0, cx1, cy0, cy1)
     return best
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids):
     """Each sample of pixel (i0, j0) by depth among ``pool_t[start:top]`` with the raster
     core's inside test, depth and tie rule (the depth buffer's), into ``ids[i0, j0]``."""
@@ -456,7 +456,7 @@ def resolve_pixel(E, TL, inva, z, offsets, pool_t, start, top, i0, j0, ids):
 
 
 # ------------------------------------------------------------------ 4. subdivide into four
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def child_rect(c, i0, i1, j0, j1):
     """Rows and columns of child c (0..3, row-major) of an area: a0, a1, b0, b1 (empty
     when a0 > a1 or b0 > b1: a side of one pixel is split in two only along the other)."""

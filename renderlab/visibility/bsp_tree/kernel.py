@@ -199,7 +199,7 @@ def _bands(tri, xy, offsets, width, height, band_h):
     return box, count, items
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _narrow(c0, b, bmag, err, keep_positive, dxs, jl, jr):
     """Narrow the columns [jl, jr] of a sample row to where ``f(px) = c0 - b px`` may be
     >= 0 (``keep_positive``) or <= 0.

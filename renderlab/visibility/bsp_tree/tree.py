@@ -66,14 +66,14 @@ COPLANAR, FRONT, BACK, STRADDLE = 0, 1, 2, 3
 
 
 # ----------------------------------------------------------------------- shared arithmetic
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def plane_distance(nx, ny, nz, ox, oy, oz, x, y, z):
     """Signed distance of (x, y, z) from the plane through (ox, oy, oz) with unit normal n:
     positive in front (the side n points to)."""
     return nx * (x - ox) + ny * (y - oy) + nz * (z - oz)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cut_point(ax, ay, az, bx, by, bz, da, db):
     """Where the edge a -> b crosses the plane, from the corners' distances da, db (of
     opposite signs)."""
@@ -81,7 +81,7 @@ def cut_point(ax, ay, az, bx, by, bz, da, db):
     return ax + s * (bx - ax), ay + s * (by - ay), az + s * (bz - az)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def eye_in_front(nx, ny, nz, ox, oy, oz, eye, forward, perspective):
     """Whether the viewer is on the front side of a plane: the eye point for a perspective
     camera; for an orthographic one the viewer at infinity behind the view direction."""
@@ -90,7 +90,7 @@ def eye_in_front(nx, ny, nz, ox, oy, oz, eye, forward, perspective):
     return -(nx * forward[0] + ny * forward[1] + nz * forward[2]) > 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cut_corners(bary, invw, t, d0, d1, d2):
     """A cut plane's distances (d0, d1, d2 at the original face's corners) carried to the
     corners of listed triangle ``t`` and weighted by their 1/w.
@@ -105,7 +105,7 @@ def cut_corners(bary, invw, t, d0, d1, d2):
     return y0, y1, y2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cut_value(e0, e1, e2, y0, y1, y2):
     """The cut plane's distance at a sample, up to a positive factor: >= 0 is the front
     piece's side (the raster core's edge values e0, e1, e2; y from :func:`cut_corners`)."""
@@ -233,7 +233,7 @@ class BspTree:
         return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _classify(points, start, count, nx, ny, nz, ox, oy, oz, tol, dist):
     """The polygon's position against the plane; its corners' distances into ``dist``."""
     nfront = 0
@@ -253,7 +253,7 @@ def _classify(points, start, count, nx, ny, nz, ox, oy, oz, tol, dist):
     return COPLANAR
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bound(points, start, count, ball, p):
     """Polygon p's bounding ball: its corners' mean and the farthest corner's distance."""
     cx = 0.0

@@ -147,7 +147,7 @@ def _derive(T, D, B, t, oxmin, oxmax, oymin, oymax, width, height):
                            oxmin, oxmax, oymin, oymax, width, height)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _derive_corners(x0, y0, x1, y1, x2, y2, z0, z1, z2, D, B, t, oxmin, oxmax, oymin, oymax,
                     width, height):
     """:func:`_derive` from the corners' raster x, y and NDC z, into row ``t`` of D, B."""
@@ -164,7 +164,7 @@ def _derive_corners(x0, y0, x1, y1, x2, y2, z0, z1, z2, D, B, t, oxmin, oxmax, o
     return i0 <= i1 and j0 <= j1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _plane_dist(T, D, t, x, y, z):
     """(signed distance in z of (x, y, z) from the plane of ``t``: > 0 behind it, tolerance)."""
     dx = x - T[t, 0]
@@ -423,7 +423,7 @@ def _tile_size(B, nR):
     return ts
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tdiv(a, ts, lg):
     """``a // ts`` for ``a >= 0``: a shift when ``ts == 1 << lg`` (``lg`` from
     ``_log2``), else a division."""

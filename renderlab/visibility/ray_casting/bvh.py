@@ -166,7 +166,7 @@ def scene_bvh(geometry) -> Bvh:
     return derived(geometry, "bvh", lambda g: build_bvh(g.vertices, g.faces))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def slab(lo, hi, node, ox, oy, oz, ix, iy, iz):
     """Where the ray ``o + t d`` (``ix, iy, iz`` = 1 / d, inf for a zero component)
     enters node's box: the entry ``t`` (at least 0), or inf when it misses."""

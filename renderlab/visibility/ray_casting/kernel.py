@@ -23,7 +23,7 @@ __all__ = ["cast"]
 _PRUNE = 1.0 + 1e-6
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _view_depth(zn, perspective, p22, p23):
     """View depth (along forward) of NDC depth ``zn``: the projection inverted."""
     if perspective:

@@ -177,7 +177,7 @@ def edge_table(xy, valid):
 
 
 # ----------------------------------------------------------------------- active edge list
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _drop_finished(order, n, box, ny, g):
     """Keep in ``order[:n]``, in order, the polygons whose last scan line is ``g`` or
     later; their count."""
@@ -190,7 +190,7 @@ def _drop_finished(order, n, box, ny, g):
     return w
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _advance_active_list(g, gs, py, prev_py, ny, nact, ptr, ordl, ordr, box, gmin, gmax,
                          et_order, edge_x, P, ex, zrow):
     """The active edge list at scan line ``g`` (``y = py``) from the one at the scan line
@@ -224,7 +224,7 @@ def _advance_active_list(g, gs, py, prev_py, ny, nact, ptr, ordl, ordr, box, gmi
     return nact, ptr
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _edge_bound(x, dxs, a, b, ox, er, tl, j0, j1):
     """First column in [j0, j1 + 1] where the edge's inside test flips, seeded by ``x``.
 
@@ -258,7 +258,7 @@ def _edge_bound(x, dxs, a, b, ox, er, tl, j0, j1):
     return c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _span_on_row(p, i, py, dxs, E, TL, box, ex):
     """Polygon ``p``'s covered columns ``[lo, hi)`` on the sample row ``y = py`` of pixel
     row ``i`` (sample column offset ``dxs``), seeded by its crossings ``ex``; (-1, -1)
@@ -288,7 +288,7 @@ def _span_on_row(p, i, py, dxs, E, TL, box, ex):
     return lo, hi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _insertion_sort(order, n, key):
     """Sort ``order[:n]`` by ``key[order]`` in place; linear when already nearly sorted."""
     for u in range(1, n):
@@ -302,7 +302,7 @@ def _insertion_sort(order, n, key):
 
 
 # ------------------------------------------------------------------------- in/out flags
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _flag_on(p, onl, onpos, non):
     """Turn polygon ``p``'s flag on: append it to the on-list ``onl[:non]``."""
     onl[non] = p
@@ -310,7 +310,7 @@ def _flag_on(p, onl, onpos, non):
     return non + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _flag_off(p, onl, onpos, non):
     """Turn polygon ``p``'s flag off: the on-list's last entry takes its place."""
     v = onpos[p]
@@ -321,7 +321,7 @@ def _flag_off(p, onl, onpos, non):
     return non
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _next_crossing(a_, b_, nact, ordl, ordr, lcol, rcol, big):
     """Skip the polygons empty on the row; the next crossing column (``big``: none)."""
     while a_ < nact and lcol[ordl[a_]] < 0:
@@ -333,7 +333,7 @@ def _next_crossing(a_, b_, nact, ordl, ordr, lcol, rcol, big):
     return a_, b_, min(cl, cr)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _nearest_in_span(c, nc, non, onl, zc, zrow, P, E, TL, inva, z, dxs, py, base, S, ids):
     """Depth where more than one flag is on: columns ``[c, nc)`` of the on-list's
     polygons, incrementally (``z' = z - A/C``); near a tie the depth buffer's own values
@@ -377,7 +377,7 @@ def _nearest_in_span(c, nc, non, onl, zc, zrow, P, E, TL, inva, z, dxs, py, base
     return evals, rechecks
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _walk_flags(nact, ordl, ordr, lcol, rcol, onl, onpos, zc, zrow, P, E, TL, inva, z, dxs,
                 py, base, S, width, ids, rec_flags):
     """Walk one sample row's crossings left to right, turning flags on and off; between
