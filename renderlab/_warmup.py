@@ -348,7 +348,7 @@ def main(argv=None) -> int:
     first, groups = _groups(None if args.no_project else _project_root())
     n = len(first) + sum(len(g) for g in groups)
     print(f"renderlab: compiling the numba kernels into numba's cache, once: {n} renders in "
-          f"{jobs} process{'es' if jobs > 1 else ''} (about 6 minutes on 2 cores, "
+          f"{jobs} process{'es' if jobs > 1 else ''} (about 5 minutes on 2 cores, "
           f"measured; each line below is one step done)", flush=True)
     ctx = get_context("spawn")
     init = (ctx.Value("i", 0), n, time.time())
