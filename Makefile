@@ -36,7 +36,7 @@ docs: $(STAMP) ## regenerate docs/scene-format.md from the schema and the method
 	$(PY) -m renderlab.config.docs
 
 test: $(STAMP) ## run the test suite, one process per core (large cases and full-strength properties: make stress)
-	$(PY) -m pytest -q -n auto --dist loadfile
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
 
 bench: $(STAMP) ## frame time per method, llvmpipe in the same run, scaling, peak memory -> bench/results.json (BENCH_QUICK=1: short)
 	$(PY) -m benchmarks.frame_time
