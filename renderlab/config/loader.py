@@ -36,6 +36,7 @@ from pydantic import ValidationError
 from renderlab.config._messages import format_line, path_text, show_value
 from renderlab.config._pydantic_errors import describe, split_rel, walk_loc
 from renderlab.config._yaml import MAX_NESTING, Builder, parse_value, position, read_yaml
+from renderlab.config.light_objects import source_problems
 from renderlab.config.mesh_scene import default_scene, is_mesh_path
 from renderlab.config.overrides import apply_with_origins
 from renderlab.config.schema import Scene, _reference_problems
@@ -118,14 +119,21 @@ def _in_data(data, path: tuple) -> tuple:
 
 
 def _raw_references(data: dict) -> list[str]:
-    """The schema's material / name checks on raw data: its validator runs only when all
-    else is valid, and these problems should not wait for the next run."""
+    """The schema's material / name checks (and the names lights take from objects) on
+    raw data: its validator runs only when all else is valid, and these problems should
+    not wait for the next run."""
     mats, objs = data.get("materials"), data.get("objects")
     if not isinstance(mats, dict) or not isinstance(objs, list):
         return []
     pairs = [(o.get("material"), o.get("name")) if isinstance(o, dict) else (None, None)
              for o in objs]
-    return _reference_problems(mats, pairs)
+    bad = _reference_problems(mats, pairs)
+    lights = data.get("lights")
+    for i, light in enumerate(lights if isinstance(lights, list) else []):
+        name = light.get("from_object") if isinstance(light, dict) else None
+        if isinstance(name, str) and name:
+            bad += source_problems(f"lights[{i}]", name, objs, None)
+    return bad
 
 
 def _sweep_paths(data: dict) -> list[tuple]:

@@ -30,10 +30,13 @@ from pydantic import (
     Tag,
     ValidationError,
     field_validator,
+    model_serializer,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
 
+from renderlab.config.light_objects import (LIGHT_KEYS, light_rectangle, object_corners,
+                                            source_problems)
 from renderlab.registry import SHADING, VISIBILITY
 from renderlab.tolerances import TOL
 
@@ -246,9 +249,10 @@ class Material(_Model):
     #: (``render.visibility: abuffer``) renders.
     opacity: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
     #: Light the surface itself sends to the eye, per channel, added to what it reflects
-    #: (a lamp's shade, a screen): the camera sees it, but it lights nothing else (in the
-    #: ``physical`` and ``direct`` references it is a Mitsuba area emitter, which does
-    #: light the scene, from the front of each face only).
+    #: (a lamp's shade, a screen): the camera sees it, but it lights nothing else unless
+    #: an area light takes it (``lights[i].from_object``). In the ``physical`` and
+    #: ``direct`` references it is a Mitsuba area emitter, which does light the scene,
+    #: from the front of each face only.
     emission: Color = (0.0, 0.0, 0.0)
 
     @property
@@ -547,18 +551,27 @@ class AreaLight(_Model):
     """The course's distributed source: a rectangle that emits from one side. Its diffuse
     light is Lambert's closed form for the rectangle (``sampling: exact``) or the sum of
     ``samples`` point sub-lights (``sampling: grid``); its specular light always comes from
-    the sub-lights. It has ``radiance``, not ``intensity``."""
+    the sub-lights. It has ``radiance``, not ``intensity``. The rectangle and radiance are
+    either given (``center``, ``u``, ``v``, ``radiance``) or taken from a glowing object
+    (``from_object``), never both."""
 
     type: Literal["area"]
     #: The rectangle's centre.
-    center: Vec3
+    center: Optional[Vec3] = None
     #: One edge vector: the rectangle spans center +- u/2 +- v/2.
-    u: Vec3
+    u: Optional[Vec3] = None
     #: The other edge vector; u x v (not zero) is the side the light shines to.
-    v: Vec3
+    v: Optional[Vec3] = None
     #: L, per channel: each of the N sub-lights is a point light of intensity
     #: L (A / N) cos(theta_light), A = |u x v| the area.
-    radiance: Color
+    radiance: Optional[Color] = None
+    #: The name of an object that is this light: its shape one planar parallelogram (a
+    #: ``plane``, or ``polygons`` with one 4-vertex face), its material's ``emission`` the
+    #: radiance. The light is that face after the object's transform, shining to the side
+    #: its normal (its winding) points to, and the object never shadows its own light.
+    #: Replaces ``center``, ``u``, ``v`` and ``radiance``, which must then be left out.
+    from_object: Optional[str] = Field(None, min_length=1, description=(
+        "an emissive parallelogram object whose face and emission are the light"))
     samples: int = Field(16, ge=1, le=65536, description=(
         "N, the number of point sub-lights: an nu x nv grid with nu * nv = N whose cells are "
         "closest to square (sqrt(N) x sqrt(N) for a square light and a square N). With "
@@ -576,9 +589,36 @@ class AreaLight(_Model):
     #: sub-light, so its shadows have penumbrae.
     shadows: Optional[ShadowMode] = Field(None, description="overrides render.shadows for this light")
 
+    @model_validator(mode="wrap")
+    @classmethod
+    def _rectangle_or_object(cls, data, handler):
+        # the rectangle's keys are required exactly when no object supplies them: missing
+        # ones are reported as any missing key, beside the light's other problems
+        if not isinstance(data, dict):
+            return handler(data)
+        own = [k for k in LIGHT_KEYS if data.get(k) is not None]
+        if data.get("from_object") is not None:
+            if own:
+                raise ValueError(
+                    f"{own[0]}: from_object {data['from_object']!r} gives the light its "
+                    f"rectangle and radiance; remove {', '.join(own)} or from_object")
+            return handler(data)
+        errors = [{"type": "missing", "loc": (k,), "input": data}
+                  for k in LIGHT_KEYS if data.get(k) is None]
+        light = None
+        try:
+            light = handler(data)
+        except ValidationError as exc:
+            errors += _init_errors(exc)
+        if errors:
+            raise ValidationError.from_exception_data(cls.__name__, errors)
+        return light
+
     @model_validator(mode="after")
     def _area(self):
         u, v = self.u, self.v
+        if u is None or v is None:  # from an object: checked with the object
+            return self
         n = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
         if math.sqrt(sum(c * c for c in n)) < TOL.zero_vector:
             which = "u" if math.sqrt(sum(c * c for c in u)) < TOL.zero_vector else "v"
@@ -586,6 +626,16 @@ class AreaLight(_Model):
                 f"{which}: the area light has zero area: u {list(u)} and v {list(v)} are "
                 f"parallel or zero (|u x v| = 0); give two edges that span a rectangle")
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        # a light from an object is written as the file has it (the object supplies the
+        # rest again when the dump is read back)
+        out = handler(self)
+        if self.from_object is not None and isinstance(out, dict):
+            for k in LIGHT_KEYS:
+                out.pop(k, None)
+        return out
 
 
 Light = Annotated[Union[AmbientLight, PointLight, DirectionalLight, AreaLight],
@@ -842,9 +892,32 @@ class Scene(_Model):
         """The folder relative paths (meshes) resolve against: the file's, else the cwd."""
         return self.source.parent if self.source is not None else Path.cwd()
 
+    @field_validator("lights")
+    @classmethod
+    def _lights_from_objects(cls, lights, info):
+        # an area light from an object becomes an ordinary one here, so that every later
+        # stage sees its rectangle; one that cannot is left for _references to report
+        objects, materials = info.data.get("objects"), info.data.get("materials")
+        if objects is None or materials is None:
+            return lights
+        out = []
+        for i, light in enumerate(lights):
+            name = getattr(light, "from_object", None)
+            if name is not None and not source_problems(f"lights[{i}]", name, objects,
+                                                        materials):
+                obj = next(o for o in objects if o.name == name)
+                light = light.model_copy(update=light_rectangle(
+                    object_corners(obj), materials[obj.material].emission))
+            out.append(light)
+        return out
+
     @model_validator(mode="after")
     def _references(self):
         bad = _reference_problems(self.materials, [(o.material, o.name) for o in self.objects])
+        for i, light in enumerate(self.lights):
+            if getattr(light, "from_object", None) is not None:
+                bad += source_problems(f"lights[{i}]", light.from_object, self.objects,
+                                       self.materials)
         if isinstance(self.camera.fit, tuple):
             names = [o.name for o in self.objects if o.name]
             for name in self.camera.fit:
