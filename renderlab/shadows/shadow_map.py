@@ -143,14 +143,16 @@ class ShadowMaps:
         return np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]]
                          for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
-    def _render(self, cameras):
-        """(len(cameras), size, size) float32: each camera's view depth, +inf uncovered."""
+    def _render(self, cameras, skip: int = -1):
+        """(len(cameras), size, size) float32: each camera's view depth, +inf uncovered;
+        the faces of object ``skip`` (>= 0) are left out."""
         from renderlab.registry import VISIBILITY
 
         zbuffer = VISIBILITY["zbuffer"]
+        keep = None if skip < 0 else np.asarray(self.geometry.face_object) != skip
         out = np.empty((len(cameras), self.size, self.size), np.float32)
         for k, cam in enumerate(cameras):
-            out[k] = zbuffer(self.geometry, cam, None, 1).depth[:, :, 0]
+            out[k] = zbuffer(self.geometry, cam, keep, 1).depth[:, :, 0]
         return out
 
     def _camera(self, kind, eye, frame, half, near, far):
@@ -159,8 +161,8 @@ class ShadowMaps:
                            half_width=float(half), half_height=float(half),
                            near=float(near), far=float(far))
 
-    def _cube(self, position):
-        key = ("point",) + tuple(float(x) for x in position)
+    def _cube(self, position, skip: int = -1):
+        key = ("point", skip) + tuple(float(x) for x in position)
         if key not in self._maps:
             eye = np.asarray(position, np.float64)
             corners = self._corners()
@@ -178,15 +180,15 @@ class ShadowMaps:
             texel = 2.0 / self.size
             self._records.append({
                 "light": "point", "position": [float(x) for x in eye], "maps": 0,
-                "near": near, "far": far,
+                **({"without_object": skip} if skip >= 0 else {}), "near": near, "far": far,
                 "bias": {"texel_per_unit_depth": texel, "constant_texels": 1.0,
                          "max_slope": _MAX_SLOPE,
                          "max_at_unit_depth": texel * (1.0 + self._reach() * _MAX_SLOPE)}})
         return self._maps[key]
 
-    def _draw_faces(self, position, points):
+    def _draw_faces(self, position, points, skip: int = -1):
         """Draw the cube faces of the light at ``position`` that ``points`` fall in."""
-        key = ("point",) + tuple(float(x) for x in position)
+        key = ("point", skip) + tuple(float(x) for x in position)
         depth, frames, eye, _, _ = self._maps[key]
         drawn, near, far = self._pending[key]
         rel = np.asarray(points, np.float64) - eye
@@ -195,9 +197,10 @@ class ShadowMaps:
         need = [f for f in np.unique(face) if not drawn[f]]
         if need:
             depth[need] = self._render([self._camera("perspective", eye, frames[f], 1.0,
-                                                     near, far) for f in need])
+                                                     near, far) for f in need], skip)
             drawn[need] = True
-            record = next(r for r in self._records if r.get("position") == list(eye))
+            record = next(r for r in self._records if r.get("position") == list(eye)
+                          and r.get("without_object", -1) == skip)
             record["maps"] = int(drawn.sum())
 
     def _directional(self, direction):
@@ -237,7 +240,7 @@ class ShadowMaps:
                          _MAX_SLOPE, out)
         return out
 
-    def point(self, position, points, normals) -> np.ndarray:
+    def point(self, position, points, normals, skip: int = -1) -> np.ndarray:
         """Visible fraction of a point light at each point.
 
         Parameters
@@ -249,6 +252,9 @@ class ShadowMaps:
             Receivers on the scene's surfaces.
         normals : (n, 3) float64
             Their normals, facing the side that is lit (any length but zero).
+        skip : int
+            An object left out of the map (the lamp an area light's sub-lights lie on,
+            which must not shadow them); -1 for none. Its maps are kept apart.
 
         Returns
         -------
@@ -259,8 +265,8 @@ class ShadowMaps:
         position = np.asarray(position, np.float64).reshape(3)
         if self._box is None:
             return np.ones(len(points))
-        entry = self._cube(position)
-        self._draw_faces(position, points)
+        entry = self._cube(position, skip)
+        self._draw_faces(position, points, skip)
         return self._lookup(entry, points, normals)
 
     def directional(self, direction, points, normals) -> np.ndarray:

@@ -49,12 +49,16 @@ class ShadowGroup:
     lights : LightTable
         The light alone (an area light: its sub-lights), no ambient; for the ambient
         group (``mode`` ``"ambient_occlusion"``) the ambient term alone.
+    source : int
+        The object that is this light (an area light's ``from_object``), whose faces
+        never stand between a point and the light; -1 for none.
     """
 
     label: str
     kind: str
     mode: str
     lights: object
+    source: int = -1
 
 
 @dataclass
@@ -152,15 +156,19 @@ class Shadows:
                                  "seconds": round(self._bvh.seconds, 6)}
         return self._bvh, self._boxes
 
-    def _scene_arrays(self) -> tuple:
+    def _scene_arrays(self, source: int = -1) -> tuple:
         """What every ray kernel reads of the scene, in their argument order: vertices,
         faces, each face's ``1 - opacity``, face objects, the objects' boxes, the BVH and
-        its walk stack's size."""
+        its walk stack's size. The faces of object ``source`` (>= 0) let all light
+        through: a lamp's own face, which its sub-lights lie on, must not stop them."""
         b, boxes = self._tree()
         g = self.geometry
+        passes = np.ascontiguousarray(1.0 - self.opacity, np.float64)
+        if source >= 0:
+            passes = passes.copy()
+            passes[np.asarray(g.face_object) == source] = 1.0
         return (np.ascontiguousarray(g.vertices, np.float64),
-                np.ascontiguousarray(g.faces, np.int32),
-                np.ascontiguousarray(1.0 - self.opacity, np.float64),
+                np.ascontiguousarray(g.faces, np.int32), passes,
                 np.ascontiguousarray(g.face_object, np.int32), *boxes,
                 b.lo, b.hi, b.left, b.right, b.start, b.count, b.order, b.depth + 2)
 
@@ -181,7 +189,7 @@ class Shadows:
         _, points, dirs, _ = pack_lights(group.lights)
         out = np.empty(len(pts))
         rays = group_visibility(pts, nrm, snrm, own, own_obj, safe, points, dirs,
-                                *self._scene_arrays(), self.offset, out)
+                                *self._scene_arrays(group.source), self.offset, out)
         return out, int(rays)
 
     def _from_maps(self, group, pts, nrm, snrm):
@@ -198,7 +206,8 @@ class Shadows:
             on = w > 0
             if on.any():
                 v = np.ones(len(pts))
-                v[on] = self._maps.point(lights.point_position[k], pts[on], nrm[on])
+                v[on] = self._maps.point(lights.point_position[k], pts[on], nrm[on],
+                                         skip=group.source)
                 total += w
                 lit += w * v
         for k in range(lights.n_directional):
@@ -365,6 +374,13 @@ def _convex(obj) -> bool:
     return False
 
 
+def _object_index(scene, name) -> int:
+    """The index of the object called ``name`` in ``scene.objects``; -1 for None."""
+    if name is None:
+        return -1
+    return next(i for i, o in enumerate(scene.objects) if o.name == name)
+
+
 def object_kinds(scene, geometry) -> np.ndarray:
     """(nobj,) int8: 2 for a plane, which shadows nothing of itself; 1 for a closed convex
     shape, whose outside it does not shadow (a segment between two points of a convex
@@ -447,7 +463,9 @@ def prepare_shadows(scene, geometry, materials, kept, dropped=(),
             why = next((w for k, _, w in dropped if k == i), "it lights no visible face")
             skipped.append(f"{label}: {why}")
             continue
-        groups.append(ShadowGroup(label, light.type, mode, light_table([light])))
+        source = getattr(light, "from_object", None)
+        groups.append(ShadowGroup(label, light.type, mode, light_table([light]),
+                                  _object_index(scene, source)))
     ao = scene.render.ambient_occlusion
     ambient = sum((np.asarray(light.intensity, np.float64) for light in scene.lights
                    if light.type == "ambient"), np.zeros(3))
