@@ -11,7 +11,10 @@ the BSDFs of ``textbook_bsdf``, and give each object whose material has an ``emi
 an ``area`` emitter of that radiance, unscaled: the camera sees an emitter's radiance as
 its pixel value, with no BSDF (and no 1/pi) in between. Mitsuba's area emitter sends light
 from the front of each face only (the side its normal points to); renderlab's emission is
-seen from both sides.
+seen from both sides. An object that is an area light (``from_object``) is that light's
+only emitter: its area emitter carries pi times the emission, as every light carries pi,
+so it lights the scene as renderlab's light does and the camera sees pi times the
+emission renderlab draws on it.
 
 Call these functions only in the process that renders, after ``variant.import_mitsuba``.
 """
@@ -30,7 +33,8 @@ from renderlab.scene.camera import CameraModel
 from renderlab.scene.transform import rotation_matrix, transform_matrix
 
 __all__ = ["object_matrix", "object_mesh_arrays", "sensor_dict", "scene_dict",
-           "textbook_setup", "camera_to_world", "check_path_traced", "shows_emitters"]
+           "textbook_setup", "camera_to_world", "check_path_traced", "shows_emitters",
+           "light_objects"]
 
 
 # --------------------------------------------------------------------------- transforms
@@ -190,6 +194,8 @@ def _emitters(mi, lights) -> dict:
     ambient)."""
     out = {}
     for i, light in enumerate(lights):
+        if getattr(light, "from_object", None) is not None:
+            continue  # the object's own area emitter (scene_dict)
         if light.type == "point":
             a0, a1, a2 = light.attenuation
             if a0 != 0 or a1 != 0:
@@ -235,7 +241,7 @@ def check_path_traced(scene, kind: str) -> None:
     ------
     RenderlabError
         One line per problem: an area light beside an emissive material (the camera would
-        see the light's rectangle), a see-through material under ``kind: direct`` (its
+        see the light's rectangle; a light from an object is that object), a see-through material under ``kind: direct`` (its
         two bounces end at the surface behind).
     """
     if kind not in PATH_TRACED_KINDS:
@@ -245,8 +251,10 @@ def check_path_traced(scene, kind: str) -> None:
     if glowing:
         bad += [f"lights[{i}]: reference.kind {kind} shows emissive materials "
                 f"({', '.join(glowing)}) to the camera, and would show this area light's "
-                f"rectangle too; use kind textbook, or a point light in its place"
-                for i, light in enumerate(scene.lights) if light.type == "area"]
+                f"rectangle too; use kind textbook, a point light in its place, or make "
+                f"the light an emissive object (from_object)"
+                for i, light in enumerate(scene.lights)
+                if light.type == "area" and light.from_object is None]
     if kind == "direct":
         used = {o.material for o in scene.objects}
         bad += [f"materials.{m}.opacity: reference.kind direct stops at depth 2, so nothing "
@@ -261,7 +269,7 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
     """The integrator's tables from ``scene.lights`` / ``scene.materials`` (course units)."""
     mats = [scene.materials[o.material] for o in scene.objects]
     amb = np.zeros(3)
-    pts, dirs, areas = [], [], []
+    pts, dirs, areas, sources = [], [], [], []
     shadowed = {"point": [], "directional": [], "area": []}
     for light in scene.lights:
         if light.type == "ambient":
@@ -274,6 +282,7 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
             dirs.append((d / np.linalg.norm(d), light.intensity))
         elif light.type == "area":
             areas.append((light.center, light.u, light.v, light.radiance))
+            sources.append(_object_index(scene, light.from_object))
         shadowed[light.type].append(shadow_mode(scene, light) != "none")
 
     def cols(rows, k):
@@ -296,9 +305,23 @@ def textbook_setup(scene, geometry) -> TextbookSetup:
         point_shadowed=np.asarray(shadowed["point"], bool),
         dir_shadowed=np.asarray(shadowed["directional"], bool),
         area_shadowed=np.asarray(shadowed["area"], bool),
+        area_source=np.asarray(sources, int),
         occlusion_distance=_occlusion_distance(scene),
         emission=(np.asarray([m.emission for m in mats], float).reshape(-1, 3)
                   if any(max(m.emission) > 0 for m in mats) else None))
+
+
+def _object_index(scene, name) -> int:
+    """The index of the object called ``name``; -1 for None."""
+    if name is None:
+        return -1
+    return next(i for i, o in enumerate(scene.objects) if o.name == name)
+
+
+def light_objects(scene) -> set:
+    """Indices of the objects that are area lights (``from_object``)."""
+    return {_object_index(scene, light.from_object) for light in scene.lights
+            if getattr(light, "from_object", None) is not None}
 
 
 def _occlusion_distance(scene):
@@ -347,6 +370,7 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
     traced = kind in PATH_TRACED_KINDS
     d = {"type": "scene", "sensor": sensor_dict(mi, camera, spp=spp, pixel_centres=pixel_centres)}
     exact, meshed = [], []
+    lamps = light_objects(scene)
     for i, obj in enumerate(scene.objects):
         material = scene.materials[obj.material]
         bsdf = _bsdf(mi, material, scene.render.specular, traced)
@@ -355,7 +379,9 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
             d.update(shapes)
             exact.append(i)
         elif len(geometry.object_faces(i)):
-            glow = (mi.load_dict({"type": "area", "radiance": _rgb(material.emission)})
+            # a lamp is a light, and lights carry pi; other glowing surfaces are seen as is
+            glow = (mi.load_dict({"type": "area", "radiance": _rgb(
+                        material.emission, math.pi if i in lamps else 1.0)})
                     if traced and emitters and max(material.emission) > 0 else None)
             d[f"o{i}_0"] = _mesh(mi, f"o{i}_0", geometry, i, bsdf, glow)
             meshed.append(i)

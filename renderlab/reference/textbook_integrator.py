@@ -14,7 +14,8 @@ V from the point to the eye (``-ray.d``: the constant view direction for orthogr
 cameras). Lights the scene shadows (``render.shadows`` or a light's own, either mode)
 count only where a shadow ray from the hit reaches them (Mitsuba's ``ray_test``, or where
 some surface is see-through the product of ``1 - opacity`` over the surfaces the ray
-crosses; an area light's ray goes to its own sample point); the others are unshadowed,
+crosses; an area light's ray goes to its own sample point, and passes through the object
+the light is, ``from_object``); the others are unshadowed,
 the course's local model. There are no Mitsuba emitters: the integrator evaluates the
 lights itself from plain tables (and, with ambient occlusion, hides the ambient term
 where a cosine-weighted ray meets a surface), so every attenuation
@@ -64,6 +65,9 @@ class TextbookSetup:
     point_shadowed, dir_shadowed, area_shadowed : (np,), (nd,), (na,) bool
         The lights a shadow ray is cast to (the scene's ``shadows``, whichever mode):
         each one's term counts only where the ray reaches it. Empty: none.
+    area_source : (na,) int
+        The object each area light is (``from_object``), whose surfaces its shadow rays
+        pass through: its sample points lie on them. -1 (or empty): none.
     occlusion_distance : float or None
         With ``render.ambient_occlusion``: the ambient term counts only where a
         cosine-weighted ray about the (eye-side) geometric normal meets nothing this near
@@ -93,6 +97,7 @@ class TextbookSetup:
     point_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     dir_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     area_shadowed: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    area_source: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     occlusion_distance: float | None = None
     emission: np.ndarray | None = None
 
@@ -165,6 +170,13 @@ def _make_class(mi, dr):
                 return dr.gather(mi.Color3f, self._e, obj, valid)
             return _c(self.setup.emission[self._by_id[si.shape.id()]])
 
+        def _object(self, si, valid):
+            """The hit's object index (0 where there is no hit)."""
+            if jit:
+                rid = dr.reinterpret_array(mi.UInt32, si.shape)
+                return dr.gather(mi.UInt32, self._table, rid, valid)
+            return self._by_id[si.shape.id()] if bool(valid) else 0
+
         def _material(self, si, valid):
             st = self.setup
             if jit:
@@ -191,11 +203,36 @@ def _make_class(mi, dr):
                              dr.power(dr.maximum(x, 1e-30), shin), mi.Float(0.0))
             return kd * dr.maximum(ndl, 0.0) + ks * spec
 
-        def _reaches(self, scene, si, target, valid, directional=False):
+        def _reaches(self, scene, si, target, valid, directional=False, source=-1):
             """What of a shadow ray from the hit reaches ``target`` (a point, or for a
-            parallel source the direction towards it)."""
+            parallel source the direction towards it); the surfaces of object ``source``
+            (>= 0, the lamp the target lies on) let it through."""
             ray = si.spawn_ray(target) if directional else si.spawn_ray_to(target)
+            if source >= 0:
+                return self._past_source(scene, ray, valid, source)
             return self._through(scene, ray, valid)
+
+        def _past_source(self, scene, ray, valid, source):
+            """:meth:`_through` with object ``source`` invisible: each hit on it is
+            stepped over (a planar lamp is crossed at most twice, at a shared edge)."""
+            through = mi.Float(1.0)
+            alive = mi.Bool(valid)
+            ray = mi.Ray3f(ray)
+            for _ in range(MAX_LAYERS + 2):
+                hit_si = scene.ray_intersect(ray, alive)
+                hit = alive & hit_si.is_valid()
+                if not jit and not hit:
+                    break
+                other = hit & (self._object(hit_si, hit) != source)
+                a = self._material(hit_si, hit)[4]
+                through = dr.select(other, through * (1.0 - a), through)
+                alive = hit & (through > 0.0)
+                if not jit and not alive:
+                    break
+                rest = ray.maxt - hit_si.t
+                ray = hit_si.spawn_ray(ray.d)
+                ray.maxt = dr.maximum(rest, 0.0)
+            return through
 
         def _through(self, scene, ray, valid):
             """The fraction of ``ray`` no surface stops before its end: 0 or 1 where every
@@ -226,6 +263,7 @@ def _make_class(mi, dr):
             shadowed_p = list(st.point_shadowed) or [False] * len(st.point_position)
             shadowed_d = list(st.dir_shadowed) or [False] * len(st.dir_direction)
             shadowed_a = list(st.area_shadowed) or [False] * len(st.area_center)
+            sources = list(st.area_source) or [-1] * len(st.area_center)
             ka, kd, ks, shin = mat[:4]
             v = -mi.Vector3f(ray.d)
             n = mi.Vector3f(si.sh_frame.n)
@@ -262,8 +300,8 @@ def _make_class(mi, dr):
                 if sh:
                     term = term * self._reaches(scene, si, -_v(dirn), valid, True)
                 result += term
-            for c, u, w, rad, sh in zip(st.area_center, st.area_u, st.area_v,
-                                        st.area_radiance, shadowed_a):
+            for c, u, w, rad, sh, src in zip(st.area_center, st.area_u, st.area_v,
+                                             st.area_radiance, shadowed_a, sources):
                 normal = np.cross(u, w)
                 area = float(np.linalg.norm(normal))
                 s2 = sampler.next_2d(valid)
@@ -273,7 +311,8 @@ def _make_class(mi, dr):
                 l = lv / dr.sqrt(d2)
                 cos_l = dr.maximum(dr.dot(_v(normal / area), -l), 0.0)
                 if sh:
-                    cos_l = cos_l * self._reaches(scene, si, mi.Point3f(x), valid)
+                    cos_l = cos_l * self._reaches(scene, si, mi.Point3f(x), valid,
+                                                  source=int(src))
                 result += _c(rad) * (area * cos_l / d2) * self._shade(n, l, v, kd, ks, shin)
             return result
 

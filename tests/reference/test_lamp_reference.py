@@ -1,0 +1,87 @@
+"""The references of an area light from an object (``from_object``): the textbook
+integrator's shadow rays pass through the lamp, and the path-traced kinds make the lamp's
+own area emitter the light (pi times its emission, as every light carries pi)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import renderlab
+from renderlab.errors import RenderlabError
+from renderlab.reference.convert import check_path_traced, textbook_setup
+from renderlab.reference.render import render_job
+from renderlab.scene.build import build_geometry
+from tests.helpers import make_scene
+
+H = 2.0
+EMISSION = [3.0, 2.5, 2.0]
+LAMP = {"name": "lamp", "material": "glow",
+        "shape": {"type": "polygons", "faces": [[0, 1, 2, 3]],      # faces -y
+                  "vertices": [[-0.5, H, -0.25], [0.5, H, -0.25], [0.5, H, 0.25],
+                               [-0.5, H, 0.25]]}}
+FLOOR = {"name": "floor", "shape": {"type": "plane", "size": [8, 8]}, "material": "m"}
+BOX = {"name": "box", "shape": {"type": "cube"}, "material": "m",
+       "transform": {"scale": 0.3, "translate": [0, 1.0, 0]}}
+MATERIALS = {"m": {"kd": [0.6, 0.5, 0.4], "ka": 0.0, "ks": 0.0},
+             "glow": {"kd": 0.0, "ka": 0.0, "emission": EMISSION}}
+LOW = {"origin": [0.3, 1.2, 3.5], "target": [0.0, 0.0, 0.2], "fov": 55}
+LIGHT = {"type": "area", "from_object": "lamp", "samples": 16}
+
+
+def _scene(objects=(FLOOR, LAMP), lights=(LIGHT,), size=(24, 18), **extra):
+    scene = make_scene(list(objects), MATERIALS, list(lights), LOW, *size, **extra)
+    return scene, build_geometry(scene, scene.base_dir)
+
+
+def test_the_textbook_tables_name_the_lamp_as_its_lights_source():
+    hand = {"type": "area", "center": [0, 3, 0], "u": [1, 0, 0], "v": [0, 0, -1],
+            "radiance": 1.0}
+    scene, geo = _scene(lights=[hand, LIGHT])
+    setup = textbook_setup(scene, geo)
+    assert setup.area_source.tolist() == [-1, 1]
+    np.testing.assert_array_equal(setup.area_center[1], [0.0, H, 0.0])
+    np.testing.assert_array_equal(setup.area_radiance[1], EMISSION)
+
+
+@pytest.mark.parametrize("kind", ["direct", "physical"])
+def test_path_traced_kinds_accept_the_lamp_and_still_refuse_other_area_lights(kind):
+    scene, _ = _scene()
+    check_path_traced(scene, kind)
+    hand = {"type": "area", "center": [0, 3, 0], "u": [1, 0, 0], "v": [0, 0, -1],
+            "radiance": 1.0}
+    scene, _ = _scene(lights=[LIGHT, hand])
+    with pytest.raises(RenderlabError) as info:
+        check_path_traced(scene, kind)
+    assert str(info.value).startswith(f"lights[1]: reference.kind {kind} shows emissive")
+    assert "\n" not in str(info.value)
+
+
+def test_the_textbook_shadow_rays_pass_through_the_lamp_and_stop_at_a_box():
+    scene, geo = _scene()
+    lit, _ = render_job(scene, geo, kind="textbook", spp=4, aovs=False)
+    scene_s, _ = _scene(render={"shadows": "ray"})
+    ray, _ = render_job(scene_s, geo, kind="textbook", spp=4, aovs=False)
+    assert lit["rgb"].max() > 0.1
+    # the same samples (shadow rays draw no random numbers): the same pixels
+    np.testing.assert_array_equal(ray["rgb"], lit["rgb"])
+    scene_b, geo_b = _scene(objects=(FLOOR, LAMP, BOX), render={"shadows": "ray"})
+    boxed, _ = render_job(scene_b, geo_b, kind="textbook", spp=4, aovs=False)
+    open_b, _ = render_job(_scene(objects=(FLOOR, LAMP, BOX))[0], geo_b, kind="textbook",
+                           spp=4, aovs=False)
+    assert (boxed["rgb"] < 0.5 * open_b["rgb"]).any()
+    assert (boxed["rgb"] <= open_b["rgb"] + 1e-6).all()
+
+
+def test_direct_lights_the_floor_as_renderlab_does():
+    """kind direct (Mitsuba's path tracer, depth 2): the lamp's area emitter of pi times
+    the emission lights the floor as renderlab's light of radiance = emission does; the
+    camera sees pi times the emission on the lamp."""
+    scene, geo = _scene(size=(16, 12), reference={"kind": "direct", "spp": 64})
+    ours = renderlab.render(scene)
+    ref, _ = render_job(scene, geo, aovs=False)
+    floor = (ours.object_id == 0) & (ours.alpha == 1.0) & (ref["alpha"] == 1.0)
+    assert floor.sum() > 60
+    a, b = ref["rgb"][floor].astype(np.float64), ours.image[floor].astype(np.float64)
+    assert abs(a.sum() / b.sum() - 1.0) < 0.02       # 64 spp: the sum's noise ~0.3 %
+    assert np.median(np.abs(a / b - 1.0)) < 0.05
