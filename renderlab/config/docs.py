@@ -124,6 +124,7 @@ EXAMPLES: dict[str, Any] = {
     "AreaLight.u": [2, 0, 0],
     "AreaLight.v": [0, 0, 1],
     "AreaLight.radiance": 3,
+    "AreaLight.from_object": "lamp",
     "AreaLight.samples": 64,
     "AreaLight.sampling": "grid",
     "DepthCue.near": 2,
@@ -158,6 +159,10 @@ EXAMPLES: dict[str, Any] = {
     "Expect.p95_abs_error": 0.02,
     "Expect.p99_abs_error": 0.05,
 }
+
+#: Keys whose example is shown in their row but left out of their block's example, since
+#: they exclude keys the example has, by ``"Model.field"``.
+ALTERNATIVE_KEYS = {"AreaLight.from_object"}
 
 #: Type texts that say more than the annotation does, by ``"Model.field"``.
 TYPE_TEXT = {
@@ -551,7 +556,13 @@ def _example(cls, name: str, info: FieldInfo, composites: dict):
                     f"'{cls.__name__}.{name}' to EXAMPLES in renderlab/config/docs.py")
 
 
-def _default_text(info: FieldInfo) -> str:
+#: Keys that are required unless another key is given: ``"Model.field"`` -> that key.
+REQUIRED_UNLESS = {f"AreaLight.{k}": "from_object" for k in ("center", "u", "v", "radiance")}
+
+
+def _default_text(info: FieldInfo, where: str = "") -> str:
+    if where in REQUIRED_UNLESS:
+        return f"required unless `{REQUIRED_UNLESS[where]}`"
     if info.is_required():
         return "required"
     default = info.get_default(call_default_factory=True)
@@ -621,14 +632,15 @@ class _Writer:
             else:
                 example = f"`{name}: {_flow(_example(cls, name, info, self.composites))}`"
             out.append("| " + " | ".join(_cell(x) for x in (
-                f"`{name}`", tp, allowed, _default_text(info),
+                f"`{name}`", tp, allowed, _default_text(info, f"{cls.__name__}.{name}"),
                 _describe(cls, name, info, kind), example)) + " |")
         return out
 
     def composite(self, cls, extra: dict | None = None) -> dict:
         """Every key's example of ``cls`` together; it must validate as ``cls``."""
         value = {name: _example(cls, name, info, self.composites)
-                 for name, info in _fields(cls).items()}
+                 for name, info in _fields(cls).items()
+                 if f"{cls.__name__}.{name}" not in ALTERNATIVE_KEYS}
         value.update(extra or {})
         try:
             cls.model_validate(value)
@@ -954,7 +966,10 @@ def _units() -> list[str]:
         "the lights to Mitsuba's own emitters, at pi times these intensities (Mitsuba's "
         "diffuse surface divides by pi); they need point lights with inverse-square "
         "attenuation and have no ambient term. An emissive material becomes an area "
-        "emitter of radiance `emission` itself (the camera sees radiance unscaled).",
+        "emitter of radiance `emission` itself (the camera sees radiance unscaled); an "
+        "object that is an area light (`from_object`) is that light's only emitter, of pi "
+        "times its emission like every light, so it lights the scene as renderlab's light "
+        "does and the camera sees pi times the emission renderlab draws.",
         "",
     ]
 
