@@ -967,9 +967,10 @@ def _units() -> list[str]:
         "diffuse surface divides by pi); they need point lights with inverse-square "
         "attenuation and have no ambient term. An emissive material becomes an area "
         "emitter of radiance `emission` itself (the camera sees radiance unscaled); an "
-        "object that is an area light (`from_object`) is that light's only emitter, of pi "
-        "times its emission like every light, so it lights the scene as renderlab's light "
-        "does and the camera sees pi times the emission renderlab draws.",
+        "object that is an area light (`from_object`) is that light's only emitter: the "
+        "light's radiance is its emission over pi in these units, pi times that in "
+        "Mitsuba's, so the camera sees the lamp's emission and the scene is lit alike in "
+        "renderlab and the references.",
         "",
     ]
 

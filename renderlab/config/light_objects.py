@@ -1,6 +1,13 @@
 """Area lights taken from a scene object: ``lights[i].from_object`` names an object whose
 shape is one planar parallelogram and whose material has an ``emission``; the light is
-that parallelogram, placed by the object's transform, with radiance the emission.
+that parallelogram, placed by the object's transform, with radiance the emission over pi.
+
+Over pi because the course's light units are not radiance: its diffuse term
+``Kd IL max(N.L, 0)`` has no 1/pi, so a light of the course's radiance L lights a surface
+as a physical emitter of radiance pi L does (Mitsuba's references carry pi for that
+reason, ``renderlab/reference/convert.py``). A lamp the camera sees with radiance
+``emission`` then lights the scene as a surface of that radiance does, and renderlab, the
+textbook reference and the path-traced ones agree on both the lamp and what it lights.
 
 The corners are the shape's, mapped by ``T @ R_k @ ... @ R_1 @ S`` (the convention of
 :mod:`renderlab.scene.transform`, written out here because ``scene`` imports ``config``):
@@ -12,6 +19,7 @@ the side the built face's normal points to.
 from __future__ import annotations
 
 import difflib
+import math
 
 import numpy as np
 
@@ -98,12 +106,13 @@ def object_corners(obj):
 def light_rectangle(corners, emission):
     """``center``, ``u``, ``v``, ``radiance`` of the area light on ``corners`` (4, 3):
     u = c1 - c0 and v = c3 - c0, so u x v is the face's normal and
-    ``renderlab.scene.lights.area_corners`` gives the corners back."""
+    ``renderlab.scene.lights.area_corners`` gives the corners back; the radiance is
+    ``emission / pi`` (the module's docstring says why)."""
     c = np.asarray(corners, np.float64)
     center = tuple(float(x) for x in 0.25 * (c[0] + c[1] + c[2] + c[3]))
     u = tuple(float(x) for x in c[1] - c[0])
     v = tuple(float(x) for x in c[3] - c[0])
-    return {"center": center, "u": u, "v": v, "radiance": tuple(float(x) for x in emission)}
+    return {"center": center, "u": u, "v": v, "radiance": tuple(float(x) / math.pi for x in emission)}
 
 
 def source_problems(where: str, name, objects, materials) -> list[str]:

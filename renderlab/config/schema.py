@@ -566,8 +566,9 @@ class AreaLight(_Model):
     #: L (A / N) cos(theta_light), A = |u x v| the area.
     radiance: Optional[Color] = None
     #: The name of an object that is this light: its shape one planar parallelogram (a
-    #: ``plane``, or ``polygons`` with one 4-vertex face), its material's ``emission`` the
-    #: radiance. The light is that face after the object's transform, shining to the side
+    #: ``plane``, or ``polygons`` with one 4-vertex face), its material's ``emission`` over
+    #: pi the radiance (the course's light units are pi times smaller than radiance, so the
+    #: lamp lights the scene as a surface the camera sees with that emission does). The light is that face after the object's transform, shining to the side
     #: its normal (its winding) points to, and the object never shadows its own light.
     #: Replaces ``center``, ``u``, ``v`` and ``radiance``, which must then be left out.
     from_object: Optional[str] = Field(None, min_length=1, description=(

@@ -12,9 +12,9 @@ an ``area`` emitter of that radiance, unscaled: the camera sees an emitter's rad
 its pixel value, with no BSDF (and no 1/pi) in between. Mitsuba's area emitter sends light
 from the front of each face only (the side its normal points to); renderlab's emission is
 seen from both sides. An object that is an area light (``from_object``) is that light's
-only emitter: its area emitter carries pi times the emission, as every light carries pi,
-so it lights the scene as renderlab's light does and the camera sees pi times the
-emission renderlab draws on it.
+only emitter: the light's radiance is the emission over pi in the course's units
+(``renderlab/config/light_objects.py``), which is the emission itself in Mitsuba's, so
+the camera sees the lamp and the scene is lit as in renderlab.
 
 Call these functions only in the process that renders, after ``variant.import_mitsuba``.
 """
@@ -370,7 +370,6 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
     traced = kind in PATH_TRACED_KINDS
     d = {"type": "scene", "sensor": sensor_dict(mi, camera, spp=spp, pixel_centres=pixel_centres)}
     exact, meshed = [], []
-    lamps = light_objects(scene)
     for i, obj in enumerate(scene.objects):
         material = scene.materials[obj.material]
         bsdf = _bsdf(mi, material, scene.render.specular, traced)
@@ -379,9 +378,8 @@ def scene_dict(mi, scene, geometry, camera: CameraModel, *, kind: str | None = N
             d.update(shapes)
             exact.append(i)
         elif len(geometry.object_faces(i)):
-            # a lamp is a light, and lights carry pi; other glowing surfaces are seen as is
-            glow = (mi.load_dict({"type": "area", "radiance": _rgb(
-                        material.emission, math.pi if i in lamps else 1.0)})
+            # a lamp's light (emission / pi, course units) times pi is its emission
+            glow = (mi.load_dict({"type": "area", "radiance": _rgb(material.emission)})
                     if traced and emitters and max(material.emission) > 0 else None)
             d[f"o{i}_0"] = _mesh(mi, f"o{i}_0", geometry, i, bsdf, glow)
             meshed.append(i)

@@ -1,6 +1,8 @@
 """``lights[i].from_object``: an area light whose rectangle and radiance are an emissive
 parallelogram object's, resolved when the scene is validated; and its one-line errors."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -40,7 +42,7 @@ def test_the_light_is_the_objects_face_and_emission():
     light = scene.lights[0]
     assert light.center == (0.0, LAMP_Y, 0.0)
     assert light.u == (1.0, 0.0, 0.0) and light.v == (0.0, 0.0, 0.5)
-    assert light.radiance == (3.0, 2.5, 2.0)
+    assert light.radiance == (3.0 / math.pi, 2.5 / math.pi, 2.0 / math.pi)
     assert np.cross(light.u, light.v)[1] < 0            # shines down, as the face is wound
     assert light.samples == 4 and light.sampling == "exact"
 

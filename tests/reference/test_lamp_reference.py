@@ -1,6 +1,7 @@
 """The references of an area light from an object (``from_object``): the textbook
 integrator's shadow rays pass through the lamp, and the path-traced kinds make the lamp's
-own area emitter the light (pi times its emission, as every light carries pi)."""
+own area emitter the light (its emission: the light's radiance is the emission over pi in
+the course's units, and lights carry pi into Mitsuba's)."""
 
 import math
 
@@ -15,7 +16,7 @@ from renderlab.scene.build import build_geometry
 from tests.helpers import make_scene
 
 H = 2.0
-EMISSION = [3.0, 2.5, 2.0]
+EMISSION = [3.0 * math.pi, 2.5 * math.pi, 2.0 * math.pi]   # a light of radiance 3, 2.5, 2
 LAMP = {"name": "lamp", "material": "glow",
         "shape": {"type": "polygons", "faces": [[0, 1, 2, 3]],      # faces -y
                   "vertices": [[-0.5, H, -0.25], [0.5, H, -0.25], [0.5, H, 0.25],
@@ -41,7 +42,7 @@ def test_the_textbook_tables_name_the_lamp_as_its_lights_source():
     setup = textbook_setup(scene, geo)
     assert setup.area_source.tolist() == [-1, 1]
     np.testing.assert_array_equal(setup.area_center[1], [0.0, H, 0.0])
-    np.testing.assert_array_equal(setup.area_radiance[1], EMISSION)
+    np.testing.assert_array_equal(setup.area_radiance[1], np.divide(EMISSION, math.pi))
 
 
 @pytest.mark.parametrize("kind", ["direct", "physical"])
@@ -74,9 +75,8 @@ def test_the_textbook_shadow_rays_pass_through_the_lamp_and_stop_at_a_box():
 
 
 def test_direct_lights_the_floor_as_renderlab_does():
-    """kind direct (Mitsuba's path tracer, depth 2): the lamp's area emitter of pi times
-    the emission lights the floor as renderlab's light of radiance = emission does; the
-    camera sees pi times the emission on the lamp."""
+    """kind direct (Mitsuba's path tracer, depth 2): the lamp's area emitter of radiance
+    ``emission`` lights the floor as renderlab's light of radiance emission / pi does."""
     scene, geo = _scene(size=(16, 12), reference={"kind": "direct", "spp": 64})
     ours = renderlab.render(scene)
     ref, _ = render_job(scene, geo, aovs=False)
@@ -85,3 +85,19 @@ def test_direct_lights_the_floor_as_renderlab_does():
     a, b = ref["rgb"][floor].astype(np.float64), ours.image[floor].astype(np.float64)
     assert abs(a.sum() / b.sum() - 1.0) < 0.02       # 64 spp: the sum's noise ~0.3 %
     assert np.median(np.abs(a / b - 1.0)) < 0.05
+
+
+def test_direct_sees_the_lamp_as_renderlab_draws_it():
+    """Seen from below (the side its emitter faces), the lamp's pixels in the direct
+    reference are its emission, as in renderlab's render."""
+    up = {"origin": [0.2, 0.4, 1.5], "target": [0.0, H, 0.0], "fov": 50}
+    scene = make_scene([FLOOR, LAMP], MATERIALS, [LIGHT], up, 32, 24,
+                       reference={"kind": "direct", "spp": 4})
+    geo = build_geometry(scene, scene.base_dir)
+    ours = renderlab.render(scene)
+    ref, _ = render_job(scene, geo, aovs=False)
+    lamp = (ours.object_id == 1) & (ours.alpha == 1.0) & (ref["alpha"] == 1.0)
+    assert lamp.sum() > 20
+    np.testing.assert_allclose(ours.image[lamp], np.broadcast_to(EMISSION, (lamp.sum(), 3)),
+                               rtol=1e-6)
+    np.testing.assert_allclose(ref["rgb"][lamp], ours.image[lamp], rtol=1e-5)

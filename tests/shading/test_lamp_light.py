@@ -52,7 +52,7 @@ def rectangle_form(px, pz):
 def test_the_light_renders_as_the_hand_written_rectangle(sampling, render):
     mine = {"type": "area", "from_object": "lamp", "samples": 8, "sampling": sampling}
     hand = {"type": "area", "center": [0.0, H, 0.0], "u": [X1 - X0, 0, 0],
-            "v": [0, 0, Z1 - Z0], "radiance": list(EMISSION), "samples": 8,
+            "v": [0, 0, Z1 - Z0], "radiance": [e / math.pi for e in EMISSION], "samples": 8,
             "sampling": sampling}
     for camera in (LOW, HIGH):
         a = renderlab.render(_scene(mine, camera, **render)).image
@@ -78,7 +78,7 @@ def test_the_floor_under_the_lamp_gets_the_rectangles_closed_form():
     floor = (r.object_id == 0) & (r.alpha == 1.0)
     assert floor.sum() > 600
     want = np.array([[rectangle_form(x, z) for x, z in zip(row[:, 0], row[:, 2])]
-                     for row in p])[floor][:, None] * np.multiply(KD, EMISSION)
+                     for row in p])[floor][:, None] * np.multiply(KD, EMISSION) / math.pi
     got = r.image[floor].astype(np.float64)
-    assert want.max() > 0.2               # 0.6 * 3 * (0.5 / 2^2) under the centre
+    assert want.max() > 0.05              # 0.6 * 3 * (0.5 / 2^2) / pi under the centre
     np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)

@@ -2,6 +2,7 @@
 own light (its sub-lights lie on its face), other objects still do."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -25,7 +26,7 @@ BOX = {"name": "box", "shape": {"type": "cube"}, "material": "m",
        "transform": {"scale": 0.3, "translate": [0, 1.0, 0]}}
 MATERIALS = {"m": {"kd": [0.6, 0.5, 0.4], "ka": 0.0, "ks": [0.2, 0.2, 0.2],
                    "shininess": 8},
-             "glow": {"kd": 0.0, "ka": 0.0, "emission": [3.0, 2.5, 2.0]}}
+             "glow": {"kd": 0.0, "ka": 0.0, "emission": [3.0 * math.pi, 2.5 * math.pi, 2.0 * math.pi]}}
 LOW = {"origin": [0.3, 1.2, 3.5], "target": [0.0, 0.0, 0.2], "fov": 55}
 HIGH = {"origin": [0.4, 5.0, 3.0], "target": [0.0, 1.0, 0.0], "fov": 45}
 LIGHT = {"type": "area", "from_object": "lamp", "samples": 16}
