@@ -20,3 +20,7 @@ lights:
   - {type: area, from_object: panel, samples: 16}
 render: {visibility: zbuffer, shading: phong, samples: 4, shadows: ray}
 reference: {spp: 1024}
+# The panel glows at 12 against a near-black background, so its few edge pixels (4 samples
+# a pixel against the reference's box filter) hold most of the RMSE (0.066); the gates are
+# on the rest: p99 0.0070 and 0.0019 of pixels seeing another object, when committed.
+expect: {p99_abs_error: 0.012, max_visibility_mismatch: 0.003}
