@@ -568,9 +568,10 @@ class AreaLight(_Model):
     #: The name of an object that is this light: its shape one planar parallelogram (a
     #: ``plane``, or ``polygons`` with one 4-vertex face), its material's ``emission`` over
     #: pi the radiance (the course's light units are pi times smaller than radiance, so the
-    #: lamp lights the scene as a surface the camera sees with that emission does). The light is that face after the object's transform, shining to the side
-    #: its normal (its winding) points to, and the object never shadows its own light.
-    #: Replaces ``center``, ``u``, ``v`` and ``radiance``, which must then be left out.
+    #: lamp lights the scene as a surface the camera sees with that emission does). The
+    #: light is that face after the object's transform, shining to the side its normal
+    #: (its winding) points to, and the object never shadows its own light. Replaces
+    #: ``center``, ``u``, ``v`` and ``radiance``, which must then be left out.
     from_object: Optional[str] = Field(None, min_length=1, description=(
         "an emissive parallelogram object whose face and emission are the light"))
     samples: int = Field(16, ge=1, le=65536, description=(
