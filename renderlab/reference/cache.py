@@ -152,6 +152,8 @@ def _light(light) -> dict:
     if d.get("type") == "area":
         d.pop("samples", None)
         d.pop("sampling", None)
+        if d.get("from_object") is None:  # a given rectangle: hashed as it always was
+            d.pop("from_object", None)
     d.pop("shadows", None)  # how renderlab finds shadows; whether: see _hash_inputs
     return d
 
