@@ -208,47 +208,28 @@ def _make_class(mi, dr):
             parallel source the direction towards it); the surfaces of object ``source``
             (>= 0, the lamp the target lies on) let it through."""
             ray = si.spawn_ray(target) if directional else si.spawn_ray_to(target)
-            if source >= 0:
-                return self._past_source(scene, ray, valid, source)
-            return self._through(scene, ray, valid)
+            return self._through(scene, ray, valid, source)
 
-        def _past_source(self, scene, ray, valid, source):
-            """:meth:`_through` with object ``source`` invisible: each hit on it is
-            stepped over (a planar lamp is crossed at most twice, at a shared edge)."""
-            through = mi.Float(1.0)
-            alive = mi.Bool(valid)
-            ray = mi.Ray3f(ray)
-            for _ in range(MAX_LAYERS + 2):
-                hit_si = scene.ray_intersect(ray, alive)
-                hit = alive & hit_si.is_valid()
-                if not jit and not hit:
-                    break
-                other = hit & (self._object(hit_si, hit) != source)
-                a = self._material(hit_si, hit)[4]
-                through = dr.select(other, through * (1.0 - a), through)
-                alive = hit & (through > 0.0)
-                if not jit and not alive:
-                    break
-                rest = ray.maxt - hit_si.t
-                ray = hit_si.spawn_ray(ray.d)
-                ray.maxt = dr.maximum(rest, 0.0)
-            return through
-
-        def _through(self, scene, ray, valid):
+        def _through(self, scene, ray, valid, source=-1):
             """The fraction of ``ray`` no surface stops before its end: 0 or 1 where every
             object is opaque, else the product of ``1 - opacity`` over the surfaces it
             crosses (up to ``MAX_LAYERS`` of them), as renderlab's shadow rays let a
-            see-through face pass part of the light."""
-            if self.setup.layers == 1:
+            see-through face pass part of the light. The surfaces of object ``source``
+            (>= 0) are stepped over: a planar lamp is crossed at most twice, at a shared
+            edge."""
+            if self.setup.layers == 1 and source < 0:
                 return dr.select(scene.ray_test(ray, valid), mi.Float(0.0), mi.Float(1.0))
             through = mi.Float(1.0)
             alive = mi.Bool(valid)
             ray = mi.Ray3f(ray)
-            for _ in range(MAX_LAYERS):
+            for _ in range(MAX_LAYERS + (2 if source >= 0 else 0)):
                 hit_si = scene.ray_intersect(ray, alive)
                 hit = alive & hit_si.is_valid()
+                if not jit and not hit:
+                    break
+                stops = hit if source < 0 else hit & (self._object(hit_si, hit) != source)
                 a = self._material(hit_si, hit)[4]
-                through = dr.select(hit, through * (1.0 - a), through)
+                through = dr.select(stops, through * (1.0 - a), through)
                 alive = hit & (through > 0.0)
                 if not jit and not alive:
                     break
