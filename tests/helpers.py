@@ -771,3 +771,20 @@ f 2 3 5
 f 3 4 5
 f 4 1 5
 """
+
+
+# ---------------------------------------------------------------- a lamp over a floor
+#: A 1 x 0.5 emissive panel at height LAMP_H, wound to face -y (a light from_object), an
+#: 8 x 8 floor, a box between them, a camera below the lamp looking at the floor, and the
+#: area light taken from the lamp (materials ``glow`` and ``m`` are the test's own).
+LAMP_H = 2.0
+LAMP = {"name": "lamp", "material": "glow",
+        "shape": {"type": "polygons", "faces": [[0, 1, 2, 3]],
+                  "vertices": [[-0.5, LAMP_H, -0.25], [0.5, LAMP_H, -0.25],
+                               [0.5, LAMP_H, 0.25], [-0.5, LAMP_H, 0.25]]}}
+LAMP_FLOOR = {"name": "floor", "shape": {"type": "plane", "size": [8, 8]}, "material": "m"}
+#: From the floor's origin it hides the whole lamp.
+LAMP_BOX = {"name": "box", "shape": {"type": "cube"}, "material": "m",
+            "transform": {"scale": 0.3, "translate": [0, 1.0, 0]}}
+LAMP_CAMERA = {"origin": [0.3, 1.2, 3.5], "target": [0.0, 0.0, 0.2], "fov": 55}
+LAMP_LIGHT = {"type": "area", "from_object": "lamp", "samples": 16}

@@ -13,21 +13,12 @@ from renderlab.errors import RenderlabError
 from renderlab.reference.convert import check_path_traced, textbook_setup
 from renderlab.reference.render import render_job
 from renderlab.scene.build import build_geometry
-from tests.helpers import make_scene
+from tests.helpers import LAMP, LAMP_BOX as BOX, LAMP_CAMERA as LOW, LAMP_FLOOR as FLOOR
+from tests.helpers import LAMP_H as H, LAMP_LIGHT as LIGHT, make_scene
 
-H = 2.0
 EMISSION = [3.0 * math.pi, 2.5 * math.pi, 2.0 * math.pi]   # a light of radiance 3, 2.5, 2
-LAMP = {"name": "lamp", "material": "glow",
-        "shape": {"type": "polygons", "faces": [[0, 1, 2, 3]],      # faces -y
-                  "vertices": [[-0.5, H, -0.25], [0.5, H, -0.25], [0.5, H, 0.25],
-                               [-0.5, H, 0.25]]}}
-FLOOR = {"name": "floor", "shape": {"type": "plane", "size": [8, 8]}, "material": "m"}
-BOX = {"name": "box", "shape": {"type": "cube"}, "material": "m",
-       "transform": {"scale": 0.3, "translate": [0, 1.0, 0]}}
 MATERIALS = {"m": {"kd": [0.6, 0.5, 0.4], "ka": 0.0, "ks": 0.0},
              "glow": {"kd": 0.0, "ka": 0.0, "emission": EMISSION}}
-LOW = {"origin": [0.3, 1.2, 3.5], "target": [0.0, 0.0, 0.2], "fov": 55}
-LIGHT = {"type": "area", "from_object": "lamp", "samples": 16}
 
 
 def _scene(objects=(FLOOR, LAMP), lights=(LIGHT,), size=(24, 18), **extra):

@@ -13,23 +13,13 @@ from renderlab.config.schema import PointLight
 from renderlab.scene.camera import camera_from_config
 from renderlab.scene.lights import light_table, material_table
 from renderlab.shadows.stage import prepare_shadows
-from tests.helpers import lit_plane_points, make_scene
+from tests.helpers import LAMP, LAMP_BOX as BOX, LAMP_CAMERA as LOW, LAMP_FLOOR as FLOOR
+from tests.helpers import LAMP_H as H, LAMP_LIGHT as LIGHT, lit_plane_points, make_scene
 
-H = 2.0
-LAMP = {"name": "lamp", "material": "glow",
-        "shape": {"type": "polygons", "faces": [[0, 1, 2, 3]],      # faces -y
-                  "vertices": [[-0.5, H, -0.25], [0.5, H, -0.25], [0.5, H, 0.25],
-                               [-0.5, H, 0.25]]}}
-FLOOR = {"name": "floor", "shape": {"type": "plane", "size": [8, 8]}, "material": "m"}
-#: Between the lamp and the floor: from the floor's origin it hides the whole lamp.
-BOX = {"name": "box", "shape": {"type": "cube"}, "material": "m",
-       "transform": {"scale": 0.3, "translate": [0, 1.0, 0]}}
 MATERIALS = {"m": {"kd": [0.6, 0.5, 0.4], "ka": 0.0, "ks": [0.2, 0.2, 0.2],
                    "shininess": 8},
-             "glow": {"kd": 0.0, "ka": 0.0, "emission": [3.0 * math.pi, 2.5 * math.pi, 2.0 * math.pi]}}
-LOW = {"origin": [0.3, 1.2, 3.5], "target": [0.0, 0.0, 0.2], "fov": 55}
+             "glow": {"kd": 0.0, "ka": 0.0, "emission": [c * math.pi for c in (3.0, 2.5, 2.0)]}}
 HIGH = {"origin": [0.4, 5.0, 3.0], "target": [0.0, 1.0, 0.0], "fov": 45}
-LIGHT = {"type": "area", "from_object": "lamp", "samples": 16}
 
 
 def _scene(objects, camera, shadows, **render):
