@@ -93,7 +93,7 @@ def terminator_mask(position, sh_normal, geo_normal, camera, lights, valid=None)
     reverse), both first negated where the viewer sees the geometric surface's back.
     Mitsuba's own BSDFs return 0 there while the course's model lights the pixel, so
     metrics against the path-traced references (``kind: physical`` or ``direct``) mask
-    them (``mitsuba-reference-notes.md``).
+    them (``docs/design.md``, "The ground truth: Mitsuba 3").
 
     Parameters
     ----------

@@ -6,7 +6,7 @@ of the merged :class:`~renderlab.scene.geometry.Geometry` into one ``mi.Mesh`` (
 normals for smooth objects, face normals for faceted ones); ``analytic`` uses Mitsuba's
 exact ``sphere`` / ``rectangle`` / ``cube`` / ``cylinder`` + ``disk`` where the object's
 transform allows it, else the mesh; the path-traced kinds (``physical``, ``direct``) add
-emitters carrying pi times the course's intensities (``mitsuba-reference-notes.md``) and
+emitters carrying pi times the course's intensities (``docs/design.md``) and
 the BSDFs of ``textbook_bsdf``, and give each object whose material has an ``emission``
 an ``area`` emitter of that radiance, unscaled: the camera sees an emitter's radiance as
 its pixel value, with no BSDF (and no 1/pi) in between. Mitsuba's area emitter sends light

@@ -27,7 +27,7 @@ transmittance) box-filters to the pixel's alpha, for compositing the background.
 
 Materials are per object: the hit shape's id (``o<object>_<part>``, ``convert.py``) maps to
 the object index, through the shape registry id in JIT variants and the shape's ``id()``
-in scalar ones (see ``mitsuba-reference-notes.md``).
+in scalar ones (``docs/design.md``, "The ground truth: Mitsuba 3").
 """
 
 from __future__ import annotations

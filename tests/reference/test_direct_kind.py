@@ -14,7 +14,8 @@ from renderlab.scene.build import build_geometry
 from tests.helpers import make_scene, textbook, tol
 
 #: Diffuse only: the course's kd (N.L) and Mitsuba's diffuse rho / pi agree once the light
-#: carries pi (mitsuba-reference-notes.md); no ambient, which the path tracer has not.
+#: carries pi (docs/design.md, "The ground truth: Mitsuba 3"); no ambient, which the path
+#: tracer has not.
 DIFFUSE = {"kd": [0.6, 0.5, 0.4], "ka": 0.0, "ks": 0.0}
 LIGHT = {"type": "point", "position": [1.5, 3.0, 0.5], "intensity": [4.0, 3.5, 3.0]}
 SPHERE_C, SPHERE_R = np.array([0.0, 0.7, 0.0]), 0.7
